@@ -114,8 +114,13 @@ def comfort_label(weighted_rms_acceleration: float) -> str:
     return next(label for bound, label in COMFORT_LABELS if value >= bound)
 
 
-#: Names of the rows of :attr:`EpisodeMetrics.sums`.
+#: Running sums per car, the first columns of :attr:`EpisodeMetrics.data`.
 SUMS = ("acc2", "aw2", "aw4", "d2", "tyre2", "power", "outside")
+#: Further columns: largest |deflection|, lift-offs, bump-stop contacts, clipped actions,
+#: airborne and in-bump-stop flags (to count entries), samples, then the Wk filter states.
+MAX_DEFLECTION, LIFT_OFFS, CONTACTS, CLIPS, AIRBORNE, IN_BUMP, SAMPLES, FILTER = range(7, 15)
+MAX_SECTIONS = 8  # Wk sections the layout holds (the bilinear Wk has 4)
+METRIC_SIZE = FILTER + 2 * MAX_SECTIONS
 
 
 class EpisodeMetrics:
@@ -123,37 +128,30 @@ class EpisodeMetrics:
 
     ``update`` takes arrays of shape (n_cars, n_samples) at a fixed sample interval ``dt``
     and keeps only running sums, so memory does not grow with the episode. ``result(i)``
-    returns the metrics of car ``i``; ``reset(mask)`` starts new episodes.
+    returns the metrics of car ``i``; ``reset(mask)`` starts new episodes. All running
+    figures of car i live in row i of :attr:`data` (columns :data:`SUMS`, then
+    :data:`MAX_DEFLECTION` ... :data:`FILTER`); pass ``data`` to keep them inside a larger
+    array (the compiled environment core updates them there itself).
     """
 
-    def __init__(self, n_cars: int, dt: float, static_tyre_load: float) -> None:
+    def __init__(
+        self, n_cars: int, dt: float, static_tyre_load: float, data: FloatArray | None = None
+    ) -> None:
         self.n, self.dt, self.static_load = n_cars, dt, static_tyre_load
-        self._sos = wk_filter(1.0 / dt)
-        self._zi = np.zeros((self._sos.shape[0], n_cars, 2))
-        self.samples = np.zeros(n_cars)
-        #: running sums per car: a^2, a_w^2, a_w^4, d^2, (N - N0)^2, coil power, outside domain
-        self.sums = np.zeros((len(SUMS), n_cars))
-        self.max_deflection = np.zeros(n_cars)
-        self.lift_offs = np.zeros(n_cars, dtype=np.int64)
-        self.bump_stop_contacts = np.zeros(n_cars, dtype=np.int64)
-        self.action_clips = np.zeros(n_cars, dtype=np.int64)
-        self._airborne = np.zeros(n_cars, dtype=np.bool_)
-        self._in_bump_stop = np.zeros(n_cars, dtype=np.bool_)
+        self.sos = wk_filter(1.0 / dt)
+        if self.sos.shape[0] > MAX_SECTIONS:  # pragma: no cover - Wk has 4 sections
+            raise ValueError(f"the metrics layout holds {MAX_SECTIONS} filter sections")
+        self.data = np.zeros((n_cars, METRIC_SIZE)) if data is None else data
+        if self.data.shape != (n_cars, METRIC_SIZE):
+            raise ValueError(f"metrics data must have shape {(n_cars, METRIC_SIZE)}")
 
     def reset(self, mask: ArrayLike | None = None) -> None:
         m = slice(None) if mask is None else np.asarray(mask, dtype=bool)
-        self._zi[:, m] = 0.0
-        self.sums[:, m] = 0.0
-        for array in (
-            self.samples,
-            self.max_deflection,
-            self.lift_offs,
-            self.bump_stop_contacts,
-            self.action_clips,
-            self._airborne,
-            self._in_bump_stop,
-        ):
-            array[m] = 0
+        self.data[m] = 0.0
+
+    def count_clips(self, clipped: ArrayLike) -> None:
+        """Add clipped actions (one flag per car) to the episode counts."""
+        self.data[:, CLIPS] += np.asarray(clipped, dtype=bool)
 
     def update(
         self,
@@ -164,103 +162,92 @@ class EpisodeMetrics:
         power: FloatArray,
         outside: FloatArray,
     ) -> None:
-        self.samples += body_acceleration.shape[-1]
         _accumulate(
-            self._sos,
-            self._zi,
-            self.sums,
-            self.max_deflection,
-            self.lift_offs,
-            self.bump_stop_contacts,
-            self._airborne,
-            self._in_bump_stop,
-            body_acceleration,
-            deflection,
-            tyre_load,
+            self.sos.ravel(),
+            self.sos.shape[0],
+            self.data,
+            np.asarray(body_acceleration, dtype=float),
+            np.asarray(deflection, dtype=float),
+            np.asarray(tyre_load, dtype=float),
             float(self.static_load),
             np.asarray(bump_stop, dtype=np.bool_),
-            power,
+            np.asarray(power, dtype=float),
             np.asarray(outside, dtype=float),
         )
 
     def result(self, i: int) -> dict[str, Any]:
-        n = max(self.samples[i], 1)
-        s = dict(zip(SUMS, self.sums[:, i] / n, strict=True))
+        row = self.data[i]
+        samples = row[SAMPLES]
+        s = dict(zip(SUMS, row[: len(SUMS)] / max(samples, 1), strict=True))
         aw_rms = math.sqrt(s["aw2"])
         return {
-            "duration": float(self.samples[i] * self.dt),
+            "duration": float(samples * self.dt),
             "body_acceleration_rms": math.sqrt(s["acc2"]),
             "weighted_rms": aw_rms,
-            "vdv": float((self.sums[SUMS.index("aw4"), i] * self.dt) ** 0.25),
+            "vdv": float((row[SUMS.index("aw4")] * self.dt) ** 0.25),
             "comfort": comfort_label(aw_rms),
             "deflection_rms": math.sqrt(s["d2"]),
-            "deflection_max": float(self.max_deflection[i]),
+            "deflection_max": float(row[MAX_DEFLECTION]),
             "dynamic_tyre_load_rms": math.sqrt(s["tyre2"]) / self.static_load,
-            "tyre_lift_offs": int(self.lift_offs[i]),
-            "bump_stop_contacts": int(self.bump_stop_contacts[i]),
+            "tyre_lift_offs": int(row[LIFT_OFFS]),
+            "bump_stop_contacts": int(row[CONTACTS]),
             "coil_power_mean": s["power"],
             "out_of_domain_share": s["outside"],
-            "action_clips": int(self.action_clips[i]),
+            "action_clips": int(row[CLIPS]),
         }
 
 
-def _accumulate_py(
-    sos,
-    zi,
-    sums,
-    max_defl,
-    lift_offs,
-    contacts,
-    airborne,
-    in_bump,
-    acc,
-    defl,
-    tyre_load,
-    static_load,
-    bump,
-    power,
-    outside,
-) -> None:
-    """One pass over a block of samples (n_cars, n), updating every running figure in place.
+def _add_sample(sos, sections, data, car, col, acc, defl, tyre_load, static_load, bump, power, out):
+    """Add one sample of car ``car`` to its running figures in data[car, col:col+METRIC_SIZE].
 
     The Wk filter is direct form II transposed, as scipy.signal.sosfilt, for sections
-    normalised to a0 = 1 (as scipy's zpk2sos makes them); ``zi`` is (n_sections, n_cars, 2).
-    Lift-offs (tyre load <= 0) and bump-stop contacts count entries (False -> True), carried
-    across blocks by ``airborne`` and ``in_bump``. Compiled with numba when available: the
-    per-call overheads of numpy and scipy dominated the environment's step.
+    normalised to a0 = 1 (as scipy's zpk2sos makes them); ``sos`` is the (sections, 6) array
+    flattened. Lift-offs (tyre load <= 0) and bump-stop contacts count entries (False ->
+    True). Compiled with numba when available, and called from the compiled environment core.
     """
+    value = acc
+    data[car, col] += value * value
+    for s in range(sections):
+        q = 6 * s  # b0, b1, b2, a0 = 1, a1, a2
+        b0, b1, b2, a1, a2 = sos[q], sos[q + 1], sos[q + 2], sos[q + 4], sos[q + 5]
+        z = col + FILTER + 2 * s
+        result = b0 * value + data[car, z]
+        data[car, z] = b1 * value - a1 * result + data[car, z + 1]
+        data[car, z + 1] = b2 * value - a2 * result
+        value = result
+    aw2 = value * value
+    data[car, col + 1] += aw2
+    data[car, col + 2] += aw2 * aw2
+    data[car, col + 3] += defl * defl
+    dyn = tyre_load - static_load
+    data[car, col + 4] += dyn * dyn
+    data[car, col + 5] += power
+    data[car, col + 6] += out
+    data[car, col + MAX_DEFLECTION] = max(data[car, col + MAX_DEFLECTION], abs(defl))
+    lifted = tyre_load <= 0.0
+    if lifted and data[car, col + AIRBORNE] == 0.0:
+        data[car, col + LIFT_OFFS] += 1.0
+    data[car, col + AIRBORNE] = 1.0 if lifted else 0.0
+    if bump and data[car, col + IN_BUMP] == 0.0:
+        data[car, col + CONTACTS] += 1.0
+    data[car, col + IN_BUMP] = 1.0 if bump else 0.0
+    data[car, col + SAMPLES] += 1.0
+
+
+def _accumulate_py(sos, sections, data, acc, defl, tyre_load, static_load, bump, power, outside):
+    """:func:`add_sample` over a block of samples (n_cars, n), in time order per car."""
     for car in range(acc.shape[0]):
         for k in range(acc.shape[1]):
-            value = acc[car, k]
-            sums[0, car] += value * value
-            for s in range(sos.shape[0]):
-                out = sos[s, 0] * value + zi[s, car, 0]
-                zi[s, car, 0] = sos[s, 1] * value - sos[s, 4] * out + zi[s, car, 1]
-                zi[s, car, 1] = sos[s, 2] * value - sos[s, 5] * out
-                value = out
-            aw2 = value * value
-            sums[1, car] += aw2
-            sums[2, car] += aw2 * aw2
-            d = defl[car, k]
-            sums[3, car] += d * d
-            dyn = tyre_load[car, k] - static_load
-            sums[4, car] += dyn * dyn
-            sums[5, car] += power[car, k]
-            sums[6, car] += outside[car, k]
-            max_defl[car] = max(max_defl[car], abs(d))
-            lifted = tyre_load[car, k] <= 0.0
-            if lifted and not airborne[car]:
-                lift_offs[car] += 1
-            airborne[car] = lifted
-            touching = bump[car, k]
-            if touching and not in_bump[car]:
-                contacts[car] += 1
-            in_bump[car] = touching
+            add_sample(sos, sections, data, car, 0, acc[car, k], defl[car, k],
+                       tyre_load[car, k], static_load, bump[car, k], power[car, k],
+                       outside[car, k])  # fmt: skip
 
 
 try:
     import numba
 
+    add_sample = numba.njit(cache=True, inline="always")(_add_sample)
     _accumulate = numba.njit(cache=True)(_accumulate_py)
 except ImportError:  # pragma: no cover
+    add_sample = _add_sample
     _accumulate = _accumulate_py

@@ -8,15 +8,18 @@ ISO 8608 random roads
 ---------------------
 The displacement PSD of ISO 8608 is G_d(n) = G_d(n0) (n / n0)^-2 with n0 = 0.1 cycles/m and
 class means G_d(n0) = 16, 64, 256, 1024, 4096, 16384, 65536, 262144 x 1e-6 m^3 for classes A
-to H (the class mean, not its upper limit). :class:`ISO8608Road` draws a realisation by
-harmonic superposition on a uniform spatial grid: spatial frequencies n_k = k / L over the
-road length L, amplitudes sqrt(2 G_d(n_k) dn) (a cosine of amplitude a has variance a^2 / 2,
-so a one-sided PSD needs the factor 2) and independent uniform phases, summed by an inverse
-FFT. The slope comes from the same sum (spectral derivative), so elevation and velocity are
-consistent. Content is kept between ``n_min`` = 0.011 and ``n_max`` = 10 cycles/m (the lower
-bound of ISO 8608's classification band; above ~10 cycles/m a tyre's contact patch filters
-the road out). Between grid points, elevation and slope are interpolated by cubic Hermite
-splines, so the velocity is the exact derivative of the elevation.
+to H (the class mean, not its upper limit). Two generators draw it:
+
+- :class:`ISO8608Road` (``"iso8608"``, the environment's default): a two-pole shaping filter
+  sampled exactly on a 2.5 cm grid, generated as the car drives from a 64-bit key, so a batch
+  of N cars needs constant memory per car. Its PSD is the class PSD between the corner
+  frequencies ``n_min`` = 0.011 and ``n_max`` = 10 cycles/m, rolling off outside them.
+- :class:`HarmonicISO8608Road` (``"iso8608_harmonic"``): harmonic superposition by inverse FFT,
+  the class PSD exactly inside [n_min, n_max] and nothing outside, periodic and stored (the
+  environment keeps one realisation per car: about 144 kB per car for a 450 m drive).
+
+Both interpolate elevation and slope between grid points by cubic Hermite splines, so the
+road velocity is the exact derivative of the elevation, and both start level (z(0) = 0).
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import expm, solve_continuous_lyapunov
+from scipy.signal import lfilter
 
 from mr_suspension_env.resolver import resolve
 
@@ -99,17 +104,181 @@ class SpatialRoad(Road):
         return self.speed * self.profile(self.speed * _times(t))[1]
 
 
-class ISO8608Road(SpatialRoad):
-    """Random road of an ISO 8608 class (waviness 2), see the module docstring.
+class _ISO8608(SpatialRoad):
+    """What both ISO 8608 generators share: the class, its PSD level and the frequency band."""
+
+    def __init__(self, road_class: str, speed: float, n_min: float, n_max: float) -> None:
+        super().__init__(speed)
+        if road_class not in ISO8608_CLASSES:
+            raise ValueError(
+                f"unknown ISO 8608 road class {road_class!r}; "
+                f"choose one of {sorted(ISO8608_CLASSES)}"
+            )
+        self.road_class = road_class
+        self.n_min = _positive("n_min [cycles/m]", n_min)
+        self.n_max = _positive("n_max [cycles/m]", n_max)
+        if self.n_min >= self.n_max:
+            raise ValueError(f"need n_min < n_max; got n_min={n_min}, n_max={n_max}")
+        self.dx = 1.0 / (4.0 * self.n_max)  # grid spacing: 4 samples per wave of n_max [m]
+
+    @property
+    def g0(self) -> float:
+        """Class mean G_d(n0) [m^3]."""
+        return ISO8608_CLASSES[self.road_class]
+
+
+class ISO8608Road(_ISO8608):
+    """Random road of an ISO 8608 class from a shaping filter, generated as the car drives.
+
+    Elevation over distance x is the output z of the linear filter driven by white noise w:
+
+        dy/dx = -a y + b w,    dz/dx = c (y - z),    a = 2 pi n_min,  c = 2 pi n_max,
+
+    with b = 2 pi n0 sqrt(G_d(n0) / 2), so its one-sided displacement PSD is
+
+        G(n) = G_d(n0) n0^2 n_max^2 / ((n^2 + n_min^2) (n^2 + n_max^2)),
+
+    the class PSD G_d(n0) (n / n0)^-2 for n_min << n << n_max (within 1 % from 10 n_min to
+    n_max / 10, -7 % at 2.83 cycles/m, the top of ISO 8608's band, with the defaults), flat below
+    n_min and falling as n^-4 above n_max like a tyre's enveloping. The filter is sampled exactly
+    (matrix exponential and noise covariance over one grid step ``dx``) at x_k = k dx, starting
+    from its stationary distribution, and the road between samples is the cubic Hermite spline
+    of the sampled elevation and slope c (y - z), so the road velocity is the exact derivative
+    of its elevation. The road is shifted by z(0) to start level.
+
+    The realisation is not periodic and not stored: it is a pure function of a 64-bit key drawn
+    at :meth:`reset` (normals from the SplitMix64 sequence of the key, by Box-Muller), so the
+    environment can generate it car by car, step by step, with constant memory.
+    """
+
+    name = "iso8608"
+
+    def __init__(
+        self, road_class: str = "C", speed: float = 20.0, n_min: float = 0.011, n_max: float = 10.0
+    ) -> None:
+        super().__init__(road_class, speed, n_min, n_max)
+        self.transition, self.noise, self.stationary = shaping_filter(
+            self.g0, self.n_min, self.n_max, self.dx
+        )
+        self.key: int | None = None
+        self._y = self._z = np.zeros(0)
+
+    def psd(self, n: ArrayLike) -> FloatArray:
+        """The filter's displacement PSD G(n) [m^3] (see the class docstring)."""
+        n = np.asarray(n, dtype=float)
+        return (
+            self.g0
+            * ISO8608_N0**2
+            * self.n_max**2
+            / ((n**2 + self.n_min**2) * (n**2 + self.n_max**2))
+        )
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.key = int(rng.integers(0, 2**63))
+        self._y = self._z = np.zeros(0)
+
+    def nodes(self, count: int) -> tuple[FloatArray, FloatArray]:
+        """Filter states y, z at the first ``count`` grid points (z not yet shifted level)."""
+        if self.key is None:
+            raise RuntimeError("call reset(rng) before reading an ISO 8608 road")
+        if count > self._z.size:
+            self._y, self._z = filter_nodes(
+                self.key, self.transition, self.noise, self.stationary, max(count, 2 * self._z.size)
+            )
+        return self._y[:count], self._z[:count]
+
+    def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        index = np.asarray(x, dtype=float) / self.dx
+        if np.any(index < 0):
+            raise ValueError("the road starts at x = 0 (t = 0); got a negative distance")
+        k = np.floor(index).astype(np.int64)
+        y, z = self.nodes(int(k.max(initial=0)) + 2)
+        slope = 2 * math.pi * self.n_max * (y - z)
+        return _hermite_numpy(
+            index - k, z[k] - z[0], z[k + 1] - z[0], slope[k], slope[k + 1], self.dx
+        )
+
+
+def shaping_filter(
+    g0: float, n_min: float, n_max: float, dx: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Exact sampling of :class:`ISO8608Road`'s filter over ``dx`` [m], state (y, z).
+
+    Returns the transition matrix e^(A dx), the Cholesky factor of the noise covariance added
+    per step (Van Loan's method) and the Cholesky factor of the stationary covariance.
+    """
+    a, c = 2 * math.pi * n_min, 2 * math.pi * n_max
+    b = 2 * math.pi * ISO8608_N0 * math.sqrt(g0 / 2)
+    drift = np.array([[-a, 0.0], [c, -c]])
+    bb = np.array([[b * b, 0.0], [0.0, 0.0]])
+    block = expm(np.block([[-drift, bb], [np.zeros((2, 2)), drift.T]]) * dx)
+    transition = block[2:, 2:].T
+    covariance = transition @ block[:2, 2:]
+    stationary = solve_continuous_lyapunov(drift, -bb)
+    return transition, np.linalg.cholesky(covariance), np.linalg.cholesky(stationary)
+
+
+_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+
+
+def normal_pairs(key: int, j: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
+    """Standard normal pairs number ``j`` of the stream ``key`` (SplitMix64, Box-Muller).
+
+    Pair j uses outputs 2j + 1 and 2j + 2 of SplitMix64 seeded with ``key``; any pair can be
+    drawn on its own, which is what lets the compiled core generate roads car by car.
+    """
+    state = np.uint64(key) + (2 * np.asarray(j, dtype=np.uint64) + np.uint64(1)) * _GAMMA
+    u1 = ((_splitmix(state) >> np.uint64(11)) + np.uint64(1)) * 2.0**-53  # (0, 1]
+    u2 = (_splitmix(state + _GAMMA) >> np.uint64(11)) * 2.0**-53  # [0, 1)
+    radius = np.sqrt(-2.0 * np.log(u1))
+    return radius * np.cos(2 * math.pi * u2), radius * np.sin(2 * math.pi * u2)
+
+
+def _splitmix(z: NDArray[np.uint64]) -> NDArray[np.uint64]:
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def filter_nodes(
+    key: int, transition: FloatArray, noise: FloatArray, stationary: FloatArray, count: int
+) -> tuple[FloatArray, FloatArray]:
+    """The filter states y, z at grid points 0..count-1 of the realisation ``key``.
+
+    Node 0 is drawn from the stationary distribution with pair 0; node k + 1 is
+    transition @ node k + noise @ pair k + 1. Both rows are first-order recursions (the
+    transition is lower triangular), run by ``scipy.signal.lfilter``.
+    """
+    n1, n2 = normal_pairs(key, np.arange(count, dtype=np.int64))
+    y0 = stationary[0, 0] * n1[0]
+    z0 = stationary[1, 0] * n1[0] + stationary[1, 1] * n2[0]
+    phi = transition
+    drive_y = noise[0, 0] * n1[1:]
+    y = np.concatenate([[y0], lfilter([1.0], [1.0, -phi[0, 0]], drive_y, zi=[phi[0, 0] * y0])[0]])
+    drive_z = phi[1, 0] * y[:-1] + noise[1, 0] * n1[1:] + noise[1, 1] * n2[1:]
+    z = np.concatenate([[z0], lfilter([1.0], [1.0, -phi[1, 1]], drive_z, zi=[phi[1, 1] * z0])[0]])
+    return y, z
+
+
+class HarmonicISO8608Road(_ISO8608):
+    """Random ISO 8608 road by harmonic superposition: the exact class PSD inside the band.
+
+    Spatial frequencies n_k = k / L over the road length L, amplitudes sqrt(2 G_d(n_k) dn)
+    (a cosine of amplitude a has variance a^2 / 2, so a one-sided PSD needs the factor 2) and
+    independent uniform phases, summed by an inverse FFT on the grid ``dx``; the slope comes
+    from the same sum (spectral derivative). Content is kept between ``n_min`` and ``n_max``
+    only. The realisation is periodic with period ``length`` and is stored: the environment
+    keeps one per car (memory N x length / dx x 8 bytes), so prefer :class:`ISO8608Road` for
+    large batches.
 
     Args:
         road_class: "A" (very good) to "H" (very poor).
         speed: vehicle speed [m/s].
-        length: length of one realisation [m]; beyond it the road repeats (it is periodic).
+        length: length of one realisation [m]; beyond it the road repeats.
         n_min, n_max: band of spatial frequencies kept [cycles/m].
     """
 
-    name = "iso8608"
+    name = "iso8608_harmonic"
 
     def __init__(
         self,
@@ -119,29 +288,14 @@ class ISO8608Road(SpatialRoad):
         n_min: float = 0.011,
         n_max: float = 10.0,
     ) -> None:
-        super().__init__(speed)
-        if road_class not in ISO8608_CLASSES:
-            raise ValueError(
-                f"unknown ISO 8608 road class {road_class!r}; "
-                f"choose one of {sorted(ISO8608_CLASSES)}"
-            )
-        self.road_class = road_class
+        super().__init__(road_class, speed, n_min, n_max)
         self.length = _positive("length [m]", length)
-        self.n_min = _positive("n_min [cycles/m]", n_min)
-        self.n_max = _positive("n_max [cycles/m]", n_max)
-        if self.n_min >= self.n_max or self.n_min * self.length < 1:
+        if self.n_min * self.length < 1:
             raise ValueError(
-                f"need n_min < n_max and a length of at least 1/n_min = {1 / self.n_min:.0f} m; "
-                f"got n_min={n_min}, n_max={n_max}, length={length}"
+                f"need a length of at least 1/n_min = {1 / self.n_min:.0f} m; got {length}"
             )
-        self.dx = 1.0 / (4.0 * self.n_max)  # grid spacing: 4 samples per shortest wave [m]
         self._z: FloatArray | None = None
         self._slope: FloatArray | None = None
-
-    @property
-    def g0(self) -> float:
-        """Class mean G_d(n0) [m^3]."""
-        return ISO8608_CLASSES[self.road_class]
 
     def psd(self, n: ArrayLike) -> FloatArray:
         """The class's displacement PSD G_d(n) [m^3] (zero outside [n_min, n_max])."""
@@ -380,12 +534,21 @@ def _profile(path: str | Path | None = None, **params: Any) -> ProfileRoad:
 
 
 ROADS: dict[str, Any] = {
-    cls.name: cls for cls in (ISO8608Road, BumpRoad, PotholeRoad, SineRoad, ChirpRoad, FlatRoad)
+    cls.name: cls
+    for cls in (
+        ISO8608Road,
+        HarmonicISO8608Road,
+        BumpRoad,
+        PotholeRoad,
+        SineRoad,
+        ChirpRoad,
+        FlatRoad,
+    )
 } | {"profile": _profile}
 
 
 def make_road(road: str | Road, **params: Any) -> Road:
-    """Resolve a road by name (``iso8608``, ``bump``, ``pothole``, ``sine``, ``chirp``,
-    ``flat``, ``profile`` with ``path=`` a CSV or the arrays) with constructor ``params``, or
-    pass an instance through."""
+    """Resolve a road by name (``iso8608``, ``iso8608_harmonic``, ``bump``, ``pothole``,
+    ``sine``, ``chirp``, ``flat``, ``profile`` with ``path=`` a CSV or the arrays) with
+    constructor ``params``, or pass an instance through."""
     return resolve("road", road, ROADS, Road, **params)

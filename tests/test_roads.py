@@ -11,11 +11,13 @@ from mr_suspension_env.roads import (
     BumpRoad,
     ChirpRoad,
     FlatRoad,
+    HarmonicISO8608Road,
     ISO8608Road,
     PotholeRoad,
     ProfileRoad,
     SineRoad,
     make_road,
+    normal_pairs,
 )
 
 
@@ -26,9 +28,9 @@ def test_class_table_is_the_iso_8608_class_means() -> None:
 
 
 @pytest.mark.parametrize("road_class", ["A", "C", "E", "H"])
-def test_generated_psd_matches_the_class_psd(road_class: str) -> None:
+def test_harmonic_psd_matches_the_class_psd(road_class: str) -> None:
     """Welch estimate within 15 % of G_d(n) = G_d(n0) (n/n0)^-2 in 0.05-5 cycles/m."""
-    road = ISO8608Road(road_class, speed=20.0, length=4000.0)
+    road = HarmonicISO8608Road(road_class, speed=20.0, length=4000.0)
     road.reset(np.random.default_rng(7))
     z, _ = road.grid
     n, psd = welch(z, fs=1 / road.dx, nperseg=2**15)
@@ -39,8 +41,57 @@ def test_generated_psd_matches_the_class_psd(road_class: str) -> None:
         assert np.mean(psd[band]) == pytest.approx(expected, rel=0.15)
 
 
-def test_iso_road_is_reproducible_from_its_generator() -> None:
-    a, b = ISO8608Road("C"), ISO8608Road("C")
+@pytest.mark.parametrize("road_class", ["A", "C", "E", "H"])
+def test_filter_road_psd_matches_the_class_psd(road_class: str) -> None:
+    """Welch estimate of 100 km of the interpolated road (sampled at dx / 2): within 15 % of
+    the ISO class PSD in 0.1-1 cycles/m, where the filter's corners change it by < 1.3 %, and
+    within 15 % of the filter's own PSD from 0.02 to 10 cycles/m (DESIGN.md: the factor 2 of
+    filtered white noise is the common mistake)."""
+    road = ISO8608Road(road_class, speed=20.0)
+    road.reset(np.random.default_rng(11))
+    x = np.arange(0.0, 100e3, road.dx / 2)
+    z, _ = road.profile(x)
+    n, psd = welch(z, fs=2 / road.dx, nperseg=2**17)
+    g0 = ISO8608_CLASSES[road_class]
+    for centre in np.geomspace(0.02, 10.0, 12):
+        band = (n > centre / 1.25) & (n < centre * 1.25)
+        assert np.mean(psd[band]) == pytest.approx(np.mean(road.psd(n[band])), rel=0.15)
+        if 0.1 <= centre <= 1.0:
+            iso = np.mean(g0 * (n[band] / 0.1) ** -2)
+            assert np.mean(psd[band]) == pytest.approx(iso, rel=0.15)
+
+
+def test_filter_road_variance_is_the_integral_of_its_psd() -> None:
+    """The exact discretisation keeps the stationary variance: the filter's covariance equals
+    the closed-form integral of G(n), G0 n0^2 n_max^2 pi / (2 n_min n_max (n_min + n_max)), and
+    500 km of samples reproduce it within 5 % (about 6000 correlation lengths)."""
+    road = ISO8608Road("D")
+    a, c = road.n_min, road.n_max
+    analytic = road.g0 * 0.1**2 * c**2 * np.pi / (2 * a * c * (a + c))
+    stationary = road.stationary @ road.stationary.T
+    assert stationary[1, 1] == pytest.approx(analytic, rel=1e-9)
+    road.reset(np.random.default_rng(2))
+    _, z = road.nodes(round(500e3 / road.dx))
+    assert np.var(z) == pytest.approx(analytic, rel=0.05)
+    covariance = road.noise @ road.noise.T  # one step adds what the transition takes away
+    phi = road.transition
+    np.testing.assert_allclose(phi @ stationary @ phi.T + covariance, stationary, rtol=1e-9)
+
+
+def test_road_noise_is_standard_normal() -> None:
+    """SplitMix64 + Box-Muller pairs: mean 0, variance 1, uncorrelated, normal tails."""
+    a, b = normal_pairs(12345, np.arange(500_000))
+    for w in (a, b):
+        assert abs(w.mean()) < 5e-3
+        assert w.var() == pytest.approx(1.0, rel=0.01)
+        assert np.mean(np.abs(w) > 3.0) == pytest.approx(0.0027, rel=0.1)
+    assert abs(np.corrcoef(a, b)[0, 1]) < 5e-3
+    assert abs(np.corrcoef(a[1:], a[:-1])[0, 1]) < 5e-3
+
+
+@pytest.mark.parametrize("kind", [ISO8608Road, HarmonicISO8608Road])
+def test_iso_road_is_reproducible_from_its_generator(kind) -> None:
+    a, b = kind("C"), kind("C")
     a.reset(np.random.default_rng(3))
     b.reset(np.random.default_rng(3))
     t = np.linspace(0, 20, 1001)
@@ -51,8 +102,13 @@ def test_iso_road_is_reproducible_from_its_generator() -> None:
 
 
 def test_iso_road_needs_reset_and_a_known_class() -> None:
-    with pytest.raises(RuntimeError, match="reset"):
-        ISO8608Road("C").elevation(1.0)
+    for kind in (ISO8608Road, HarmonicISO8608Road):
+        with pytest.raises(RuntimeError, match="reset"):
+            kind("C").elevation(1.0)
+    road = ISO8608Road("C")
+    road.reset(np.random.default_rng(0))
+    with pytest.raises(ValueError, match="starts at x = 0"):
+        road.elevation(-1.0)
     with pytest.raises(ValueError, match=r"unknown ISO 8608 road class 'J'; choose one of \['A'"):
         ISO8608Road("J")
 
@@ -61,6 +117,7 @@ def test_iso_road_needs_reset_and_a_known_class() -> None:
     "road",
     [
         ISO8608Road("D", speed=15.0),
+        HarmonicISO8608Road("D", speed=15.0),
         BumpRoad(0.08, 0.6, speed=8.0, start=2.0),
         PotholeRoad(0.04, 0.3, speed=12.0, start=1.0),
         SineRoad(0.02, 3.0),

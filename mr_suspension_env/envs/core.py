@@ -1,51 +1,81 @@
 """The batched simulation core shared by the single and the vector environment.
 
-:class:`QuarterCarBatch` owns every integrated state of N cars: body and wheel positions and
-velocities, the damper's internal states and the actual coil current. One :meth:`step`
-advances all cars by one control period with ``substeps`` classical Runge-Kutta steps. The
-coil current is integrated exactly (first-order lag towards the held command), and the road
-is sampled once per control period at every Runge-Kutta stage time.
+:class:`QuarterCarBatch` owns every integrated state of N cars in one array (body and wheel
+positions and velocities, the actual coil current, the time, the road generator's window, the
+running episode metrics and the damper's internal states). One :meth:`~QuarterCarBatch.step`
+advances all cars by one control period with ``substeps`` classical Runge-Kutta steps and
+fills one output row per car: observation, reward and its terms, and the info values
+(:data:`~mr_suspension_env.envs.fast.INFO_KEYS`). The coil current is integrated exactly
+(first-order lag towards the held command) and the road is sampled at every Runge-Kutta stage
+time. The compiled core (:mod:`mr_suspension_env.envs.fast`) runs the package's dampers; the
+numpy reference here runs any DamperModel and is what the compiled core is tested against.
 
 Integrator choice: the ANFIS force is steep near zero velocity (about 130 kN s/m on the damper
 axis at 0.8 A), which makes explicit Euler at 1 ms unreliable. RK4 with steps of 2 ms (5 per
 default 10 ms control period) changes the RMS body acceleration, deflection and dynamic tyre
 load of a 20 s class C run at 20 m/s by at most 0.03 % against a 10 times finer step, at 0,
-0.4 and 0.8 A (``tests/envs/test_convergence.py``; 2.5 ms steps still stay within 0.4 %).
-Damper models with stiff internal states (the LuGre z: rate a0 |v|, thousands per second on
-rough roads) report :meth:`~mr_suspension_env.dampers.DamperModel.state_stiffness`; when
-stiffness x step would exceed :data:`STIFF_STEP` at the start of a control period, that period
-is run with proportionally more, smaller RK4 steps (metrics keep their nominal sample rate).
+0.4 and 0.8 A (``tests/envs/test_convergence.py``). Damper models with stiff internal states
+(the LuGre z: rate a0 |v|, thousands per second on rough roads) report
+:meth:`~mr_suspension_env.dampers.DamperModel.state_stiffness`; when stiffness x step would
+exceed :data:`STIFF_STEP` for any car at the start of a control period, that period is run
+with proportionally more, smaller RK4 steps for the whole batch (metrics and rewards keep
+their nominal sample rate).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from mr_suspension_env.dampers.base import DamperModel, FloatArray
+from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import fast
-from mr_suspension_env.metrics import EpisodeMetrics
-from mr_suspension_env.roads import ISO8608Road, Road, interpolate_periodic
-from mr_suspension_env.vehicle import Forces, QuarterCarParams, evaluate
+from mr_suspension_env.envs.fast import (
+    CURRENT,
+    DAMPER,
+    INFO,
+    METRICS,
+    OBS,
+    OUT_SIZE,
+    REWARD,
+    ROAD,
+    TERMS,
+    TIME,
+)
+from mr_suspension_env.envs.spec import (
+    OBSERVATIONS,
+    REWARD_TERMS,
+    EnvConfig,
+    command_from_action,
+)
+from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
+from mr_suspension_env.roads import (
+    HarmonicISO8608Road,
+    ISO8608Road,
+    Road,
+    filter_nodes,
+    interpolate_periodic,
+)
+from mr_suspension_env.vehicle import evaluate
 
 #: Largest (state stiffness x RK4 step) allowed for damper states before the step is refined;
 #: RK4 is stable up to 2.78 and accurate well below it.
 STIFF_STEP = 1.0
 
+_FLOATS = (np.float32, np.float64)
+
 
 class RoadBatch:
-    """Independent realisations of one road for N cars, sampled as (N, K) arrays.
+    """Roads for N cars that are not generated inside the core, sampled as (N, K) arrays.
 
-    Random ISO 8608 roads keep one realisation per car, stacked in float32 to halve the
-    memory (elevation exact to 1e-7 relative, road velocity to 1e-5 of its peak);
+    Harmonic ISO 8608 roads keep one stored realisation per car, stacked in float32 to halve
+    the memory (elevation exact to 1e-7 relative, road velocity to 1e-5 of its peak);
     deterministic roads are the same for every car and are evaluated once.
     """
 
     def __init__(self, road: Road, n_cars: int) -> None:
         self.road = road
-        self.random = isinstance(road, ISO8608Road)
+        self.random = isinstance(road, HarmonicISO8608Road)
         self._z: FloatArray | None = None
         self._slope: FloatArray | None = None
         self.n = n_cars
@@ -68,76 +98,122 @@ class RoadBatch:
         return z, road.speed * slope
 
 
-@dataclass
-class StepResult:
-    """What one control period produced, per car (arrays of shape (N,) unless noted)."""
-
-    forces: Forces  # at the end of the period
-    road_z: FloatArray
-    road_v: FloatArray
-    # (N, substeps) samples at the start of each sub-step, for metrics and rewards:
-    sub_body_acceleration: FloatArray  # m/s^2
-    sub_deflection: FloatArray  # m, suspension deflection d
-    sub_tyre_load: FloatArray  # N
-    sub_power: FloatArray  # W, coil electrical power
-
-
 class QuarterCarBatch:
-    """N quarter cars with one damper model, stepped together as arrays.
+    """N quarter cars of one environment configuration, stepped together as arrays.
 
-    ``backend="fast"`` (default) runs the compiled step of :mod:`mr_suspension_env.envs.fast`
-    for the package's damper classes and falls back to numpy for other models;
-    ``backend="numpy"`` always runs the numpy reference.
+    ``backend="fast"`` (default) runs the compiled core for the package's damper classes and
+    falls back to numpy for other models; ``backend="numpy"`` always runs the numpy reference.
     """
 
-    def __init__(
-        self,
-        params: QuarterCarParams,
-        damper: DamperModel,
-        road: Road,
-        n_cars: int,
-        control_period: float,
-        substeps: int,
-        backend: str = "fast",
-    ) -> None:
-        if not (control_period > 0 and math.isfinite(control_period)) or substeps < 1:
-            raise ValueError(
-                f"need control_period > 0 s and substeps >= 1; got {control_period}, {substeps}"
-            )
-        self.params, self.damper, self.n = params, damper, n_cars
-        self.control_period, self.substeps = float(control_period), int(substeps)
-        self.h = self.control_period / self.substeps
-        self.roads = RoadBatch(road, n_cars)
-        self.x = np.zeros((n_cars, 4))
-        self.z = damper.initial_state((n_cars,))
-        self.current = np.zeros(n_cars)
-        self.time = np.zeros(n_cars)
-        self.metrics = EpisodeMetrics(n_cars, self.h, params.static_tyre_load)
-        self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
+    def __init__(self, config: EnvConfig, n_cars: int, backend: str = "fast") -> None:
         if backend not in ("fast", "numpy"):
             raise ValueError(f"backend must be 'fast' or 'numpy'; got {backend!r}")
-        packed = fast.pack_damper(damper) if (backend == "fast" and fast.AVAILABLE) else None
-        self._fast = None if packed is None else (fast.pack_vehicle(params), packed)
+        self.config, self.n = config, int(n_cars)
+        self.params, self.damper = config.vehicle, config.damper
+        self.h = config.control_period / config.substeps
+        self.state = np.zeros((self.n, DAMPER + self.damper.state_size))
+        self.keys = np.zeros((self.n, 2), dtype=np.uint64)
+        self.out = np.zeros((self.n, OUT_SIZE))
+        self.metrics = EpisodeMetrics(
+            self.n, self.h, self.params.static_tyre_load, data=self.state[:, METRICS:DAMPER]
+        )
+        self.filter_road = type(config.road) is ISO8608Road
+        self.roads = None if self.filter_road else RoadBatch(config.road, self.n)
+        kernels, self.packed = fast.pack(config, self.metrics.sos)
+        compiled = backend == "fast" and kernels is not None and self.damper.state_size <= 1
+        self._kernel = (kernels[0] if self.n == 1 else kernels[1]) if compiled else None
+        self._no_road = np.zeros((self.n, 2, 0))
+        self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
+        assert METRIC_SIZE == DAMPER - METRICS
 
+    # ------------------------------------------------------------------ views of the state
+    @property
+    def x(self) -> FloatArray:
+        """(N, 4): body position and velocity, wheel position and velocity [m, m/s]."""
+        return self.state[:, 0:4]
+
+    @property
+    def z(self) -> FloatArray:
+        """(N, k): the damper's internal states."""
+        return self.state[:, DAMPER:]
+
+    @property
+    def current(self) -> FloatArray:
+        return self.state[:, CURRENT]
+
+    @property
+    def time(self) -> FloatArray:
+        return self.state[:, TIME]
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` runs the compiled core."""
+        return self._kernel is not None
+
+    # ------------------------------------------------------------------ episodes
     def reset(self, index: int, rng: np.random.Generator) -> None:
         """Car ``index`` at rest at static equilibrium on a new road, coil off, at t = 0."""
-        self.roads.reset(index, rng)
-        self.x[index] = 0.0
-        self.z[index] = self.damper.initial_state()
-        self.current[index] = 0.0
-        self.time[index] = 0.0
-        mask = np.zeros(self.n, dtype=bool)
-        mask[index] = True
-        self.metrics.reset(mask)
+        self.state[index] = 0.0
+        self.state[index, DAMPER:] = self.damper.initial_state()
+        road = self.config.road
+        if self.filter_road:
+            road.reset(rng)
+            y, z = filter_nodes(road.key, road.transition, road.noise, road.stationary, 2)
+            self.state[index, ROAD : ROAD + 5] = (y[0], z[0], y[1], z[1], z[0])
+            self.keys[index] = (road.key, 0)
+        else:
+            self.roads.reset(index, rng)
 
-    def _grid(self, refine: int) -> tuple[FloatArray, FloatArray]:
-        """Stage time offsets and coil-current decay factors for ``substeps * refine`` steps."""
-        if refine not in self._grids:
-            offsets = np.arange(2 * self.substeps * refine + 1) * (0.5 * self.h / refine)
-            tau = self.params.coil_time_constant
-            decay = np.exp(-offsets / tau) if tau > 0 else (offsets == 0) * 1.0
-            self._grids[refine] = (offsets, decay)
-        return self._grids[refine]
+    def observation_at_rest(self, index: int) -> FloatArray:
+        """Observation of car ``index`` as it stands, on a level road (after :meth:`reset`)."""
+        zero = np.zeros(1)
+        forces, _ = evaluate(
+            self.params,
+            self.damper,
+            self.x[index : index + 1],
+            self.z[index : index + 1],
+            self.current[index : index + 1],
+            zero,
+            zero,
+        )
+        return self._observe(self.x[index : index + 1], forces, zero, self.current[index])[0]
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, action) -> FloatArray:
+        """Advance every car by one control period; returns the output rows (N, OUT_SIZE).
+
+        ``action`` holds one value per car in the configured action mode; out-of-range
+        values are clipped and flagged, non-finite ones raise ValueError before anything moves.
+        The returned array is the batch's own and is overwritten by the next step.
+        """
+        if type(action) is np.ndarray and action.dtype.type in _FLOATS and action.size == self.n:
+            actions = action if action.shape == (self.n,) else action.reshape(self.n)
+        else:
+            actions = np.asarray(action, dtype=float)
+            if actions.size != self.n:
+                raise ValueError(
+                    f"expected {self.n} action value(s), shape "
+                    f"{(self.n, 1) if self.n > 1 else (1,)}; got shape {actions.shape}"
+                )
+            actions = actions.reshape(self.n)
+        if not actions.flags.c_contiguous:
+            actions = np.ascontiguousarray(actions)
+        refine = self.refinement()
+        road_in = self._no_road if self.filter_road else self._road_inputs(refine)
+        if self._kernel is not None:
+            status = self._kernel(
+                self.packed, self.state, self.keys, road_in, actions, refine, self.out
+            )
+        else:
+            status = self._step_numpy(actions, refine, road_in)
+        if status < 0:
+            raise ValueError(f"actions must be finite; got {actions[~np.isfinite(actions)][:5]}")
+        if status > 0:
+            raise FloatingPointError(
+                f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
+                "the integration step is too large for this damper and road"
+            )
+        return self.out
 
     def refinement(self) -> int:
         """Sub-step refinement for this period: keeps stiffness x step below STIFF_STEP."""
@@ -149,117 +225,107 @@ class QuarterCarBatch:
         stiffness = self.damper.state_stiffness(xd, vd, self.current)
         return max(1, math.ceil(float(np.max(stiffness)) * self.h / STIFF_STEP))
 
-    def forces(self, road_z: FloatArray, road_v: FloatArray) -> Forces:
-        """Forces and accelerations at the current state."""
-        return evaluate(self.params, self.damper, self.x, self.z, self.current, road_z, road_v)[0]
+    def _grid(self, refine: int) -> tuple[FloatArray, FloatArray]:
+        """Stage time offsets and coil-current decay factors for ``substeps * refine`` steps."""
+        if refine not in self._grids:
+            steps = self.config.substeps * refine
+            offsets = np.arange(2 * steps + 1) * (0.5 * self.h / refine)
+            tau = self.params.coil_time_constant
+            decay = np.exp(-offsets / tau) if tau > 0 else (offsets == 0) * 1.0
+            self._grids[refine] = (offsets, decay)
+        return self._grids[refine]
 
-    def step(self, command: FloatArray) -> StepResult:
-        """Advance every car by one control period with the coil commanded to ``command`` [A]."""
-        refine = self.refinement()
-        n, h, p = self.substeps, self.h / refine, self.params
+    def _road_inputs(self, refine: int) -> FloatArray:
+        """(N, 2, K) road elevation and velocity at the stage times of this period."""
+        z, v = self.roads.sample(self.time[:, None] + self._grid(refine)[0])
+        return np.ascontiguousarray(np.stack([z, v], axis=1), dtype=float)
+
+    def _step_numpy(self, actions: FloatArray, refine: int, road_in: FloatArray) -> int:
+        """The numpy reference of the compiled period (same outputs, same state updates)."""
+        if not np.all(np.isfinite(actions)):
+            return -1
+        command, clipped = command_from_action(self.config, actions, self.n)
+        steps, h, p, damper = self.config.substeps, self.h / refine, self.params, self.damper
         offsets, decay = self._grid(refine)
-        road_z, road_v = self.roads.sample(self.time[:, None] + offsets)
+        if self.filter_road:
+            times = self.time[:, None] + offsets
+            road_z, road_v = np.empty(times.shape), np.empty(times.shape)
+            fast.sample_road(self.packed, self.state, self.keys, times, road_z, road_v)
+        else:
+            road_z, road_v = road_in[:, 0], road_in[:, 1]
         current = command[:, None] + (self.current - command)[:, None] * decay
-        x, z = self.x, self.z
-        sub_acc = np.empty((self.n, n))
-        sub_defl = np.empty((self.n, n))
-        sub_tyre = np.empty((self.n, n))
-        sub_bump = np.empty((self.n, n), dtype=bool)
-        sub_outside = np.empty((self.n, n))
-        if self._fast is not None:
-            return self._step_fast(
-                refine,
-                current,
-                road_z,
-                road_v,
-                (sub_acc, sub_defl, sub_tyre, sub_bump, sub_outside),
-            )
+        x, z = self.x.copy(), self.z.copy()
+        samples = [np.empty((self.n, steps)) for _ in range(5)]
+        acc, defl, tyre, bump, outside = samples
 
         def f(x, z, j):
-            forces, rate = evaluate(p, self.damper, x, z, current[:, j], road_z[:, j], road_v[:, j])
+            forces, rate = evaluate(p, damper, x, z, current[:, j], road_z[:, j], road_v[:, j])
             dx = np.stack(
                 [x[:, 1], forces.body_acceleration, x[:, 3], forces.wheel_acceleration], 1
             )
             return dx, rate, forces
 
-        for s in range(n * refine):
+        for s in range(steps * refine):
             j = 2 * s
             k1x, k1z, fk = f(x, z, j)
             if s % refine == 0:  # metrics sample at the nominal sub-step rate
                 r = s // refine
-                sub_acc[:, r] = fk.body_acceleration
-                sub_defl[:, r] = x[:, 0] - x[:, 2]
-                sub_tyre[:, r] = fk.tyre_load
-                sub_bump[:, r] = fk.bump_stop_force != 0
-                sub_outside[:, r] = self.damper.outside_domain(
-                    fk.damper_displacement, fk.damper_velocity
-                )
+                acc[:, r] = fk.body_acceleration
+                defl[:, r] = x[:, 0] - x[:, 2]
+                tyre[:, r] = fk.tyre_load
+                bump[:, r] = fk.bump_stop_force != 0
+                outside[:, r] = damper.outside_domain(fk.damper_displacement, fk.damper_velocity)
             k2x, k2z, _ = f(x + 0.5 * h * k1x, z + 0.5 * h * k1z, j + 1)
             k3x, k3z, _ = f(x + 0.5 * h * k2x, z + 0.5 * h * k2z, j + 1)
             k4x, k4z, _ = f(x + h * k3x, z + h * k3z, j + 2)
             x = x + (h / 6) * (k1x + 2 * k2x + 2 * k3x + k4x)
             z = z + (h / 6) * (k1z + 2 * k2z + 2 * k3z + k4z)
-        self.x, self.z = x, z
-        samples = (sub_acc, sub_defl, sub_tyre, sub_bump, sub_outside)
         end_z, end_v = road_z[:, -1], road_v[:, -1]
-        forces = evaluate(p, self.damper, x, z, current[:, -1], end_z, end_v)[0]
-        return self._finish(refine, current, end_z, end_v, forces, samples)
-
-    def _step_fast(
-        self,
-        refine: int,
-        current: FloatArray,
-        road_z: FloatArray,
-        road_v: FloatArray,
-        samples: tuple[FloatArray, ...],
-    ) -> StepResult:
-        """The compiled RK4 of :mod:`mr_suspension_env.envs.fast` for the same period."""
-        vehicle, (kernel, damper_params) = self._fast
-        end = np.empty((self.n, 5))
-        x, z = self.x.copy(), self.z.copy()
-        kernel(
-            vehicle,
-            damper_params,
-            x,
-            z,
-            (current, road_z, road_v),
-            self.h / refine,
-            self.substeps,
-            refine,
-            *samples,
-            end,
+        forces = evaluate(p, damper, x, z, current[:, -1], end_z, end_v)[0]
+        power = p.coil_resistance * current[:, 0 : -1 : 2 * refine] ** 2
+        self.metrics.count_clips(clipped)
+        self.metrics.update(acc, defl, tyre, bump, power, outside)
+        self.state[:, 0:4], self.state[:, DAMPER:] = x, z
+        self.state[:, CURRENT] = current[:, -1]
+        self.state[:, TIME] += self.config.control_period
+        out = self.out
+        load = (tyre - p.static_tyre_load) / p.static_tyre_load
+        p_max = p.coil_resistance * damper.current_range[1] ** 2
+        raw = (acc**2, defl**2, load**2, power)
+        refs = [ref**2 for _, ref in REWARD_TERMS.values()]
+        refs[-1] = p_max
+        for k, name in enumerate(REWARD_TERMS):
+            out[:, TERMS + k] = -self.config.reward_weights[name] * raw[k].mean(axis=1) / refs[k]
+        out[:, REWARD] = out[:, TERMS : TERMS + 4].sum(axis=1)
+        out[:, OBS : OBS + 5] = self._observe(x, forces, end_z, current[:, -1])
+        xd, vd = forces.damper_displacement, forces.damper_velocity
+        info = (
+            forces.body_acceleration,
+            forces.wheel_acceleration,
+            x[:, 0] - x[:, 2],
+            forces.tyre_load,
+            current[:, -1],
+            command,
+            forces.damper_force,
+            damper.outside_domain(xd, vd),
+            damper.domain_excess(xd, vd),
+            clipped,
+            self.time,
         )
-        self.x, self.z = x, z
-        r = self.params.motion_ratio
-        forces = Forces(
-            end[:, 0],
-            end[:, 1],
-            end[:, 2],
-            end[:, 3],
-            end[:, 4],
-            r * (x[:, 0] - x[:, 2]),
-            r * (x[:, 1] - x[:, 3]),
-        )
-        return self._finish(refine, current, road_z[:, -1], road_v[:, -1], forces, samples)
+        out[:, INFO:] = np.stack(info, axis=1)
+        return int(np.count_nonzero(~np.all(np.isfinite(np.concatenate([x, z], 1)), axis=1)))
 
-    def _finish(
-        self,
-        refine: int,
-        current: FloatArray,
-        end_z: FloatArray,
-        end_v: FloatArray,
-        forces: Forces,
-        samples: tuple[FloatArray, ...],
-    ) -> StepResult:
-        """Checks, metrics and bookkeeping shared by both paths, once the state has advanced."""
-        if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.z))):
-            raise FloatingPointError(
-                f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
-                "the integration step is too large for this damper and road"
-            )
-        sub_acc, sub_defl, sub_tyre, sub_bump, sub_outside = samples
-        power = self.params.coil_resistance * current[:, 0 : -1 : 2 * refine] ** 2
-        self.metrics.update(sub_acc, sub_defl, sub_tyre, sub_bump, power, sub_outside)
-        self.current = current[:, -1]
-        self.time = self.time + self.control_period
-        return StepResult(forces, end_z, end_v, sub_acc, sub_defl, sub_tyre, power)
+    def _observe(self, x: FloatArray, forces, road_z: FloatArray, current) -> FloatArray:
+        """Observations (n, 5) from states, forces and road, scaled as in OBSERVATIONS."""
+        values = {
+            "body_acceleration": forces.body_acceleration,
+            "wheel_acceleration": forces.wheel_acceleration,
+            "suspension_deflection": x[:, 0] - x[:, 2],
+            "suspension_velocity": x[:, 1] - x[:, 3],
+            "body_velocity": x[:, 1],
+            "tyre_deflection": x[:, 2] - road_z,
+            "wheel_velocity": x[:, 3],
+            "current": np.broadcast_to(current, x.shape[:1]),
+        }
+        entries = OBSERVATIONS[self.config.observation]
+        return np.stack([values[name] / scale for name, _, scale in entries], axis=1)

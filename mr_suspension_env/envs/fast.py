@@ -1,13 +1,22 @@
-"""The compiled (numba) step of :class:`~mr_suspension_env.envs.core.QuarterCarBatch`.
+"""The compiled (numba) control period of :class:`~mr_suspension_env.envs.core.QuarterCarBatch`.
 
-The same physics as the numpy reference (:func:`mr_suspension_env.vehicle.evaluate` and the
-dampers' ``_force`` / ``_state_derivative``), written as per-car scalar loops, compiled with
-``numba.njit(cache=True)`` (cached on disk after the first run) and run in parallel over the
-cars. It covers the package's damper classes exactly (AnfisDamper with three inputs and any
-MF counts, LuGreDamper, LinearDamper); any other DamperModel runs on the numpy path. The
-ANFIS kernel multiplies per-input memberships instead of exponentiating sums of
-log-memberships and sums the rules in another order (``fastmath``), so it matches the
-reference to rounding; ``tests/envs/test_fast.py`` holds the two paths equal to 1e-9.
+One call advances every car by one control period and writes what the environments return:
+action to command (clip flags), coil lag, the ISO 8608 shaping-filter road generated as the
+car drives (:class:`~mr_suspension_env.roads.ISO8608Road`), RK4 sub-steps, the running
+episode metrics, the reward terms, the observation and the info values. The physics is the
+numpy reference's (:func:`mr_suspension_env.vehicle.evaluate` and the dampers' ``_force`` /
+``_state_derivative``) written as per-car scalar code, compiled with ``numba.njit(cache=True)``
+(cached on disk after the first run), serially for one car and in parallel over the cars of a
+batch. It covers the package's damper classes (AnfisDamper with three inputs and any MF
+counts, LuGreDamper, LinearDamper); any other DamperModel runs on the numpy path.
+``tests/envs/test_fast.py`` holds both paths equal to 1e-9.
+
+Everything a kernel reads is one flat float64 parameter vector (:func:`pack`) and the batch's
+arrays, so a call passes seven arguments: numba's dispatch costs about 60 ns per argument,
+which is a fair share of a single environment's step. Inside, nothing allocates but one
+scratch vector per car and period. The current-dependent part of a damper model (the ANFIS
+current memberships, the LuGre parameter polynomials) is prepared once per stage time and
+shared by the Runge-Kutta stages at that time.
 """
 
 from __future__ import annotations
@@ -23,46 +32,127 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps the 
 
 from mr_suspension_env.dampers import AnfisDamper, DamperModel, LinearDamper, LuGreDamper
 from mr_suspension_env.dampers.lugre import PARAMETERS
-from mr_suspension_env.vehicle import QuarterCarParams
+from mr_suspension_env.metrics import CLIPS, MAX_SECTIONS, METRIC_SIZE, add_sample
+from mr_suspension_env.roads import ISO8608Road, _hermite
 
 AVAILABLE = numba is not None
 
+# ------------------------------------------------------------------ per-car state columns
+X = 0  # z_s, v_s, z_u, v_u at 0..3 [m, m/s]
+CURRENT = 4  # actual coil current [A]
+TIME = 5  # [s]
+ROAD = 6  # filter road window: y_k, z_k, y_k+1, z_k+1 and the level offset z(0), at 6..10
+METRICS = 11  # the running metrics of mr_suspension_env.metrics, METRIC_SIZE columns
+DAMPER = METRICS + METRIC_SIZE  # the damper's internal states (the compiled models have <= 1)
+# keys: (N, 2) uint64, the road key and the index k of the window's first node.
 
-def pack_damper(damper: DamperModel) -> tuple | None:
-    """The damper as (its compiled step kernel, its parameter tuple), or None if unsupported.
+# ------------------------------------------------------------------ output columns
+OBS = 0  # 5 observation entries
+REWARD = 5
+TERMS = 6  # comfort, rattle, road_holding, energy
+INFO_KEYS = (
+    "body_acceleration",
+    "wheel_acceleration",
+    "suspension_deflection",
+    "tyre_force",
+    "current",
+    "command",
+    "damper_force",
+    "out_of_domain",
+    "domain_excess",
+    "action_clipped",
+    "time",
+)
+INFO = 10
+OUT_SIZE = INFO + len(INFO_KEYS)
 
-    A kernel is called as kernel(vehicle, params, x, z, (current, road_z, road_v), h, steps,
-    refine, sub_acc, sub_defl, sub_tyre, sub_bump, sub_outside, end).
+# ------------------------------------------------------------------ parameter vector
+(MS, MU, KS, KT, CT, RATIO, HALF, KBS, N0) = range(9)  # vehicle
+H, STEPS, PERIOD, TAU, RESISTANCE = range(9, 14)  # nominal sub-step, count, period, coil
+ACTION_MODE, I_LO, I_HI = 14, 15, 16  # 0 normalized, 1 physical
+OBS_MODE, OBS_SCALE = 17, 18  # 0 sensors, 1 full; 5 scales at 18..22
+WEIGHT, REFERENCE, P_MAX = 23, 27, 31  # reward weights and references (4 each)
+ROAD_MODE, SPEED, DX, SLOPE_GAIN, PHI, CHOL = 32, 33, 34, 35, 36, 40  # 2x2 at PHI, CHOL
+SCRATCH = 44  # scratch entries the damper model needs
+SOS_COUNT, SOS, SOS_END = 45, 46, 46 + 6 * MAX_SECTIONS  # Wk sections, 6 coefficients each
+DAMPER_PARAMS = SOS_END  # the damper's parameters follow
+
+
+def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
+    """(kernels, parameter vector) of an EnvConfig with the Wk sections ``sos``.
+
+    ``kernels`` is (serial, parallel) for the damper's class, or None if the damper is not
+    one the core compiles (the vector then holds no damper part; the numpy path still uses
+    its road part).
     """
+    kernels, damper_params, scratch = _pack_damper(config.damper)
+    v = config.vehicle
+    p = np.zeros(DAMPER_PARAMS + damper_params.size)
+    p[:9] = (
+        v.sprung_mass,
+        v.unsprung_mass,
+        v.spring_stiffness,
+        v.tyre_stiffness,
+        v.tyre_damping,
+        v.motion_ratio,
+        v.half_stroke,
+        v.bump_stop_stiffness,
+        v.static_tyre_load,
+    )
+    lo, hi = config.damper.current_range
+    p[H : RESISTANCE + 1] = (
+        config.control_period / config.substeps,
+        config.substeps,
+        config.control_period,
+        v.coil_time_constant,
+        v.coil_resistance,
+    )
+    p[ACTION_MODE : I_HI + 1] = (config.action_mode == "physical", lo, hi)
+    from mr_suspension_env.envs.spec import OBSERVATIONS, REWARD_TERMS
+
+    p[OBS_MODE] = config.observation == "full"
+    p[OBS_SCALE : OBS_SCALE + 5] = [scale for _, _, scale in OBSERVATIONS[config.observation]]
+    for k, (name, (_, reference)) in enumerate(REWARD_TERMS.items()):
+        p[WEIGHT + k] = config.reward_weights[name]
+        p[REFERENCE + k] = reference
+    p[P_MAX] = v.coil_resistance * hi**2
+    road = config.road
+    if type(road) is ISO8608Road:
+        p[ROAD_MODE] = 1
+        p[SPEED] = road.speed
+        p[DX] = road.dx
+        p[SLOPE_GAIN] = 2 * math.pi * road.n_max
+        p[PHI : PHI + 4] = road.transition.ravel()
+        p[CHOL : CHOL + 4] = road.noise.ravel()
+    p[SCRATCH] = scratch
+    p[SOS_COUNT] = sos.shape[0]
+    p[SOS : SOS + sos.size] = sos.ravel()
+    p[DAMPER_PARAMS:] = damper_params
+    return kernels, p
+
+
+def _pack_damper(damper: DamperModel) -> tuple:
     if type(damper) is LinearDamper:
-        return _step_linear, (np.array([damper.c_min, damper.c_max, damper.current_range[1]]),)
+        params = [damper.c_min, damper.c_max, damper.current_range[1]]
+        return (_run_linear_1, _run_linear), np.array(params), 1
     if type(damper) is AnfisDamper and len(damper.network.inputs) == 3:
         net, dom = damper.network, damper.domain
-        mf = [(np.array(i.center), 1.0 / (2.0 * np.array(i.sigma) ** 2)) for i in net.inputs]
-        s = np.array(
-            [dom.amplitude, dom.velocity_inner, dom.velocity_outer, damper.post_yield_damping]
-        )
-        coef_t = np.ascontiguousarray(net.consequents.T)  # (4, n_rules): p, q, r, s rows
-        return _step_anfis, (s, *mf[0], *mf[1], *mf[2], coef_t)
-    if type(damper) is LuGreDamper:
-        return _step_lugre, (np.array([damper.polynomials[p] for p in PARAMETERS]),)  # (5, 4)
-    return None
-
-
-def pack_vehicle(p: QuarterCarParams) -> np.ndarray:
-    return np.array(
-        [
-            p.sprung_mass,
-            p.unsprung_mass,
-            p.spring_stiffness,
-            p.tyre_stiffness,
-            p.tyre_damping,
-            p.motion_ratio,
-            p.half_stroke,
-            p.bump_stop_stiffness,
-            p.static_tyre_load,
+        sizes = [len(i.center) for i in net.inputs]
+        head = [*sizes, dom.amplitude, dom.velocity_inner, dom.velocity_outer]
+        mf = [
+            np.concatenate([i.center, 1.0 / (2.0 * np.asarray(i.sigma) ** 2)]) for i in net.inputs
         ]
-    )
+        # consequents (rules, 4) with rule index (a n1 + b) n2 + c -> (4, n2, n0 n1)
+        pairs = sizes[0] * sizes[1]
+        coef = np.asarray(net.consequents).T.reshape(4, pairs, sizes[2])
+        params = np.concatenate(
+            [head, [damper.post_yield_damping], *mf, coef.transpose(0, 2, 1).ravel()]
+        )
+        return (_run_anfis_1, _run_anfis), params, sizes[0] + sizes[1] + 1 + 3 * pairs
+    if type(damper) is LuGreDamper:
+        params = np.array([damper.polynomials[p] for p in PARAMETERS]).ravel()  # (5, 4)
+        return (_run_lugre_1, _run_lugre), params, 5
+    return None, np.zeros(0), 0
 
 
 def _njit(function=None, **options):
@@ -73,29 +163,61 @@ def _njit(function=None, **options):
     return numba.njit(cache=True, **options)(function)
 
 
-@_njit(inline="always")
-def _memberships(c, k, x):
-    """Gaussian memberships of x over those of the closest centre (the same normalised ratio)."""
-    e = np.empty(c.size)
+# ------------------------------------------------------------------ damper models
+# prepare(p, sc, i) stores what depends on the current only in the scratch vector sc;
+# force(p, sc, xd, vd, z) returns (force [N], state rate, outside domain, domain excess).
+@_njit(fastmath=True, inline="always")
+def _gauss(p, base, size, sc, start, x):
+    """Gaussian memberships of x over that of the closest centre into sc[start:start+size];
+    returns their sum."""
     top = -np.inf
-    for m in range(c.size):
-        e[m] = -((x - c[m]) ** 2) * k[m]
-        top = max(top, e[m])
-    for m in range(c.size):
-        e[m] = math.exp(e[m] - top)
-    return e
+    for m in range(size):
+        e = -((x - p[base + m]) ** 2) * p[base + size + m]
+        sc[start + m] = e
+        top = max(top, e)
+    total = 0.0
+    for m in range(size):
+        sc[start + m] = math.exp(sc[start + m] - top)
+        total += sc[start + m]
+    return total
 
 
-@_njit(fastmath=True)
-def _anfis(p, xd, vd, i, z):
-    """The ANFIS damper with its domain strategy: (force [N], state rate, outside domain).
+@_njit(fastmath=True, inline="always")
+def _anfis_prepare_sized(p, sc, i, n0, n1, n2):
+    """Contract the rules over the current. With e2 the current memberships, for every
+    (displacement, velocity) MF pair ab: P'_ab = sum_c e2_c P_abc, Q'_ab likewise and
+    T'_ab = sum_c e2_c (i R_abc + S_abc); with sum e2 they are all the current contributes.
+    Scratch layout: e0 (n0), e1 (n1), sum e2, then P', Q', T' (n0 n1 each)."""
+    o = DAMPER_PARAMS
+    pairs = n0 * n1
+    base = o + 7 + 2 * (n0 + n1)
+    top = -np.inf
+    for c in range(n2):
+        top = max(top, -((i - p[base + c]) ** 2) * p[base + n2 + c])
+    cp = base + 2 * n2  # consequents as (4, n2, pairs): P, Q, R, S
+    out = n0 + n1 + 1
+    for ab in range(3 * pairs):
+        sc[out + ab] = 0.0
+    total = 0.0
+    for c in range(n2):
+        w = math.exp(-((i - p[base + c]) ** 2) * p[base + n2 + c] - top)
+        total += w
+        q = cp + c * pairs
+        for ab in range(pairs):
+            sc[out + ab] += w * p[q + ab]
+            sc[out + pairs + ab] += w * p[q + n2 * pairs + ab]
+            t = i * p[q + 2 * n2 * pairs + ab] + p[q + 3 * n2 * pairs + ab]
+            sc[out + 2 * pairs + ab] += w * t
+    sc[n0 + n1] = total
 
-    Rule weights w_abc = e0[a] e1[b] e2[c]; the output is (u P.w + du Q.w + i R.w + S.w) / sum(w)
-    with the consequent columns P, Q, R, S as contiguous rows (``fastmath`` lets the dot
-    products vectorise; the result matches the reference to rounding).
-    """
-    s, c0, k0, c1, k1, c2, k2, coef_t = p
-    amp, v_in, v_out, c_post = s[0], s[1], s[2], s[3]
+
+@_njit(fastmath=True, inline="always")
+def _anfis_sized(p, sc, xd, vd, n0, n1):
+    """The ANFIS damper with its domain strategy (see AnfisDamper). With rule weights
+    w_abc = e0_a e1_b e2_c, the output sum_abc w (u P + du Q + i R + S) / sum_abc w is
+    (u e0.P'.e1 + du e0.Q'.e1 + e0.T'.e1) / (sum e0 sum e1 sum e2), see _anfis_prepare."""
+    o = DAMPER_PARAMS
+    amp, v_in, v_out, c_post = p[o + 3], p[o + 4], p[o + 5], p[o + 6]
     sd = xd / amp
     rho_in = math.hypot(sd, vd / v_in)
     rho_out = math.hypot(sd, vd / v_out)
@@ -105,186 +227,337 @@ def _anfis(p, xd, vd, i, z):
         scale = rho_in
     u = 1e3 * xd / scale
     du = 1e3 * vd / scale
-    n0, n1, n2 = c0.size, c1.size, c2.size
-    e0 = _memberships(c0, k0, u)
-    e1 = _memberships(c1, k1, du)
-    e2 = _memberships(c2, k2, i)
-    w = np.empty(n0 * n1 * n2)
-    r = 0
+    base = o + 7
+    s0 = _gauss(p, base, n0, sc, 0, u)
+    s1 = _gauss(p, base + 2 * n0, n1, sc, n0, du)
+    pairs = n0 * n1
+    total_p = 0.0
+    total_q = 0.0
+    total_t = 0.0
     for a in range(n0):
+        row = n0 + n1 + 1 + a * n1
+        rp = 0.0
+        rq = 0.0
+        rt = 0.0
         for b in range(n1):
-            wab = e0[a] * e1[b]
-            for c in range(n2):
-                w[r] = wab * e2[c]
-                r += 1
-    den = 0.0
-    sp = 0.0
-    sq = 0.0
-    sr = 0.0
-    ss = 0.0
-    for r in range(w.size):
-        den += w[r]
-        sp += coef_t[0, r] * w[r]
-        sq += coef_t[1, r] * w[r]
-        sr += coef_t[2, r] * w[r]
-        ss += coef_t[3, r] * w[r]
-    force = 1e3 * (u * sp + du * sq + i * sr + ss) / den
+            w = sc[n0 + b]
+            rp += sc[row + b] * w
+            rq += sc[row + pairs + b] * w
+            rt += sc[row + 2 * pairs + b] * w
+        total_p += sc[a] * rp
+        total_q += sc[a] * rq
+        total_t += sc[a] * rt
+    force = 1e3 * (u * total_p + du * total_q + total_t) / (s0 * s1 * sc[n0 + n1])
     if inner:
         force *= rho_in
     excess = vd - min(max(vd, -v_out), v_out)
-    return force + c_post * excess, 0.0, rho_out > 1.0
+    domain_excess = max(rho_out - 1.0, 0.0) + max(1.0 - rho_in, 0.0)
+    return force + c_post * excess, 0.0, rho_out > 1.0, domain_excess
+
+
+# The published network's MF counts as constants: with them LLVM unrolls and vectorises the
+# loops (about 10 times faster than with counts read from the parameter vector); any other
+# network runs the same code with its counts read at run time.
+PUBLISHED_SIZES = (5, 6, 3)
+
+
+@_njit(fastmath=True)
+def _anfis_prepare(p, sc, i):
+    o = DAMPER_PARAMS
+    n0, n1, n2 = int(p[o]), int(p[o + 1]), int(p[o + 2])
+    if n0 == PUBLISHED_SIZES[0] and n1 == PUBLISHED_SIZES[1] and n2 == PUBLISHED_SIZES[2]:
+        _anfis_prepare_sized(p, sc, i, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1], PUBLISHED_SIZES[2])
+    else:
+        _anfis_prepare_sized(p, sc, i, n0, n1, n2)
+
+
+@_njit(fastmath=True)
+def _anfis(p, sc, xd, vd, z):
+    o = DAMPER_PARAMS
+    n0, n1, n2 = int(p[o]), int(p[o + 1]), int(p[o + 2])
+    if n0 == PUBLISHED_SIZES[0] and n1 == PUBLISHED_SIZES[1] and n2 == PUBLISHED_SIZES[2]:
+        return _anfis_sized(p, sc, xd, vd, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1])
+    return _anfis_sized(p, sc, xd, vd, n0, n1)
 
 
 @_njit(inline="always")
-def _linear(p, xd, vd, i, z):
-    """The linear damper: (force [N], state rate, outside domain)."""
-    s = p[0]
-    return (s[0] + (s[1] - s[0]) * i / s[2]) * vd, 0.0, False
+def _linear_prepare(p, sc, i):
+    o = DAMPER_PARAMS
+    sc[0] = p[o] + (p[o + 1] - p[o]) * i / p[o + 2]
 
 
 @_njit(inline="always")
-def _lugre(p, xd, vd, i, z):
-    """The LuGre damper in paper units inside; A, B, C, alpha, a0 by Horner's rule."""
-    poly = p[0]
-    p_a = ((poly[0, 0] * i + poly[0, 1]) * i + poly[0, 2]) * i + poly[0, 3]
-    p_b = ((poly[1, 0] * i + poly[1, 1]) * i + poly[1, 2]) * i + poly[1, 3]
-    p_c = ((poly[2, 0] * i + poly[2, 1]) * i + poly[2, 2]) * i + poly[2, 3]
-    alpha = ((poly[3, 0] * i + poly[3, 1]) * i + poly[3, 2]) * i + poly[3, 3]
-    a0 = ((poly[4, 0] * i + poly[4, 1]) * i + poly[4, 2]) * i + poly[4, 3]
+def _linear(p, sc, xd, vd, z):
+    return sc[0] * vd, 0.0, False, 0.0
+
+
+@_njit(inline="always")
+def _lugre_prepare(p, sc, i):
+    """A, B, C, alpha, a0 (paper units) by Horner's rule."""
+    o = DAMPER_PARAMS
+    for k in range(5):
+        q = o + 4 * k
+        sc[k] = ((p[q] * i + p[q + 1]) * i + p[q + 2]) * i + p[q + 3]
+
+
+@_njit(inline="always")
+def _lugre(p, sc, xd, vd, z):
+    """The LuGre damper in paper units (kN, mm, mm/s) inside."""
     v_mm = 1e3 * vd
     z_mm = 1e3 * z
-    z_dot = v_mm - a0 * abs(v_mm) * z_mm
+    z_dot = v_mm - sc[4] * abs(v_mm) * z_mm
     sign = 1.0 if v_mm > 0 else (-1.0 if v_mm < 0 else 0.0)
-    viscous = p_c * sign * abs(v_mm) ** alpha
-    return 1e3 * (p_a * z_dot + p_b * z_mm + viscous), 1e-3 * z_dot, False
+    viscous = sc[2] * sign * abs(v_mm) ** sc[3]
+    return 1e3 * (sc[0] * z_dot + sc[1] * z_mm + viscous), 1e-3 * z_dot, False, 0.0
 
 
+# ------------------------------------------------------------------ vehicle and road
 @_njit(inline="always")
-def _car(veh, damper, dp, x0, x1, x2, x3, z, i, zr, vr):
-    """Accelerations and forces of one car: (a_s, a_u, F_d, F_bs, N, z rate, outside)."""
-    ms, mu, ks, kt, ct, r, half, kbs, n0 = (
-        veh[0],
-        veh[1],
-        veh[2],
-        veh[3],
-        veh[4],
-        veh[5],
-        veh[6],
-        veh[7],
-        veh[8],
-    )
+def _car(force, p, sc, x0, x1, x2, x3, z, zr, vr):
+    """Accelerations and forces of one car: (a_s, a_u, F_d, F_bs, N, z rate, out, excess)."""
+    r = p[RATIO]
     xd = r * (x0 - x2)
     vd = r * (x1 - x3)
-    f_d, rate, outside = damper(dp, xd, vd, i, z)
-    excess = abs(xd) - half
-    f_bs = kbs * (1.0 if xd > 0 else -1.0) * excess if excess > 0 else 0.0
-    suspension = ks * (x0 - x2) + r * (f_d + f_bs)
-    tyre = min(kt * (x2 - zr) + ct * (x3 - vr), n0)
-    return -suspension / ms, (suspension - tyre) / mu, f_d, f_bs, n0 - tyre, rate, outside
+    f_d, rate, outside, excess = force(p, sc, xd, vd, z)
+    over = abs(xd) - p[HALF]
+    f_bs = p[KBS] * (1.0 if xd > 0 else -1.0) * over if over > 0 else 0.0
+    suspension = p[KS] * (x0 - x2) + r * (f_d + f_bs)
+    tyre = min(p[KT] * (x2 - zr) + p[CT] * (x3 - vr), p[N0])
+    load = p[N0] - tyre
+    return -suspension / p[MS], (suspension - tyre) / p[MU], f_d, f_bs, load, rate, outside, excess
 
 
 @_njit(inline="always")
-def _car_period(
-    damper, veh, dp, n, x, z, inputs, h, steps, refine,
-    sub_acc, sub_defl, sub_tyre, sub_bump, sub_outside, end,
-):  # fmt: skip
-    """RK4 over ``steps * refine`` sub-steps for car ``n``, in place on x (N, 4), z (N, k).
+def _road_at(p, state, keys, n, t):
+    """Elevation [m] and velocity [m/s] of car n's filter road at time t (non-decreasing per
+    car), moving its window of two filter nodes forward as needed."""
+    u = p[SPEED] * t / p[DX]
+    k = np.uint64(math.floor(u))
+    while keys[n, 1] < k:
+        node = keys[n, 1] + np.uint64(2)
+        w1, w2 = _normal_pair(keys[n, 0], node)
+        y, zf = state[n, ROAD + 2], state[n, ROAD + 3]
+        state[n, ROAD], state[n, ROAD + 1] = y, zf
+        state[n, ROAD + 2] = p[PHI] * y + p[CHOL] * w1
+        state[n, ROAD + 3] = p[PHI + 2] * y + p[PHI + 3] * zf + p[CHOL + 2] * w1 + p[CHOL + 3] * w2
+        keys[n, 1] += np.uint64(1)
+    gain = p[SLOPE_GAIN]
+    y0, z0, y1, z1 = state[n, ROAD], state[n, ROAD + 1], state[n, ROAD + 2], state[n, ROAD + 3]
+    offset = state[n, ROAD + 4]
+    e, g = _hermite(
+        u - np.float64(k), z0 - offset, z1 - offset, gain * (y0 - z0), gain * (y1 - z1), p[DX]
+    )
+    return e, p[SPEED] * g
 
-    ``inputs`` = (current, road_z, road_v), each (N, 2 steps refine + 1) at the stage times.
+
+_GAMMA = 0x9E3779B97F4A7C15
+
+
+@_njit(inline="always")
+def _splitmix(z):
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@_njit(inline="always")
+def _normal_pair(key, j):
+    """Pair j of the stream ``key``, as :func:`mr_suspension_env.roads.normal_pairs`."""
+    gamma = np.uint64(_GAMMA)
+    state = key + (np.uint64(2) * j + np.uint64(1)) * gamma
+    u1 = np.float64((_splitmix(state) >> np.uint64(11)) + np.uint64(1)) * 2.0**-53
+    u2 = np.float64(_splitmix(state + gamma) >> np.uint64(11)) * 2.0**-53
+    radius = math.sqrt(-2.0 * math.log(u1))
+    return radius * math.cos(2 * math.pi * u2), radius * math.sin(2 * math.pi * u2)
+
+
+@_njit
+def sample_road(p, state, keys, times, out_z, out_v):
+    """Filter-road elevation and velocity of every car at times (N, K), non-decreasing per row
+    and not before the cars' windows (for the numpy path; the kernels sample inline)."""
+    for n in range(times.shape[0]):
+        for j in range(times.shape[1]):
+            out_z[n, j], out_v[n, j] = _road_at(p, state, keys, n, times[n, j])
+
+
+# ------------------------------------------------------------------ the control period
+@_njit(inline="always")
+def _command(p, a):
+    """(command [A], clipped) of one action, as spec.command_from_action."""
+    physical = p[ACTION_MODE] != 0.0
+    lo_a = p[I_LO] if physical else -1.0
+    hi_a = p[I_HI] if physical else 1.0
+    clipped = a < lo_a or a > hi_a
+    a = min(max(a, lo_a), hi_a)
+    if not physical:
+        a = p[I_LO] + (a + 1.0) * 0.5 * (p[I_HI] - p[I_LO])
+    return a, clipped
+
+
+@_njit(inline="always")
+def _stage_inputs(p, state, keys, road_in, n, j, t, cmd, i0, h_half):
+    """Coil current and road at stage time index j (offset j h/2 from the period start t)."""
+    offset = j * h_half
+    tau = p[TAU]
+    if tau > 0:
+        i = cmd + (i0 - cmd) * math.exp(-offset / tau)
+    else:
+        i = i0 if j == 0 else cmd
+    if p[ROAD_MODE] == 1.0:
+        zr, vr = _road_at(p, state, keys, n, t + offset)
+    else:
+        zr, vr = road_in[n, 0, j], road_in[n, 1, j]
+    return i, zr, vr
+
+
+@_njit(inline="always")
+def _period(force, prepare, p, state, keys, road_in, action, refine, out, n):
+    """One control period of car n: state, metrics and its output row, in place.
+
+    Returns 1 if the car's state became non-finite, else 0.
     """
-    current, road_z, road_v = inputs
-    has_state = z.shape[1] > 0
-    x0, x1, x2, x3 = x[n, 0], x[n, 1], x[n, 2], x[n, 3]
-    zz = z[n, 0] if has_state else 0.0
+    steps = int(p[STEPS])
+    h = p[H] / refine
+    h_half = 0.5 * h
+    sc = np.empty(int(p[SCRATCH]))
+    cmd, clipped = _command(p, np.float64(action[n]))
+    state[n, METRICS + CLIPS] += 1.0 if clipped else 0.0
+    has_state = state.shape[1] > DAMPER
+    x0, x1, x2, x3 = state[n, 0], state[n, 1], state[n, 2], state[n, 3]
+    zz = state[n, DAMPER] if has_state else 0.0
+    i0, t = state[n, CURRENT], state[n, TIME]
+    static = p[N0]
+    c_acc = 0.0
+    c_defl = 0.0
+    c_tyre = 0.0
+    c_power = 0.0
+    i, zr, vr = _stage_inputs(p, state, keys, road_in, n, 0, t, cmd, i0, h_half)
+    prepare(p, sc, i)
     for s in range(steps * refine):
         j = 2 * s
-        a1, b1, fd, fbs, load, r1, out = _car(
-            veh, damper, dp, x0, x1, x2, x3, zz, current[n, j], road_z[n, j], road_v[n, j]
-        )
-        if s % refine == 0:
-            q = s // refine
-            sub_acc[n, q] = a1
-            sub_defl[n, q] = x0 - x2
-            sub_tyre[n, q] = load
-            sub_bump[n, q] = fbs != 0.0
-            sub_outside[n, q] = out
-        hh = 0.5 * h
-        a2, b2, _, _, _, r2, _ = _car(
-            veh,
-            damper,
-            dp,
-            x0 + hh * x1,
-            x1 + hh * a1,
-            x2 + hh * x3,
-            x3 + hh * b1,
-            zz + hh * r1,
-            current[n, j + 1],
-            road_z[n, j + 1],
-            road_v[n, j + 1],
-        )
-        a3, b3, _, _, _, r3, _ = _car(
-            veh,
-            damper,
-            dp,
-            x0 + hh * (x1 + hh * a1),
-            x1 + hh * a2,
-            x2 + hh * (x3 + hh * b1),
-            x3 + hh * b2,
-            zz + hh * r2,
-            current[n, j + 1],
-            road_z[n, j + 1],
-            road_v[n, j + 1],
-        )
-        v2s, v2u = x1 + hh * a1, x3 + hh * b1
-        v3s, v3u = x1 + hh * a2, x3 + hh * b2
-        a4, b4, _, _, _, r4, _ = _car(
-            veh,
-            damper,
-            dp,
-            x0 + h * v3s,
-            x1 + h * a3,
-            x2 + h * v3u,
-            x3 + h * b3,
-            zz + h * r3,
-            current[n, j + 2],
-            road_z[n, j + 2],
-            road_v[n, j + 2],
-        )
+        a1, b1, _, fbs, load, r1, out1, _ = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
+        if s % refine == 0:  # metrics and reward sample at the nominal sub-step rate
+            power = p[RESISTANCE] * i * i
+            d = x0 - x2
+            dyn = (load - static) / static
+            c_acc += a1 * a1
+            c_defl += d * d
+            c_tyre += dyn * dyn
+            c_power += power
+            add_sample(p[SOS:SOS_END], int(p[SOS_COUNT]), state, n, METRICS,
+                       a1, d, load, static, fbs != 0.0, power, 1.0 if out1 else 0.0)  # fmt: skip
+        i, zr_h, vr_h = _stage_inputs(p, state, keys, road_in, n, j + 1, t, cmd, i0, h_half)
+        prepare(p, sc, i)
+        v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
+        a2, b2, _, _, _, r2, _, _ = _car(
+            force, p, sc, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, zz + h_half * r1,
+            zr_h, vr_h,
+        )  # fmt: skip
+        v3s, v3u = x1 + h_half * a2, x3 + h_half * b2
+        a3, b3, _, _, _, r3, _, _ = _car(
+            force, p, sc, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u, zz + h_half * r2,
+            zr_h, vr_h,
+        )  # fmt: skip
+        i, zr, vr = _stage_inputs(p, state, keys, road_in, n, j + 2, t, cmd, i0, h_half)
+        prepare(p, sc, i)
         v4s, v4u = x1 + h * a3, x3 + h * b3
+        a4, b4, _, _, _, r4, _, _ = _car(
+            force, p, sc, x0 + h * v3s, v4s, x2 + h * v3u, v4u, zz + h * r3, zr, vr
+        )
         x0 = x0 + (h / 6) * (x1 + 2 * v2s + 2 * v3s + v4s)
         x2 = x2 + (h / 6) * (x3 + 2 * v2u + 2 * v3u + v4u)
         x1 = x1 + (h / 6) * (a1 + 2 * a2 + 2 * a3 + a4)
         x3 = x3 + (h / 6) * (b1 + 2 * b2 + 2 * b3 + b4)
         zz = zz + (h / 6) * (r1 + 2 * r2 + 2 * r3 + r4)
-    x[n, 0], x[n, 1], x[n, 2], x[n, 3] = x0, x1, x2, x3
+    state[n, 0], state[n, 1], state[n, 2], state[n, 3] = x0, x1, x2, x3
     if has_state:
-        z[n, 0] = zz
-    k = current.shape[1] - 1
-    a, b, fd, fbs, load, _, _ = _car(
-        veh, damper, dp, x0, x1, x2, x3, zz, current[n, k], road_z[n, k], road_v[n, k]
-    )
-    end[n, 0], end[n, 1], end[n, 2], end[n, 3], end[n, 4] = a, b, fd, fbs, load
+        state[n, DAMPER] = zz
+    state[n, CURRENT] = i
+    state[n, TIME] = t + p[PERIOD]
+    a, b, fd, _, load, _, outside, excess = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
+    # reward terms: -(weight) mean over the nominal sub-steps of (quantity / reference)^2
+    terms = (c_acc, c_defl, c_tyre, c_power)
+    total = 0.0
+    for k in range(4):
+        mean = terms[k] / steps
+        value = mean / p[P_MAX] if k == 3 else mean / p[REFERENCE + k] ** 2
+        out[n, TERMS + k] = -p[WEIGHT + k] * value
+        total += out[n, TERMS + k]
+    out[n, REWARD] = total
+    scale = OBS_SCALE
+    if p[OBS_MODE] == 0.0:
+        obs = (a, b, x0 - x2, x1 - x3, i)
+    else:
+        obs = (x0 - x2, x1, x2 - zr, x3, i)
+    for k in range(5):
+        out[n, OBS + k] = obs[k] / p[scale + k]
+    flags = (1.0 if outside else 0.0, 1.0 if clipped else 0.0)
+    info = (a, b, x0 - x2, load, i, cmd, fd, flags[0], excess, flags[1], t + p[PERIOD])
+    for k in range(len(info)):
+        out[n, INFO + k] = info[k]
+    finite = math.isfinite(x0 + x1 + x2 + x3 + zz)
+    return 0 if finite else 1
 
 
-# One compiled kernel per damper class: numba cannot cache a kernel that takes the damper's
-# function as an argument, so each names its damper as a global (cached, loads in ms). The
-# outputs stay separate arguments: unpacked from a tuple inside prange, writes were lost.
+@_njit(inline="always")
+def _bad_actions(action):
+    bad = 0
+    for n in range(action.shape[0]):
+        if not math.isfinite(action[n]):
+            bad += 1
+    return bad
+
+
+# One pair of kernels per damper class (serial for one car, parallel over the cars): numba
+# cannot cache a kernel that takes the damper's functions as arguments, so each names its
+# damper as a global. They return -1 (nothing done) if an action is not finite, else the
+# number of cars whose state became non-finite.
+@_njit
+def _run_anfis_1(p, state, keys, road_in, action, refine, out):
+    if _bad_actions(action):
+        return -1
+    return _period(_anfis, _anfis_prepare, p, state, keys, road_in, action, refine, out, 0)
+
+
 @_njit(parallel=True)
-def _step_linear(veh, dp, x, z, inputs, h, steps, refine, acc, defl, tyre, bump, outside, end):
-    for n in numba.prange(x.shape[0]):
-        _car_period(_linear, veh, dp, n, x, z, inputs, h, steps, refine,
-                    acc, defl, tyre, bump, outside, end)  # fmt: skip
+def _run_anfis(p, state, keys, road_in, action, refine, out):
+    if _bad_actions(action):
+        return -1
+    bad = 0
+    for n in numba.prange(state.shape[0]):
+        bad += _period(_anfis, _anfis_prepare, p, state, keys, road_in, action, refine, out, n)
+    return bad
+
+
+@_njit
+def _run_linear_1(p, state, keys, road_in, action, refine, out):
+    if _bad_actions(action):
+        return -1
+    return _period(_linear, _linear_prepare, p, state, keys, road_in, action, refine, out, 0)
 
 
 @_njit(parallel=True)
-def _step_anfis(veh, dp, x, z, inputs, h, steps, refine, acc, defl, tyre, bump, outside, end):
-    for n in numba.prange(x.shape[0]):
-        _car_period(_anfis, veh, dp, n, x, z, inputs, h, steps, refine,
-                    acc, defl, tyre, bump, outside, end)  # fmt: skip
+def _run_linear(p, state, keys, road_in, action, refine, out):
+    if _bad_actions(action):
+        return -1
+    bad = 0
+    for n in numba.prange(state.shape[0]):
+        bad += _period(_linear, _linear_prepare, p, state, keys, road_in, action, refine, out, n)
+    return bad
+
+
+@_njit
+def _run_lugre_1(p, state, keys, road_in, action, refine, out):
+    if _bad_actions(action):
+        return -1
+    return _period(_lugre, _lugre_prepare, p, state, keys, road_in, action, refine, out, 0)
 
 
 @_njit(parallel=True)
-def _step_lugre(veh, dp, x, z, inputs, h, steps, refine, acc, defl, tyre, bump, outside, end):
-    for n in numba.prange(x.shape[0]):
-        _car_period(_lugre, veh, dp, n, x, z, inputs, h, steps, refine,
-                    acc, defl, tyre, bump, outside, end)  # fmt: skip
+def _run_lugre(p, state, keys, road_in, action, refine, out):
+    if _bad_actions(action):
+        return -1
+    bad = 0
+    for n in numba.prange(state.shape[0]):
+        bad += _period(_lugre, _lugre_prepare, p, state, keys, road_in, action, refine, out, n)
+    return bad

@@ -9,14 +9,11 @@ import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import render as rendering
-from mr_suspension_env.envs.core import QuarterCarBatch, StepResult
-from mr_suspension_env.envs.spec import (
-    command_from_action,
-    make_config,
-    observe,
-    reward_terms,
-    single_spaces,
-)
+from mr_suspension_env.envs.core import QuarterCarBatch
+from mr_suspension_env.envs.fast import INFO, INFO_KEYS, OBS, REWARD, TERMS
+from mr_suspension_env.envs.spec import REWARD_TERMS, make_config, single_spaces
+
+_TERMS = tuple(REWARD_TERMS)
 
 
 class MRQuarterCarEnv(gym.Env):
@@ -111,16 +108,9 @@ class MRQuarterCarEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
         self.render_mode = render_mode
         self.observation_space, self.action_space = single_spaces(self.config)
-        self.batch = QuarterCarBatch(
-            self.config.vehicle,
-            self.config.damper,
-            self.config.road,
-            1,
-            self.config.control_period,
-            self.config.substeps,
-        )
+        self.batch = QuarterCarBatch(self.config, 1)
         self._steps = 0
-        self._last: StepResult | None = None
+        self._max_steps = self.config.max_steps
         self._needs_reset = True
 
     def reset(
@@ -129,42 +119,24 @@ class MRQuarterCarEnv(gym.Env):
         super().reset(seed=seed)
         self.batch.reset(0, self.np_random)
         self._steps = 0
-        self._last = None
         self._needs_reset = False
-        return observe(self.config, self.batch, None)[0], {"time": 0.0}
+        return self.batch.observation_at_rest(0), {"time": 0.0}
 
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
-        command, clipped = command_from_action(self.config, action, 1)
-        self.batch.metrics.action_clips += clipped
-        result = self.batch.step(command)
-        self._last = result
+        row = self.batch.step(action)[0]
+        values = row.tolist()
+        info: dict[str, Any] = dict(zip(INFO_KEYS, values[INFO:], strict=True))
+        info["out_of_domain"] = info["out_of_domain"] != 0.0
+        info["action_clipped"] = info["action_clipped"] != 0.0
+        info["reward_terms"] = dict(zip(_TERMS, values[TERMS:INFO], strict=True))
         self._steps += 1
-        terms = reward_terms(self.config, result)
-        forces = result.forces
-        damper = self.config.damper
-        xd, vd = forces.damper_displacement, forces.damper_velocity
-        info: dict[str, Any] = {
-            "body_acceleration": float(forces.body_acceleration[0]),
-            "wheel_acceleration": float(forces.wheel_acceleration[0]),
-            "suspension_deflection": float(self.batch.x[0, 0] - self.batch.x[0, 2]),
-            "tyre_force": float(forces.tyre_load[0]),
-            "current": float(self.batch.current[0]),
-            "command": float(command[0]),
-            "damper_force": float(forces.damper_force[0]),
-            "out_of_domain": bool(damper.outside_domain(xd, vd)[0]),
-            "domain_excess": float(damper.domain_excess(xd, vd)[0]),
-            "action_clipped": bool(clipped[0]),
-            "reward_terms": {name: float(v[0]) for name, v in terms.items()},
-            "time": float(self.batch.time[0]),
-        }
-        truncated = self._steps >= self.config.max_steps
+        truncated = self._steps >= self._max_steps
         if truncated:
             info["episode_metrics"] = self.batch.metrics.result(0)
             self._needs_reset = True
-        reward = float(sum(v[0] for v in terms.values()))
-        return observe(self.config, self.batch, result)[0], reward, False, truncated, info
+        return row[OBS : OBS + 5].copy(), values[REWARD], False, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -12,7 +12,6 @@ from gymnasium import spaces
 
 from mr_suspension_env.dampers import DamperModel, make_damper
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.envs.core import QuarterCarBatch, StepResult
 from mr_suspension_env.roads import Road, make_road
 from mr_suspension_env.vehicle import QuarterCarParams
 
@@ -81,14 +80,15 @@ def make_config(
     """Resolve and check the environment's keyword arguments."""
     road_params = dict(road_kwargs or {})
     if isinstance(road, str):
-        if road == "iso8608":
+        iso = road in ("iso8608", "iso8608_harmonic")
+        if iso:
             road_params.setdefault("road_class", road_class or "C")
         elif road_class is not None:
-            raise TypeError(f"road_class applies to the 'iso8608' road only, not {road!r}")
-        if road in ("iso8608", "bump", "pothole", "profile"):
+            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
+        if iso or road in ("bump", "pothole", "profile"):
             road_params.setdefault("speed", speed)
-        if road == "iso8608":
-            # one realisation per episode, as long as the drive (memory grows with N x length)
+        if road == "iso8608_harmonic":
+            # one stored realisation per episode, as long as the drive (memory N x length)
             road_params.setdefault("length", max(100.0, speed * episode_length + 50.0))
     resolved_road = make_road(road, **road_params)
     if observation not in OBSERVATIONS:
@@ -138,13 +138,9 @@ def single_spaces(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
 
 
 def command_from_action(config: EnvConfig, action: Any, n: int) -> tuple[FloatArray, FloatArray]:
-    """Coil command [A] for ``n`` cars, and which actions were out of range (then clipped)."""
-    a = np.asarray(action, dtype=float)
-    if a.size != n:
-        raise ValueError(
-            f"expected {n} action value(s), shape {(n, 1) if n > 1 else (1,)}; got shape {a.shape}"
-        )
-    a = a.reshape(n)
+    """Coil command [A] for ``n`` cars (``n`` values), and which actions were out of range
+    (then clipped); the compiled core does the same per car."""
+    a = np.asarray(action, dtype=float).reshape(n)
     if not np.all(np.isfinite(a)):
         raise ValueError(f"actions must be finite; got {a[~np.isfinite(a)][:5]}")
     lo, hi = config.damper.current_range
@@ -154,41 +150,3 @@ def command_from_action(config: EnvConfig, action: Any, n: int) -> tuple[FloatAr
     if config.action_mode == "normalized":
         a = lo + (a + 1.0) * 0.5 * (hi - lo)
     return a, clipped
-
-
-def observe(config: EnvConfig, batch: QuarterCarBatch, step: StepResult | None) -> FloatArray:
-    """Observations (n_cars, size) of the batch, scaled as in :data:`OBSERVATIONS`."""
-    x = batch.x
-    if step is None:
-        zeros = np.zeros(batch.n)
-        forces = batch.forces(zeros, zeros)  # at rest on a level road at t = 0
-        road_z = zeros
-    else:
-        forces, road_z = step.forces, step.road_z
-    values = {
-        "body_acceleration": forces.body_acceleration,
-        "wheel_acceleration": forces.wheel_acceleration,
-        "suspension_deflection": x[:, 0] - x[:, 2],
-        "suspension_velocity": x[:, 1] - x[:, 3],
-        "body_velocity": x[:, 1],
-        "tyre_deflection": x[:, 2] - road_z,
-        "wheel_velocity": x[:, 3],
-        "current": batch.current,
-    }
-    return np.stack(
-        [values[name] / scale for name, _, scale in OBSERVATIONS[config.observation]], axis=1
-    )
-
-
-def reward_terms(config: EnvConfig, step: StepResult) -> dict[str, FloatArray]:
-    """Weighted reward terms (n_cars,) of the control period just simulated (sub-step means)."""
-    params = config.vehicle
-    load = (step.sub_tyre_load - params.static_tyre_load) / params.static_tyre_load
-    p_max = params.coil_resistance * config.damper.current_range[1] ** 2
-    raw = {
-        "comfort": step.sub_body_acceleration**2 / REWARD_TERMS["comfort"][1] ** 2,
-        "rattle": step.sub_deflection**2 / REWARD_TERMS["rattle"][1] ** 2,
-        "road_holding": load**2 / REWARD_TERMS["road_holding"][1] ** 2,
-        "energy": step.sub_power / p_max,
-    }
-    return {name: -config.reward_weights[name] * v.mean(axis=1) for name, v in raw.items()}

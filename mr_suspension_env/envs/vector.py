@@ -18,13 +18,10 @@ from gymnasium.vector.utils import batch_space
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs.core import QuarterCarBatch
-from mr_suspension_env.envs.spec import (
-    command_from_action,
-    make_config,
-    observe,
-    reward_terms,
-    single_spaces,
-)
+from mr_suspension_env.envs.fast import INFO, INFO_KEYS, OBS, REWARD, TERMS
+from mr_suspension_env.envs.spec import REWARD_TERMS, make_config, single_spaces
+
+_FLAGS = ("out_of_domain", "action_clipped")
 
 
 class MRQuarterCarVectorEnv(VectorEnv):
@@ -44,14 +41,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
         self.single_observation_space, self.single_action_space = single_spaces(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.batch = QuarterCarBatch(
-            self.config.vehicle,
-            self.config.damper,
-            self.config.road,
-            self.num_envs,
-            self.config.control_period,
-            self.config.substeps,
-        )
+        self.batch = QuarterCarBatch(self.config, self.num_envs)
         self._rngs: list[np.random.Generator] = []
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
@@ -71,47 +61,33 @@ class MRQuarterCarVectorEnv(VectorEnv):
             self.batch.reset(i, self._rngs[i])
         self._steps[:] = 0
         self._autoreset[:] = False
-        return observe(self.config, self.batch, None), {}
+        return np.stack([self.batch.observation_at_rest(i) for i in range(self.num_envs)]), {}
 
     def step(
         self, actions: Any
     ) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray, dict[str, Any]]:
-        command, clipped = command_from_action(self.config, actions, self.num_envs)
+        out = self.batch.step(actions)
         restart = self._autoreset.copy()
-        self.batch.metrics.action_clips += clipped & ~restart
-        result = self.batch.step(command)
         self._steps += 1
-        terms = reward_terms(self.config, result)
-        reward = sum(terms.values())
-        truncated = self._steps >= self.config.max_steps
-        forces = result.forces
-        damper = self.config.damper
-        xd, vd = forces.damper_displacement, forces.damper_velocity
+        observations = out[:, OBS : OBS + 5].copy()
+        reward = out[:, REWARD].copy()
         infos: dict[str, Any] = {
-            "body_acceleration": forces.body_acceleration,
-            "wheel_acceleration": forces.wheel_acceleration,
-            "suspension_deflection": self.batch.x[:, 0] - self.batch.x[:, 2],
-            "tyre_force": forces.tyre_load,
-            "current": self.batch.current.copy(),
-            "command": command,
-            "damper_force": forces.damper_force,
-            "out_of_domain": damper.outside_domain(xd, vd),
-            "domain_excess": damper.domain_excess(xd, vd),
-            "action_clipped": clipped,
-            "reward_terms": terms,
-            "time": self.batch.time.copy(),
+            name: out[:, INFO + k] != 0.0 if name in _FLAGS else out[:, INFO + k].copy()
+            for k, name in enumerate(INFO_KEYS)
         }
+        infos["reward_terms"] = {
+            name: out[:, TERMS + k].copy() for k, name in enumerate(REWARD_TERMS)
+        }
+        truncated = self._steps >= self.config.max_steps
         for i in np.flatnonzero(truncated & ~restart):
             infos = self._add_info(infos, {"episode_metrics": self.batch.metrics.result(i)}, i)
-        observations = observe(self.config, self.batch, result)
         # Next-step autoreset: cars whose episode ended on the previous step start again now.
         for i in np.flatnonzero(restart):
             self.batch.reset(i, self._rngs[i])
             self._steps[i] = 0
-        if restart.any():
-            observations[restart] = observe(self.config, self.batch, None)[restart]
-            reward = np.where(restart, 0.0, reward)
-            truncated = truncated & ~restart
+            observations[i] = self.batch.observation_at_rest(i)
+            reward[i] = 0.0
+        truncated &= ~restart
         self._autoreset = truncated.copy()
         terminated = np.zeros(self.num_envs, dtype=bool)
         return observations, reward, terminated, truncated, infos

@@ -17,15 +17,8 @@ KEYS = ("body_acceleration_rms", "deflection_rms", "dynamic_tyre_load_rms")
 
 def constant_current_run(substeps: int | None, damper: str = "anfis", duration: float = 20.0):
     """20 s on the default road (class C, 20 m/s), one car per constant current, same road."""
-    config = make_config(damper=damper, substeps=substeps)
-    batch = QuarterCarBatch(
-        config.vehicle,
-        config.damper,
-        config.road,
-        len(CURRENTS),
-        config.control_period,
-        config.substeps,
-    )
+    config = make_config(damper=damper, substeps=substeps, action_mode="physical")
+    batch = QuarterCarBatch(config, len(CURRENTS))
     for i in range(len(CURRENTS)):
         batch.reset(i, seeding.np_random(2024)[0])
     refined = 0

@@ -1,6 +1,9 @@
-"""The compiled step equals the numpy reference (issue 5: fast paths are tested to 1e-9)."""
+"""The compiled core equals the numpy reference (issue 5: fast paths are tested to 1e-9)."""
 
 from __future__ import annotations
+
+import json
+from importlib.resources import files
 
 import numpy as np
 import pytest
@@ -14,36 +17,24 @@ from mr_suspension_env.envs.spec import make_config
 pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
 
 
-def run(backend: str, damper, road_class: str = "D", n: int = 4, steps: int = 300):
-    config = make_config(damper=damper, road_class=road_class)
-    batch = QuarterCarBatch(
-        config.vehicle,
-        config.damper,
-        config.road,
-        n,
-        config.control_period,
-        config.substeps,
-        backend=backend,
-    )
+def run(backend: str, n: int = 4, steps: int = 300, **kwargs):
+    """n cars from seeds 0..n-1 under the same random actions (some out of range)."""
+    if kwargs.get("road", "iso8608").startswith("iso8608"):
+        kwargs.setdefault("road_class", "D")
+    config = make_config(**kwargs)
+    batch = QuarterCarBatch(config, n, backend=backend)
     for i in range(n):
         batch.reset(i, seeding.np_random(i)[0])
     rng = np.random.default_rng(0)
-    results = [batch.step(rng.uniform(0.0, 0.8, n)) for _ in range(steps)]
-    return batch, results
+    outputs = [batch.step(rng.uniform(-1.1, 1.1, n)).copy() for _ in range(steps)]
+    return batch, np.array(outputs)
 
 
-@pytest.mark.parametrize("damper", ["anfis", "lugre", "linear"])
-def test_fast_step_equals_the_numpy_reference(damper: str) -> None:
-    reference, ref_steps = run("numpy", damper)
-    compiled, fast_steps = run("fast", damper)
-    assert compiled._fast is not None and reference._fast is None
-    np.testing.assert_allclose(compiled.x, reference.x, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(compiled.z, reference.z, rtol=1e-9, atol=1e-15)
-    for a, b in zip(fast_steps[::37], ref_steps[::37], strict=True):
-        for field in ("sub_body_acceleration", "sub_deflection", "sub_tyre_load", "sub_power"):
-            np.testing.assert_allclose(getattr(a, field), getattr(b, field), rtol=1e-9, atol=1e-9)
-        for fa, fb in zip(a.forces, b.forces, strict=True):
-            np.testing.assert_allclose(fa, fb, rtol=1e-9, atol=1e-9)
+def assert_same(compiled: QuarterCarBatch, reference: QuarterCarBatch, outputs) -> None:
+    assert compiled.compiled and not reference.compiled
+    np.testing.assert_allclose(compiled.state, reference.state, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(compiled.keys, reference.keys)
+    np.testing.assert_allclose(outputs[0], outputs[1], rtol=1e-9, atol=1e-9)
     for i in range(reference.n):
         m_ref, m_fast = reference.metrics.result(i), compiled.metrics.result(i)
         for key, value in m_ref.items():
@@ -53,41 +44,82 @@ def test_fast_step_equals_the_numpy_reference(damper: str) -> None:
                 assert m_fast[key] == pytest.approx(value, rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.parametrize("damper", ["anfis", "lugre", "linear"])
+def test_compiled_step_equals_the_numpy_reference(damper: str) -> None:
+    """State, road window, metrics and every output (observation, reward, terms, info)."""
+    reference, ref_out = run("numpy", damper=damper)
+    compiled, fast_out = run("fast", damper=damper)
+    assert_same(compiled, reference, (fast_out, ref_out))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"observation": "full", "action_mode": "physical", "reward_weights": {"energy": 0.3}},
+        {"road": "bump", "speed": 10.0},
+        {"road": "iso8608_harmonic", "speed": 15.0},
+        {"n": 1},  # the serial kernel
+    ],
+    ids=["full-physical-energy", "bump", "harmonic", "single"],
+)
+def test_compiled_step_equals_the_reference_in_other_modes(kwargs) -> None:
+    n = kwargs.pop("n", 4)
+    reference, ref_out = run("numpy", n=n, steps=150, **kwargs)
+    compiled, fast_out = run("fast", n=n, steps=150, **kwargs)
+    assert_same(compiled, reference, (fast_out, ref_out))
+
+
 def test_trained_network_sizes_and_other_models_are_handled() -> None:
-    """Any 3-input ANFIS runs compiled; a user's own DamperModel falls back to numpy."""
-    published = AnfisDamper.from_paper()
-    assert fast.pack_damper(published) is not None
+    """A 3-input ANFIS of other MF counts runs compiled (the counts read at run time, not the
+    published network's constants) and equals numpy; a user's DamperModel falls back to numpy."""
+    data = json.loads((files("mr_suspension_env.dampers") / "data/anfis_paper.json").read_text())
+    rng = np.random.default_rng(3)
+    for spec, size in zip(data["inputs"], (3, 4, 2), strict=True):
+        lo, hi = min(spec["center"]), max(spec["center"])
+        spec["center"] = list(np.linspace(lo, hi, size))
+        spec["sigma"] = [float(np.mean(spec["sigma"]) * (5 / size))] * size
+    data["consequents"] = (rng.normal(0, 0.1, (3 * 4 * 2, 4))).tolist()
+    small = AnfisDamper.from_dict(data)
+    reference, ref_out = run("numpy", damper=small, steps=100)
+    compiled, fast_out = run("fast", damper=small, steps=100)
+    assert_same(compiled, reference, (fast_out, ref_out))
 
     class Custom(LinearDamper):
         pass
 
-    assert fast.pack_damper(Custom()) is None
-    reference, _ = run("numpy", Custom(), steps=50)
-    fallback, _ = run("fast", Custom(), steps=50)
-    assert fallback._fast is None
-    np.testing.assert_array_equal(fallback.x, reference.x)
+    reference, ref_out = run("numpy", damper=Custom(), steps=50)
+    fallback, fall_out = run("fast", damper=Custom(), steps=50)
+    assert not fallback.compiled
+    np.testing.assert_array_equal(fallback.state, reference.state)
+    np.testing.assert_array_equal(fall_out, ref_out)
+
+
+def test_bad_actions_raise_before_anything_moves() -> None:
+    batch, _ = run("fast", n=2, steps=3)
+    before = batch.state.copy()
+    with pytest.raises(ValueError, match="actions must be finite"):
+        batch.step(np.array([0.1, np.nan]))
+    with pytest.raises(ValueError, match=r"expected 2 action value\(s\), shape \(2, 1\)"):
+        batch.step(np.zeros(3))
+    np.testing.assert_array_equal(batch.state, before)
 
 
 def test_unknown_backend_is_refused() -> None:
-    config = make_config()
     with pytest.raises(ValueError, match="backend must be 'fast' or 'numpy'"):
-        QuarterCarBatch(config.vehicle, config.damper, config.road, 1, 0.01, 5, backend="gpu")
+        QuarterCarBatch(make_config(), 1, backend="gpu")
 
 
-def test_batched_road_sampling_equals_the_road_itself() -> None:
-    """The compiled row-wise Hermite interpolation of RoadBatch (float32 samples) against the
-    road's own numpy interpolation (float64)."""
-    from mr_suspension_env.envs.core import RoadBatch
-    from mr_suspension_env.roads import ISO8608Road
-
-    road = ISO8608Road("D", speed=15.0, length=400.0)
-    batch = RoadBatch(road, 2)
+def test_core_road_equals_the_road_object() -> None:
+    """The filter road generated inside the core, node by node, equals ISO8608Road.profile
+    (scipy.signal.lfilter over the whole realisation)."""
+    config = make_config(road_class="E", speed=15.0)
+    batch = QuarterCarBatch(config, 2, backend="numpy")
     batch.reset(0, np.random.default_rng(5))
-    batch.reset(1, np.random.default_rng(6))
-    t = np.random.default_rng(0).uniform(0, 25, size=(2, 300))
-    z, v = batch.sample(t)
-    road.reset(np.random.default_rng(6))  # the road object now holds car 1's realisation
-    scale = np.abs(road.grid[0]).max()
-    np.testing.assert_allclose(z[1], road.elevation(t[1]), rtol=0, atol=1e-6 * scale)
-    # the slope comes partly from float32 elevation differences over 2.5 cm: 1e-5 relative
-    np.testing.assert_allclose(v[1], road.velocity(t[1]), rtol=0, atol=1e-5 * np.abs(v).max())
+    batch.reset(1, np.random.default_rng(6))  # the road object now holds car 1's key
+    times = np.sort(np.random.default_rng(0).uniform(0, 30, size=(2, 500)), axis=1)
+    z, v = np.empty(times.shape), np.empty(times.shape)
+    fast.sample_road(batch.packed, batch.state, batch.keys, times, z, v)
+    road = config.road
+    np.testing.assert_allclose(z[1], road.elevation(times[1]), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(v[1], road.velocity(times[1]), rtol=1e-9, atol=1e-12)
+    assert not np.allclose(z[0], z[1])
