@@ -160,7 +160,9 @@ def _njit(function=None, **options):
         return lambda f: _njit(f, **options)
     if numba is None:  # pragma: no cover
         return function
-    return numba.njit(cache=True, **options)(function)
+    # numpy's error model: a division by zero gives inf or nan (caught by the finite-state
+    # check) instead of a Python exception, which spares a branch at every division
+    return numba.njit(cache=True, error_model="numpy", **options)(function)
 
 
 # ------------------------------------------------------------------ damper models
@@ -219,14 +221,17 @@ def _anfis_sized(p, sc, xd, vd, n0, n1):
     o = DAMPER_PARAMS
     amp, v_in, v_out, c_post = p[o + 3], p[o + 4], p[o + 5], p[o + 6]
     sd = xd / amp
-    rho_in = math.hypot(sd, vd / v_in)
-    rho_out = math.hypot(sd, vd / v_out)
+    s_in = vd / v_in
+    s_out = vd / v_out
+    rho_in = math.sqrt(sd * sd + s_in * s_in)  # no overflow here: cheaper than hypot
+    rho_out = math.sqrt(sd * sd + s_out * s_out)
     inner = rho_in < 1.0
     scale = rho_out if rho_out > 1.0 else 1.0
     if inner and rho_in > 0.0:
         scale = rho_in
-    u = 1e3 * xd / scale
-    du = 1e3 * vd / scale
+    gain = 1e3 / scale
+    u = gain * xd
+    du = gain * vd
     base = o + 7
     s0 = _gauss(p, base, n0, sc, 0, u)
     s1 = _gauss(p, base + 2 * n0, n1, sc, n0, du)

@@ -10,10 +10,7 @@ import numpy as np
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import render as rendering
 from mr_suspension_env.envs.core import QuarterCarBatch
-from mr_suspension_env.envs.fast import INFO, INFO_KEYS, OBS, REWARD, TERMS
-from mr_suspension_env.envs.spec import REWARD_TERMS, make_config, single_spaces
-
-_TERMS = tuple(REWARD_TERMS)
+from mr_suspension_env.envs.spec import make_config, single_spaces
 
 
 class MRQuarterCarEnv(gym.Env):
@@ -125,18 +122,36 @@ class MRQuarterCarEnv(gym.Env):
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
-        row = self.batch.step(action)[0]
-        values = row.tolist()
-        info: dict[str, Any] = dict(zip(INFO_KEYS, values[INFO:], strict=True))
-        info["out_of_domain"] = info["out_of_domain"] != 0.0
-        info["action_clipped"] = info["action_clipped"] != 0.0
-        info["reward_terms"] = dict(zip(_TERMS, values[TERMS:INFO], strict=True))
+        # unpacked by hand in the order of fast.OBS, REWARD, TERMS and INFO_KEYS: half the
+        # cost of building the dicts with zip (tests/envs/test_api.py checks the order)
+        (o0, o1, o2, o3, o4, reward, comfort, rattle, holding, energy,
+         body, wheel, deflection, tyre, current, command, force, outside, excess, clipped,
+         time) = self.batch.step(action).ravel().tolist()  # fmt: skip
+        info: dict[str, Any] = {
+            "body_acceleration": body,
+            "wheel_acceleration": wheel,
+            "suspension_deflection": deflection,
+            "tyre_force": tyre,
+            "current": current,
+            "command": command,
+            "damper_force": force,
+            "out_of_domain": outside != 0.0,
+            "domain_excess": excess,
+            "action_clipped": clipped != 0.0,
+            "reward_terms": {
+                "comfort": comfort,
+                "rattle": rattle,
+                "road_holding": holding,
+                "energy": energy,
+            },
+            "time": time,
+        }
         self._steps += 1
         truncated = self._steps >= self._max_steps
         if truncated:
             info["episode_metrics"] = self.batch.metrics.result(0)
             self._needs_reset = True
-        return row[OBS : OBS + 5].copy(), values[REWARD], False, truncated, info
+        return np.array((o0, o1, o2, o3, o4)), reward, False, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -86,6 +86,27 @@ def test_step_info_and_episode_metrics() -> None:
         env.step(np.array([0.0]))
 
 
+def test_single_env_unpacks_the_core_outputs_in_their_order() -> None:
+    """The single env names the core's output columns by hand (for speed): every entry of its
+    observation, reward and info equals the batch's output row under fast.INFO_KEYS."""
+    from mr_suspension_env.envs.fast import INFO, INFO_KEYS, OBS, REWARD, TERMS
+    from mr_suspension_env.envs.spec import REWARD_TERMS
+
+    env = gym.make("MRQuarterCar-v0")
+    env.reset(seed=3)
+    for _ in range(20):
+        obs, reward, _, _, info = env.step(np.array([1.3], dtype=np.float32))  # clipped
+    row = env.unwrapped.batch.out[0]
+    np.testing.assert_array_equal(obs, row[OBS : OBS + 5])
+    assert reward == row[REWARD]
+    for k, name in enumerate(REWARD_TERMS):
+        assert info["reward_terms"][name] == row[TERMS + k]
+    assert [key for key in info if key != "reward_terms"] == list(INFO_KEYS)
+    for k, name in enumerate(INFO_KEYS):
+        assert info[name] == row[INFO + k], name
+    assert info["action_clipped"] is True and isinstance(info["out_of_domain"], bool)
+
+
 def test_coil_current_follows_a_first_order_lag() -> None:
     env = gym.make("MRQuarterCar-v0", road="flat", action_mode="physical")
     env.reset(seed=0)
