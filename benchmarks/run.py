@@ -163,7 +163,7 @@ def main() -> None:
     quick = args.quick
     report = {
         "machine": f"{platform.machine()}, Python {platform.python_version()}",
-        "single env": single_env(repeats=3 if quick else 5, steps=500 if quick else 3000),
+        "single env": single_env(repeats=3 if quick else 5, steps=500 if quick else 20000),
         "vector env": vector_env(
             [64, 256] if quick else [64, 256, 1024, 4096, 16384],
             steps=20 if quick else 100,
