@@ -75,6 +75,7 @@ def vector_env(sizes: list[int], steps: int, repeats: int) -> dict:
             )
             envs.reset(seed=0)
             actions = np.random.default_rng(0).uniform(-1, 1, (steps, n, 1)).astype(np.float32)
+            envs.step(actions[0])  # warm: the first call loads the cached parallel kernel
             start = time.perf_counter()
             for a in actions:
                 envs.step(a)
