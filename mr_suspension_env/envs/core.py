@@ -48,7 +48,7 @@ from mr_suspension_env.envs.spec import (
     EnvConfig,
     command_from_action,
 )
-from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
+from mr_suspension_env.metrics import EpisodeMetrics
 from mr_suspension_env.roads import (
     HarmonicISO8608Road,
     ISO8608Road,
@@ -124,7 +124,6 @@ class QuarterCarBatch:
         self._kernel = (kernels[0] if self.n == 1 else kernels[1]) if compiled else None
         self._no_road = np.zeros((self.n, 2, 0))
         self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
-        assert METRIC_SIZE == DAMPER - METRICS
 
     # ------------------------------------------------------------------ views of the state
     @property

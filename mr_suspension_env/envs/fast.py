@@ -367,7 +367,8 @@ def _splitmix(z):
 
 @_njit(inline="always")
 def _normal_pair(key, j):
-    """Pair j of the stream ``key``, as :func:`mr_suspension_env.roads.normal_pairs`."""
+    """Pair j of the stream ``key``: a scalar copy of :func:`mr_suspension_env.roads.normal_pairs`
+    (tests/envs/test_fast.py holds the core's road equal to the road object's)."""
     gamma = np.uint64(_GAMMA)
     state = key + (np.uint64(2) * j + np.uint64(1)) * gamma
     u1 = np.float64((_splitmix(state) >> np.uint64(11)) + np.uint64(1)) * 2.0**-53

@@ -131,7 +131,7 @@ def test_random_road_response_matches_the_spectral_integral() -> None:
     simulated_tyre = np.sqrt(np.mean(metrics["dynamic_tyre_load_rms"] ** 2))
     road, speed = ISO8608Road("C", 20.0), 20.0
     sys = control.ss(*linear_state_space(PARAMS, damping))
-    f = np.geomspace(road.n_min * speed, road.n_max * speed, 4000)
+    f = np.geomspace(0.01 * road.n_min * speed, 10 * road.n_max * speed, 8000)  # the PSD's tails
     response = control.frequency_response(sys, 2 * math.pi * f).magnitude  # (outputs, inputs, f)
     g_vr = (2 * math.pi * f) ** 2 * road.psd(f / speed) / speed  # m^2/s^2 per Hz
     acc = math.sqrt(np.trapezoid(response[0, 1] ** 2 * g_vr, f))
