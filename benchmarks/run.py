@@ -44,6 +44,7 @@ def steps_per_second(env_id: str, steps: int, **kwargs) -> float:
     env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(steps)]
+    env.step(actions[0])  # warm (our first step loads the cached kernel); same for both envs
     start = time.perf_counter()
     for action in actions:
         _, _, terminated, truncated, _ = env.step(action)

@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm, solve_continuous_lyapunov
 from scipy.signal import lfilter
 
 from mr_suspension_env.resolver import resolve
@@ -204,18 +203,37 @@ def shaping_filter(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Exact sampling of :class:`ISO8608Road`'s filter over ``dx`` [m], state (y, z).
 
-    Returns the transition matrix e^(A dx), the Cholesky factor of the noise covariance added
-    per step (Van Loan's method) and the Cholesky factor of the stationary covariance.
+    Returns the transition matrix e^(A dx), the Cholesky factor of the noise covariance one
+    step adds, Q = int_0^dx e^(A s) B B^T e^(A^T s) ds, and the Cholesky factor of the
+    stationary covariance (Q for dx -> infinity), all in closed form: A = [[-a, 0], [c, -c]]
+    is lower triangular with e^(A s) = [[e_a, 0], [c (e_a - e_c) / (c - a), e_c]],
+    e_k = e^(-k s). (Closed form rather than scipy's expm: its BLAS threads, left spinning,
+    slowed the compiled core's parallel threads on 2 cores.)
     """
     a, c = 2 * math.pi * n_min, 2 * math.pi * n_max
     b = 2 * math.pi * ISO8608_N0 * math.sqrt(g0 / 2)
-    drift = np.array([[-a, 0.0], [c, -c]])
-    bb = np.array([[b * b, 0.0], [0.0, 0.0]])
-    block = expm(np.block([[-drift, bb], [np.zeros((2, 2)), drift.T]]) * dx)
-    transition = block[2:, 2:].T
-    covariance = transition @ block[:2, 2:]
-    stationary = solve_continuous_lyapunov(drift, -bb)
-    return transition, np.linalg.cholesky(covariance), np.linalg.cholesky(stationary)
+    k = c / (c - a)
+
+    def integral(rate: float, length: float) -> float:  # int_0^length e^(-rate s) ds
+        return -math.expm1(-rate * length) / rate if math.isfinite(length) else 1.0 / rate
+
+    def covariance(length: float) -> FloatArray:
+        i_aa, i_ac, i_cc = integral(2 * a, length), integral(a + c, length), integral(2 * c, length)
+        yy = b * b * i_aa
+        yz = b * b * k * (i_aa - i_ac)
+        zz = b * b * k * k * (i_aa - 2 * i_ac + i_cc)
+        return np.array([[yy, yz], [yz, zz]])
+
+    e_a, e_c = math.exp(-a * dx), math.exp(-c * dx)
+    transition = np.array([[e_a, 0.0], [k * (e_a - e_c), e_c]])
+    return transition, _cholesky2(covariance(dx)), _cholesky2(covariance(math.inf))
+
+
+def _cholesky2(m: FloatArray) -> FloatArray:
+    """Lower Cholesky factor of a symmetric positive definite 2 x 2 matrix."""
+    l00 = math.sqrt(m[0, 0])
+    l10 = m[1, 0] / l00
+    return np.array([[l00, 0.0], [l10, math.sqrt(m[1, 1] - l10 * l10)]])
 
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
