@@ -32,13 +32,14 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps the 
 
 from mr_suspension_env.dampers import AnfisDamper, DamperModel, LinearDamper, LuGreDamper
 from mr_suspension_env.dampers.lugre import PARAMETERS
+from mr_suspension_env.envs.spec import OBSERVATIONS, REWARD_TERMS
 from mr_suspension_env.metrics import CLIPS, MAX_SECTIONS, METRIC_SIZE, add_sample
 from mr_suspension_env.roads import ISO8608Road, _hermite
 
 AVAILABLE = numba is not None
 
 # ------------------------------------------------------------------ per-car state columns
-X = 0  # z_s, v_s, z_u, v_u at 0..3 [m, m/s]
+# 0..3: z_s, v_s, z_u, v_u [m, m/s]
 CURRENT = 4  # actual coil current [A]
 TIME = 5  # [s]
 ROAD = 6  # filter road window: y_k, z_k, y_k+1, z_k+1 and the level offset z(0), at 6..10
@@ -108,8 +109,6 @@ def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
         v.coil_resistance,
     )
     p[ACTION_MODE : I_HI + 1] = (config.action_mode == "physical", lo, hi)
-    from mr_suspension_env.envs.spec import OBSERVATIONS, REWARD_TERMS
-
     p[OBS_MODE] = config.observation == "full"
     p[OBS_SCALE : OBS_SCALE + 5] = [scale for _, _, scale in OBSERVATIONS[config.observation]]
     for k, (name, (_, reference)) in enumerate(REWARD_TERMS.items()):
