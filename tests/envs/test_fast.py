@@ -123,3 +123,22 @@ def test_core_road_equals_the_road_object() -> None:
     np.testing.assert_allclose(z[1], road.elevation(times[1]), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(v[1], road.velocity(times[1]), rtol=1e-9, atol=1e-12)
     assert not np.allclose(z[0], z[1])
+
+
+def test_stored_harmonic_roads_equal_the_road_itself() -> None:
+    """RoadBatch's compiled row-wise Hermite interpolation of float32 harmonic realisations
+    against the road's own float64 interpolation."""
+    from mr_suspension_env.envs.core import RoadBatch
+    from mr_suspension_env.roads import HarmonicISO8608Road
+
+    road = HarmonicISO8608Road("D", speed=15.0, length=400.0)
+    batch = RoadBatch(road, 2)
+    batch.reset(0, np.random.default_rng(5))
+    batch.reset(1, np.random.default_rng(6))
+    t = np.random.default_rng(0).uniform(0, 25, size=(2, 300))
+    z, v = batch.sample(t)
+    road.reset(np.random.default_rng(6))  # the road object now holds car 1's realisation
+    scale = np.abs(road.grid[0]).max()
+    np.testing.assert_allclose(z[1], road.elevation(t[1]), rtol=0, atol=1e-6 * scale)
+    # the slope comes partly from float32 elevation differences over 2.5 cm: 1e-5 relative
+    np.testing.assert_allclose(v[1], road.velocity(t[1]), rtol=0, atol=1e-5 * np.abs(v).max())
