@@ -186,6 +186,17 @@ class ISO8608Road(_ISO8608):
             )
         return self._y[:count], self._z[:count]
 
+    def first_nodes(self, keys: ArrayLike) -> FloatArray:
+        """Filter states (y_0, z_0, y_1, z_1) of the realisations ``keys``, shape (len(keys), 4):
+        what :func:`filter_nodes` starts with, for many keys at once."""
+        n1, n2 = normal_pairs(np.asarray(keys, dtype=np.uint64)[:, None], np.arange(2))
+        s, phi, chol = self.stationary, self.transition, self.noise
+        y0 = s[0, 0] * n1[:, 0]
+        z0 = s[1, 0] * n1[:, 0] + s[1, 1] * n2[:, 0]
+        y1 = phi[0, 0] * y0 + chol[0, 0] * n1[:, 1]
+        z1 = phi[1, 1] * z0 + (phi[1, 0] * y0 + chol[1, 0] * n1[:, 1] + chol[1, 1] * n2[:, 1])
+        return np.stack([y0, z0, y1, z1], axis=1)
+
     def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         index = np.asarray(x, dtype=float) / self.dx
         if np.any(index < 0):
@@ -239,13 +250,15 @@ def _cholesky2(m: FloatArray) -> FloatArray:
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 
 
-def normal_pairs(key: int, j: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
-    """Standard normal pairs number ``j`` of the stream ``key`` (SplitMix64, Box-Muller).
+def normal_pairs(key: ArrayLike, j: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Standard normal pairs number ``j`` of the streams ``key`` (SplitMix64, Box-Muller).
 
     Pair j uses outputs 2j + 1 and 2j + 2 of SplitMix64 seeded with ``key``; any pair can be
-    drawn on its own, which is what lets the compiled core generate roads car by car.
+    drawn on its own, which is what lets the compiled core generate roads car by car. Keys
+    (integers below 2^64) and pair numbers broadcast.
     """
-    state = np.uint64(key) + (2 * np.asarray(j, dtype=np.uint64) + np.uint64(1)) * _GAMMA
+    key = np.asarray(key, dtype=np.uint64)
+    state = key + (2 * np.asarray(j, dtype=np.uint64) + np.uint64(1)) * _GAMMA
     u1 = ((_splitmix(state) >> np.uint64(11)) + np.uint64(1)) * 2.0**-53  # (0, 1]
     u2 = (_splitmix(state + _GAMMA) >> np.uint64(11)) * 2.0**-53  # [0, 1)
     radius = np.sqrt(-2.0 * np.log(u1))

@@ -25,8 +25,10 @@ their nominal sample rate).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.random import Generator
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import fast
@@ -53,7 +55,6 @@ from mr_suspension_env.roads import (
     HarmonicISO8608Road,
     ISO8608Road,
     Road,
-    filter_nodes,
     interpolate_periodic,
 )
 from mr_suspension_env.vehicle import evaluate
@@ -150,32 +151,39 @@ class QuarterCarBatch:
         return self._kernel is not None
 
     # ------------------------------------------------------------------ episodes
-    def reset(self, index: int, rng: np.random.Generator) -> None:
-        """Car ``index`` at rest at static equilibrium on a new road, coil off, at t = 0."""
-        self.state[index] = 0.0
-        self.state[index, DAMPER:] = self.damper.initial_state()
+    def reset(self, index: int | Sequence[int], rng: Generator | Sequence[Generator]) -> None:
+        """Cars ``index`` (one or a sequence) at rest at static equilibrium, coil off, t = 0,
+        each on a new road drawn from its own generator in ``rng``."""
+        indices = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        rngs = [rng] if isinstance(rng, Generator) else list(rng)
+        if len(rngs) != indices.size:
+            raise ValueError(f"need one generator per car; got {len(rngs)} for {indices.size}")
+        self.state[indices] = 0.0
+        self.state[indices, DAMPER:] = self.damper.initial_state()
         road = self.config.road
         if self.filter_road:
-            road.reset(rng)
-            y, z = filter_nodes(road.key, road.transition, road.noise, road.stationary, 2)
-            self.state[index, ROAD : ROAD + 5] = (y[0], z[0], y[1], z[1], z[0])
-            self.keys[index] = (road.key, 0)
+            keys = []
+            for generator in rngs:
+                road.reset(generator)
+                keys.append(road.key)
+            nodes = road.first_nodes(keys)
+            self.state[indices, ROAD : ROAD + 4] = nodes
+            self.state[indices, ROAD + 4] = nodes[:, 1]  # level offset z(0)
+            self.keys[indices, 0] = keys
+            self.keys[indices, 1] = 0
         else:
-            self.roads.reset(index, rng)
+            for i, generator in zip(indices, rngs, strict=True):
+                self.roads.reset(i, generator)
 
-    def observation_at_rest(self, index: int) -> FloatArray:
-        """Observation of car ``index`` as it stands, on a level road (after :meth:`reset`)."""
-        zero = np.zeros(1)
-        forces, _ = evaluate(
-            self.params,
-            self.damper,
-            self.x[index : index + 1],
-            self.z[index : index + 1],
-            self.current[index : index + 1],
-            zero,
-            zero,
-        )
-        return self._observe(self.x[index : index + 1], forces, zero, self.current[index])[0]
+    def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
+        """Observations of cars ``index`` as they stand on a level road (after :meth:`reset`):
+        shape (5,) for one car, (k, 5) for k."""
+        indices = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        zero = np.zeros(indices.size)
+        x, current = self.x[indices], self.current[indices]
+        forces, _ = evaluate(self.params, self.damper, x, self.z[indices], current, zero, zero)
+        observations = self._observe(x, forces, zero, current)
+        return observations[0] if np.ndim(index) == 0 else observations
 
     # ------------------------------------------------------------------ stepping
     def step(self, action) -> FloatArray:

@@ -57,11 +57,11 @@ class MRQuarterCarVectorEnv(VectorEnv):
                 raise ValueError(f"need {self.num_envs} seeds; got {len(seeds)}")
         if seed is not None or not self._rngs:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        for i in range(self.num_envs):
-            self.batch.reset(i, self._rngs[i])
+        every = np.arange(self.num_envs)
+        self.batch.reset(every, self._rngs)
         self._steps[:] = 0
         self._autoreset[:] = False
-        return np.stack([self.batch.observation_at_rest(i) for i in range(self.num_envs)]), {}
+        return self.batch.observation_at_rest(every), {}
 
     def step(
         self, actions: Any
@@ -82,11 +82,12 @@ class MRQuarterCarVectorEnv(VectorEnv):
         for i in np.flatnonzero(truncated & ~restart):
             infos = self._add_info(infos, {"episode_metrics": self.batch.metrics.result(i)}, i)
         # Next-step autoreset: cars whose episode ended on the previous step start again now.
-        for i in np.flatnonzero(restart):
-            self.batch.reset(i, self._rngs[i])
-            self._steps[i] = 0
-            observations[i] = self.batch.observation_at_rest(i)
-            reward[i] = 0.0
+        if restart.any():
+            again = np.flatnonzero(restart)
+            self.batch.reset(again, [self._rngs[i] for i in again])
+            self._steps[again] = 0
+            observations[again] = self.batch.observation_at_rest(again)
+            reward[again] = 0.0
         truncated &= ~restart
         self._autoreset = truncated.copy()
         terminated = np.zeros(self.num_envs, dtype=bool)
