@@ -123,6 +123,10 @@ class QuarterCarBatch:
         kernels, self.packed = fast.pack(config, self.metrics.sos)
         compiled = backend == "fast" and kernels is not None and self.damper.state_size <= 1
         self._kernel = (kernels[0] if self.n == 1 else kernels[1]) if compiled else None
+        # stage inputs from numpy unless the core evaluates the road itself (the numpy path
+        # samples the filter road with fast.sample_road)
+        in_core = compiled and fast.road_mode(config.road) != fast.ROAD_INPUTS
+        self._numpy_road = not (self.filter_road or in_core)
         self._no_road = np.zeros((self.n, 2, 0))
         self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
 
@@ -206,7 +210,7 @@ class QuarterCarBatch:
         if not actions.flags.c_contiguous:
             actions = np.ascontiguousarray(actions)
         refine = self.refinement()
-        road_in = self._no_road if self.filter_road else self._road_inputs(refine)
+        road_in = self._road_inputs(refine) if self._numpy_road else self._no_road
         if self._kernel is not None:
             status = self._kernel(
                 self.packed, self.state, self.keys, road_in, actions, refine, self.out

@@ -34,7 +34,16 @@ from mr_suspension_env.dampers import AnfisDamper, DamperModel, LinearDamper, Lu
 from mr_suspension_env.dampers.lugre import PARAMETERS
 from mr_suspension_env.envs.spec import OBSERVATIONS, REWARD_TERMS
 from mr_suspension_env.metrics import CLIPS, MAX_SECTIONS, METRIC_SIZE, add_sample
-from mr_suspension_env.roads import ISO8608Road, _hermite
+from mr_suspension_env.roads import (
+    BumpRoad,
+    ChirpRoad,
+    FlatRoad,
+    ISO8608Road,
+    PotholeRoad,
+    Road,
+    SineRoad,
+    _hermite,
+)
 
 AVAILABLE = numba is not None
 
@@ -74,6 +83,10 @@ ACTION_MODE, I_LO, I_HI = 14, 15, 16  # 0 normalized, 1 physical
 OBS_MODE, OBS_SCALE = 17, 18  # 0 sensors, 1 full; 5 scales at 18..22
 WEIGHT, REFERENCE, P_MAX = 23, 27, 31  # reward weights and references (4 each)
 ROAD_MODE, SPEED, DX, SLOPE_GAIN, PHI, CHOL = 32, 33, 34, 35, 36, 40  # 2x2 at PHI, CHOL
+ROAD_ARGS = PHI  # the analytic roads' parameters (up to 8) share the filter's slots
+#: Road modes: 0 stage inputs from numpy (recorded profiles, harmonic ISO roads, other Roads),
+#: 1 the ISO 8608 shaping filter, then the analytic roads evaluated in the kernel.
+ROAD_INPUTS, ROAD_FILTER, ROAD_FLAT, ROAD_SINE, ROAD_BUMP, ROAD_CHIRP = range(6)
 SCRATCH = 44  # scratch entries the damper model needs
 SOS_COUNT, SOS, SOS_END = 45, 46, 46 + 6 * MAX_SECTIONS  # Wk sections, 6 coefficients each
 DAMPER_PARAMS = SOS_END  # the damper's parameters follow
@@ -116,8 +129,14 @@ def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
         p[REFERENCE + k] = reference
     p[P_MAX] = v.coil_resistance * hi**2
     road = config.road
-    if type(road) is ISO8608Road:
-        p[ROAD_MODE] = 1
+    p[ROAD_MODE] = road_mode(road)
+    if type(road) is SineRoad:
+        p[ROAD_ARGS : ROAD_ARGS + 2] = (road.amplitude, road.frequency)
+    elif type(road) in (BumpRoad, PotholeRoad):
+        p[ROAD_ARGS : ROAD_ARGS + 4] = (road.height, road.length, road.start, road.speed)
+    elif type(road) is ChirpRoad:
+        p[ROAD_ARGS : ROAD_ARGS + 4] = (road.amplitude, road.f0, road.f1, road.duration)
+    elif type(road) is ISO8608Road:
         p[SPEED] = road.speed
         p[DX] = road.dx
         p[SLOPE_GAIN] = 2 * math.pi * road.n_max
@@ -128,6 +147,20 @@ def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
     p[SOS : SOS + sos.size] = sos.ravel()
     p[DAMPER_PARAMS:] = damper_params
     return kernels, p
+
+
+def road_mode(road: Road) -> int:
+    """How the kernel gets the road: one of the ROAD_* modes (exact classes only: a subclass
+    may change the profile, so it goes through numpy)."""
+    modes = {
+        ISO8608Road: ROAD_FILTER,
+        FlatRoad: ROAD_FLAT,
+        SineRoad: ROAD_SINE,
+        BumpRoad: ROAD_BUMP,
+        PotholeRoad: ROAD_BUMP,
+        ChirpRoad: ROAD_CHIRP,
+    }
+    return modes.get(type(road), ROAD_INPUTS)
 
 
 def _pack_damper(damper: DamperModel) -> tuple:
@@ -376,6 +409,32 @@ def _normal_pair(key, j):
     return radius * math.cos(2 * math.pi * u2), radius * math.sin(2 * math.pi * u2)
 
 
+@_njit(inline="always")
+def _analytic_road(p, mode, t):
+    """Elevation [m] and velocity [m/s] at time t of the flat, sine, bump (or pothole) and
+    chirp roads, the formulas of mr_suspension_env.roads."""
+    q = ROAD_ARGS
+    if mode == ROAD_SINE:
+        omega = 2 * math.pi * p[q + 1]
+        return p[q] * math.sin(omega * t), p[q] * omega * math.cos(omega * t)
+    if mode == ROAD_BUMP:
+        height, length, start, speed = p[q], p[q + 1], p[q + 2], p[q + 3]
+        x = speed * t
+        if x < start or x > start + length:
+            return 0.0, 0.0
+        phase = 2 * math.pi * (x - start) / length
+        slope = math.pi * height / length * math.sin(phase)
+        return 0.5 * height * (1 - math.cos(phase)), speed * slope
+    if mode == ROAD_CHIRP:
+        amplitude, f0, f1, duration = p[q], p[q + 1], p[q + 2], p[q + 3]
+        rate = (f1 - f0) / duration
+        tc = min(t, duration)
+        phase = 2 * math.pi * (f0 * tc + 0.5 * rate * tc**2 + f1 * (t - tc))
+        frequency = f0 + rate * tc if t < duration else f1
+        return amplitude * math.sin(phase), amplitude * 2 * math.pi * frequency * math.cos(phase)
+    return 0.0, 0.0  # flat
+
+
 @_njit
 def sample_road(p, state, keys, times, out_z, out_v):
     """Filter-road elevation and velocity of every car at times (N, K), non-decreasing per row
@@ -408,10 +467,13 @@ def _stage_inputs(p, state, keys, road_in, n, j, t, cmd, i0, h_half):
         i = cmd + (i0 - cmd) * math.exp(-offset / tau)
     else:
         i = i0 if j == 0 else cmd
-    if p[ROAD_MODE] == 1.0:
+    mode = p[ROAD_MODE]
+    if mode == ROAD_FILTER:
         zr, vr = _road_at(p, state, keys, n, t + offset)
-    else:
+    elif mode == ROAD_INPUTS:
         zr, vr = road_in[n, 0, j], road_in[n, 1, j]
+    else:
+        zr, vr = _analytic_road(p, mode, t + offset)
     return i, zr, vr
 
 

@@ -56,11 +56,26 @@ def test_compiled_step_equals_the_numpy_reference(damper: str) -> None:
     "kwargs",
     [
         {"observation": "full", "action_mode": "physical", "reward_weights": {"energy": 0.3}},
-        {"road": "bump", "speed": 10.0},
+        {"road": "bump", "speed": 10.0, "road_kwargs": {"start": 1.0}},
+        {"road": "pothole", "speed": 12.0, "road_kwargs": {"start": 0.5}},
+        {"road": "sine", "road_kwargs": {"amplitude": 0.01, "frequency": 3.0}},
+        {"road": "chirp", "road_kwargs": {"duration": 1.0}},
+        {"road": "flat"},
+        {"road": "profile", "road_kwargs": {"distance": [0, 5, 30], "elevation": [0, 0.02, 0]}},
         {"road": "iso8608_harmonic", "speed": 15.0},
         {"n": 1},  # the serial kernel
     ],
-    ids=["full-physical-energy", "bump", "harmonic", "single"],
+    ids=[
+        "full-physical-energy",
+        "bump",
+        "pothole",
+        "sine",
+        "chirp",
+        "flat",
+        "profile",
+        "harmonic",
+        "single",
+    ],
 )
 def test_compiled_step_equals_the_reference_in_other_modes(kwargs) -> None:
     n = kwargs.pop("n", 4)
