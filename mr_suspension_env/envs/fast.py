@@ -2,7 +2,8 @@
 
 One call advances every car by one control period and writes what the environments return:
 action to command (clip flags), coil lag, the ISO 8608 shaping-filter road generated as the
-car drives (:class:`~mr_suspension_env.roads.ISO8608Road`), RK4 sub-steps, the running
+car drives (:class:`~mr_suspension_env.roads.ISO8608Road`; the flat, sine, bump and chirp
+roads are formulas here too, other roads come as samples from numpy), RK4 sub-steps, the running
 episode metrics, the reward terms, the observation and the info values. The physics is the
 numpy reference's (:func:`mr_suspension_env.vehicle.evaluate` and the dampers' ``_force`` /
 ``_state_derivative``) written as per-car scalar code, compiled with ``numba.njit(cache=True)``
