@@ -14,11 +14,11 @@ from __future__ import annotations
 import statistics
 import time
 
-import gymnasium as gym
 import numba
 import numpy as np
 
 import mr_suspension_env  # noqa: F401
+from benchmarks.run import steps_per_second
 from mr_suspension_env.envs import fast
 from mr_suspension_env.envs.core import QuarterCarBatch
 from mr_suspension_env.envs.spec import make_config
@@ -67,20 +67,6 @@ def median_ns(run, count: int) -> float:
     return statistics.median(times)
 
 
-def env_rate(steps: int = 50_000, env_id: str = "MRQuarterCar-v0", **kwargs) -> float:
-    env = gym.make(env_id, **kwargs)
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(steps)]
-    env.step(actions[0])
-    start = time.perf_counter()
-    for action in actions:
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
-    return steps / (time.perf_counter() - start)
-
-
 def main() -> None:
     batch = QuarterCarBatch(make_config(), 1)
     p, n = batch.packed, 1_000_000
@@ -100,11 +86,9 @@ def main() -> None:
 
     print(f"compiled control period, one car [ns]: {median_ns(period, steps):.0f}")
     for _ in range(3):
-        anfis, linear, cartpole = (
-            env_rate(),
-            env_rate(damper="linear"),
-            env_rate(env_id="CartPole-v1"),
-        )
+        anfis = steps_per_second("MRQuarterCar-v0", 50_000)
+        linear = steps_per_second("MRQuarterCar-v0", 50_000, damper="linear")
+        cartpole = steps_per_second("CartPole-v1", 50_000)
         print(
             f"steps/s: anfis {anfis:,.0f}, linear {linear:,.0f}, CartPole-v1 {cartpole:,.0f} "
             f"(ratios {anfis / cartpole:.2f}, {linear / cartpole:.2f})"
