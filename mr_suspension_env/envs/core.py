@@ -53,7 +53,6 @@ from mr_suspension_env.envs.spec import (
 from mr_suspension_env.metrics import EpisodeMetrics
 from mr_suspension_env.roads import (
     HarmonicISO8608Road,
-    ISO8608Road,
     Road,
     interpolate_periodic,
 )
@@ -118,14 +117,15 @@ class QuarterCarBatch:
         self.metrics = EpisodeMetrics(
             self.n, self.h, self.params.static_tyre_load, data=self.state[:, METRICS:DAMPER]
         )
-        self.filter_road = type(config.road) is ISO8608Road
+        road_mode = fast.road_mode(config.road)
+        self.filter_road = road_mode == fast.ROAD_FILTER
         self.roads = None if self.filter_road else RoadBatch(config.road, self.n)
         kernels, self.packed = fast.pack(config, self.metrics.sos)
         compiled = backend == "fast" and kernels is not None and self.damper.state_size <= 1
         self._kernel = (kernels[0] if self.n == 1 else kernels[1]) if compiled else None
         # stage inputs from numpy unless the core evaluates the road itself (the numpy path
         # samples the filter road with fast.sample_road)
-        in_core = compiled and fast.road_mode(config.road) != fast.ROAD_INPUTS
+        in_core = compiled and road_mode != fast.ROAD_INPUTS
         self._numpy_road = not (self.filter_road or in_core)
         self._no_road = np.zeros((self.n, 2, 0))
         self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
