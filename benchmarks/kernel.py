@@ -77,7 +77,7 @@ def main() -> None:
     print(f"current contraction, latency [ns]: {median_ns(lambda: _prepare_latency(p, n), n):.0f}")
     batch.reset(0, np.random.default_rng(0))
     action = np.zeros(1)
-    args = (p, batch.state, batch.keys, batch._no_road, action, 1, batch.out)
+    args = (p, batch.state, batch.keys, batch._no_road, action, 1, batch.out, batch._work)
     steps = 100_000
 
     def period() -> None:

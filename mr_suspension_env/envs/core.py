@@ -123,6 +123,7 @@ class QuarterCarBatch:
         kernels, self.packed = fast.pack(config, self.metrics.sos)
         compiled = backend == "fast" and kernels is not None and self.damper.state_size <= 1
         self._kernel = (kernels[0] if self.n == 1 else kernels[1]) if compiled else None
+        self._work = np.zeros((self.n, int(self.packed[fast.SCRATCH]) if compiled else 0))
         # stage inputs from numpy unless the core evaluates the road itself (the numpy path
         # samples the filter road with fast.sample_road)
         in_core = compiled and road_mode != fast.ROAD_INPUTS
@@ -213,7 +214,7 @@ class QuarterCarBatch:
         road_in = self._road_inputs(refine) if self._numpy_road else self._no_road
         if self._kernel is not None:
             status = self._kernel(
-                self.packed, self.state, self.keys, road_in, actions, refine, self.out
+                self.packed, self.state, self.keys, road_in, actions, refine, self.out, self._work
             )
         else:
             status = self._step_numpy(actions, refine, road_in)

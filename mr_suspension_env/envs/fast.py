@@ -78,7 +78,7 @@ INFO = 10
 OUT_SIZE = INFO + len(INFO_KEYS)
 
 # ------------------------------------------------------------------ parameter vector
-(MS, MU, KS, KT, CT, RATIO, HALF, KBS, N0) = range(9)  # vehicle
+(INV_MS, INV_MU, KS, KT, CT, RATIO, HALF, KBS, N0) = range(9)  # vehicle (1/masses)
 H, STEPS, PERIOD, TAU, RESISTANCE = range(9, 14)  # nominal sub-step, count, period, coil
 ACTION_MODE, I_LO, I_HI = 14, 15, 16  # 0 normalized, 1 physical
 OBS_MODE, OBS_SCALE = 17, 18  # 0 sensors, 1 full; 5 scales at 18..22
@@ -104,8 +104,8 @@ def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
     v = config.vehicle
     p = np.zeros(DAMPER_PARAMS + damper_params.size)
     p[:9] = (
-        v.sprung_mass,
-        v.unsprung_mass,
+        1.0 / v.sprung_mass,
+        1.0 / v.unsprung_mass,
         v.spring_stiffness,
         v.tyre_stiffness,
         v.tyre_damping,
@@ -171,21 +171,46 @@ def _pack_damper(damper: DamperModel) -> tuple:
     if type(damper) is AnfisDamper and len(damper.network.inputs) == 3:
         net, dom = damper.network, damper.domain
         sizes = [len(i.center) for i in net.inputs]
-        head = [*sizes, dom.amplitude, dom.velocity_inner, dom.velocity_outer]
-        mf = [
-            np.concatenate([i.center, 1.0 / (2.0 * np.asarray(i.sigma) ** 2)]) for i in net.inputs
+        centers = [np.asarray(i.center, dtype=float) for i in net.inputs]
+        widths = [1.0 / (2.0 * np.asarray(i.sigma, dtype=float) ** 2) for i in net.inputs]
+        # the network sees (u, du) in mm and mm/s, never outside this box (see _anfis_sized)
+        cover = _worst_cover(centers[0], widths[0], 1e3 * dom.amplitude) + _worst_cover(
+            centers[1], widths[1], 1e3 * dom.velocity_outer
+        )
+        head = [
+            *sizes,
+            1.0 / dom.amplitude,
+            1.0 / dom.velocity_inner,
+            1.0 / dom.velocity_outer,
+            dom.velocity_outer,
+            damper.post_yield_damping,
+            cover < MIN_COVER,
         ]
+        mf = [np.concatenate([c, k]) for c, k in zip(centers, widths, strict=True)]
         # consequents (rules, 4) with rule index (a n1 + b) n2 + c -> (4, n2, n0 n1)
         pairs = sizes[0] * sizes[1]
         coef = np.asarray(net.consequents).T.reshape(4, pairs, sizes[2])
-        params = np.concatenate(
-            [head, [damper.post_yield_damping], *mf, coef.transpose(0, 2, 1).ravel()]
-        )
+        params = np.concatenate([head, *mf, coef.transpose(0, 2, 1).ravel()])
         return (_run_anfis_1, _run_anfis), params, sizes[0] + sizes[1] + 1 + 3 * pairs
     if type(damper) is LuGreDamper:
         params = np.array([damper.polynomials[p] for p in PARAMETERS]).ravel()  # (5, 4)
         return (_run_lugre_1, _run_lugre), params, 5
     return None, np.zeros(0), 0
+
+
+#: Memberships are exponentials of -k (x - c)^2. When, everywhere the network is evaluated,
+#: the largest displacement and the largest velocity exponent sum to at least MIN_COVER, the
+#: rule weights cannot underflow and the kernel takes the exponentials as they are; otherwise
+#: it subtracts each input's largest exponent first (exact in exact arithmetic either way).
+MIN_COVER = -500.0
+#: n0, n1, n2, 1/amplitude, 1/v_inner, 1/v_outer, v_outer, post-yield damping, shift
+ANFIS_HEAD = 9
+
+
+def _worst_cover(center: np.ndarray, k: np.ndarray, bound: float) -> float:
+    """The lowest, over |x| <= bound, of the largest membership exponent -k (x - c)^2."""
+    x = np.linspace(-bound, bound, 20001)
+    return float(np.min(np.max(-k[:, None] * (x - center[:, None]) ** 2, axis=0)))
 
 
 def _njit(function=None, **options):
@@ -202,18 +227,23 @@ def _njit(function=None, **options):
 # prepare(p, sc, i) stores what depends on the current only in the scratch vector sc;
 # force(p, sc, xd, vd, z) returns (force [N], state rate, outside domain, domain excess).
 @_njit(fastmath=True, inline="always")
-def _gauss(p, base, size, sc, start, x):
-    """Gaussian memberships of x over that of the closest centre into sc[start:start+size];
-    returns their sum."""
-    top = -np.inf
-    for m in range(size):
-        e = -((x - p[base + m]) ** 2) * p[base + size + m]
-        sc[start + m] = e
-        top = max(top, e)
+def _gauss(p, base, size, sc, start, x, shift):
+    """Gaussian memberships of x into sc[start:start+size], over that of the closest centre if
+    ``shift`` (see MIN_COVER); returns their sum."""
     total = 0.0
-    for m in range(size):
-        sc[start + m] = math.exp(sc[start + m] - top)
-        total += sc[start + m]
+    if shift:
+        top = -np.inf
+        for m in range(size):
+            e = -((x - p[base + m]) ** 2) * p[base + size + m]
+            sc[start + m] = e
+            top = max(top, e)
+        for m in range(size):
+            sc[start + m] = math.exp(sc[start + m] - top)
+            total += sc[start + m]
+    else:  # one exponential per membership, off the critical path of the previous ones
+        for m in range(size):
+            sc[start + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + size + m])
+            total += sc[start + m]
     return total
 
 
@@ -225,7 +255,7 @@ def _anfis_prepare_sized(p, sc, i, n0, n1, n2):
     Scratch layout: e0 (n0), e1 (n1), sum e2, then P', Q', T' (n0 n1 each)."""
     o = DAMPER_PARAMS
     pairs = n0 * n1
-    base = o + 7 + 2 * (n0 + n1)
+    base = o + ANFIS_HEAD + 2 * (n0 + n1)
     top = -np.inf
     for c in range(n2):
         top = max(top, -((i - p[base + c]) ** 2) * p[base + n2 + c])
@@ -252,10 +282,9 @@ def _anfis_sized(p, sc, xd, vd, n0, n1):
     w_abc = e0_a e1_b e2_c, the output sum_abc w (u P + du Q + i R + S) / sum_abc w is
     (u e0.P'.e1 + du e0.Q'.e1 + e0.T'.e1) / (sum e0 sum e1 sum e2), see _anfis_prepare."""
     o = DAMPER_PARAMS
-    amp, v_in, v_out, c_post = p[o + 3], p[o + 4], p[o + 5], p[o + 6]
-    sd = xd / amp
-    s_in = vd / v_in
-    s_out = vd / v_out
+    sd = xd * p[o + 3]
+    s_in = vd * p[o + 4]
+    s_out = vd * p[o + 5]
     rho_in = math.sqrt(sd * sd + s_in * s_in)  # no overflow here: cheaper than hypot
     rho_out = math.sqrt(sd * sd + s_out * s_out)
     inner = rho_in < 1.0
@@ -265,9 +294,10 @@ def _anfis_sized(p, sc, xd, vd, n0, n1):
     gain = 1e3 / scale
     u = gain * xd
     du = gain * vd
-    base = o + 7
-    s0 = _gauss(p, base, n0, sc, 0, u)
-    s1 = _gauss(p, base + 2 * n0, n1, sc, n0, du)
+    base = o + ANFIS_HEAD
+    shift = p[o + 8] != 0.0
+    s0 = _gauss(p, base, n0, sc, 0, u, shift)
+    s1 = _gauss(p, base + 2 * n0, n1, sc, n0, du, shift)
     pairs = n0 * n1
     total_p = 0.0
     total_q = 0.0
@@ -285,12 +315,14 @@ def _anfis_sized(p, sc, xd, vd, n0, n1):
         total_p += sc[a] * rp
         total_q += sc[a] * rq
         total_t += sc[a] * rt
-    force = 1e3 * (u * total_p + du * total_q + total_t) / (s0 * s1 * sc[n0 + n1])
+    norm = 1e3 / (s0 * s1 * sc[n0 + n1])  # ready before the sums are: off the critical path
+    force = (u * total_p + du * total_q + total_t) * norm
     if inner:
         force *= rho_in
+    v_out = p[o + 6]
     excess = vd - min(max(vd, -v_out), v_out)
     domain_excess = max(rho_out - 1.0, 0.0) + max(1.0 - rho_in, 0.0)
-    return force + c_post * excess, 0.0, rho_out > 1.0, domain_excess
+    return force + p[o + 7] * excess, 0.0, rho_out > 1.0, domain_excess
 
 
 # The published network's MF counts as constants: with them LLVM unrolls and vectorises the
@@ -299,7 +331,7 @@ def _anfis_sized(p, sc, xd, vd, n0, n1):
 PUBLISHED_SIZES = (5, 6, 3)
 
 
-@_njit(fastmath=True)
+@_njit(fastmath=True, _nrt=False)
 def _anfis_prepare(p, sc, i):
     o = DAMPER_PARAMS
     n0, n1, n2 = int(p[o]), int(p[o + 1]), int(p[o + 2])
@@ -309,7 +341,7 @@ def _anfis_prepare(p, sc, i):
         _anfis_prepare_sized(p, sc, i, n0, n1, n2)
 
 
-@_njit(fastmath=True)
+@_njit(fastmath=True, _nrt=False)
 def _anfis(p, sc, xd, vd, z):
     o = DAMPER_PARAMS
     n0, n1, n2 = int(p[o]), int(p[o + 1]), int(p[o + 2])
@@ -362,7 +394,8 @@ def _car(force, p, sc, x0, x1, x2, x3, z, zr, vr):
     suspension = p[KS] * (x0 - x2) + r * (f_d + f_bs)
     tyre = min(p[KT] * (x2 - zr) + p[CT] * (x3 - vr), p[N0])
     load = p[N0] - tyre
-    return -suspension / p[MS], (suspension - tyre) / p[MU], f_d, f_bs, load, rate, outside, excess
+    a_s, a_u = -suspension * p[INV_MS], (suspension - tyre) * p[INV_MU]
+    return a_s, a_u, f_d, f_bs, load, rate, outside, excess
 
 
 @_njit(inline="always")
@@ -479,15 +512,15 @@ def _stage_inputs(p, state, keys, road_in, n, j, t, cmd, i0, h_half):
 
 
 @_njit(inline="always")
-def _period(force, prepare, p, state, keys, road_in, action, refine, out, n):
+def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, n):
     """One control period of car n: state, metrics and its output row, in place.
 
-    Returns 1 if the car's state became non-finite, else 0.
+    ``work[n]`` is the car's scratch row. Returns 1 if the car's state became non-finite, else 0.
     """
     steps = int(p[STEPS])
     h = p[H] / refine
     h_half = 0.5 * h
-    sc = np.empty(int(p[SCRATCH]))
+    sc = work[n]
     cmd, clipped = _command(p, np.float64(action[n]))
     state[n, METRICS + CLIPS] += 1.0 if clipped else 0.0
     has_state = state.shape[1] > DAMPER
@@ -576,56 +609,70 @@ def _bad_actions(action):
     return bad
 
 
+def _kernel(function):
+    """A serial kernel compiled without numba's reference counting (``_nrt=False``): every
+    array comes from the caller (``work`` is the (N, SCRATCH) scratch). With the counting on,
+    the atomic increments and decrements of the arrays handed between the inlined parts took
+    about a fifth of a single car's period. (Parallel kernels need it for their threads.)"""
+    return _njit(function, _nrt=False)
+
+
 # One pair of kernels per damper class (serial for one car, parallel over the cars): numba
 # cannot cache a kernel that takes the damper's functions as arguments, so each names its
 # damper as a global. They return -1 (nothing done) if an action is not finite, else the
 # number of cars whose state became non-finite.
-@_njit
-def _run_anfis_1(p, state, keys, road_in, action, refine, out):
+@_kernel
+def _run_anfis_1(p, state, keys, road_in, action, refine, out, work):
     if _bad_actions(action):
         return -1
-    return _period(_anfis, _anfis_prepare, p, state, keys, road_in, action, refine, out, 0)
+    return _period(_anfis, _anfis_prepare, p, state, keys, road_in, action, refine, out, work, 0)
 
 
 @_njit(parallel=True)
-def _run_anfis(p, state, keys, road_in, action, refine, out):
+def _run_anfis(p, state, keys, road_in, action, refine, out, work):
     if _bad_actions(action):
         return -1
     bad = 0
     for n in numba.prange(state.shape[0]):
-        bad += _period(_anfis, _anfis_prepare, p, state, keys, road_in, action, refine, out, n)
+        bad += _period(
+            _anfis, _anfis_prepare, p, state, keys, road_in, action, refine, out, work, n
+        )
     return bad
 
 
-@_njit
-def _run_linear_1(p, state, keys, road_in, action, refine, out):
+@_kernel
+def _run_linear_1(p, state, keys, road_in, action, refine, out, work):
     if _bad_actions(action):
         return -1
-    return _period(_linear, _linear_prepare, p, state, keys, road_in, action, refine, out, 0)
+    return _period(_linear, _linear_prepare, p, state, keys, road_in, action, refine, out, work, 0)
 
 
 @_njit(parallel=True)
-def _run_linear(p, state, keys, road_in, action, refine, out):
+def _run_linear(p, state, keys, road_in, action, refine, out, work):
     if _bad_actions(action):
         return -1
     bad = 0
     for n in numba.prange(state.shape[0]):
-        bad += _period(_linear, _linear_prepare, p, state, keys, road_in, action, refine, out, n)
+        bad += _period(
+            _linear, _linear_prepare, p, state, keys, road_in, action, refine, out, work, n
+        )
     return bad
 
 
-@_njit
-def _run_lugre_1(p, state, keys, road_in, action, refine, out):
+@_kernel
+def _run_lugre_1(p, state, keys, road_in, action, refine, out, work):
     if _bad_actions(action):
         return -1
-    return _period(_lugre, _lugre_prepare, p, state, keys, road_in, action, refine, out, 0)
+    return _period(_lugre, _lugre_prepare, p, state, keys, road_in, action, refine, out, work, 0)
 
 
 @_njit(parallel=True)
-def _run_lugre(p, state, keys, road_in, action, refine, out):
+def _run_lugre(p, state, keys, road_in, action, refine, out, work):
     if _bad_actions(action):
         return -1
     bad = 0
     for n in numba.prange(state.shape[0]):
-        bad += _period(_lugre, _lugre_prepare, p, state, keys, road_in, action, refine, out, n)
+        bad += _period(
+            _lugre, _lugre_prepare, p, state, keys, road_in, action, refine, out, work, n
+        )
     return bad
