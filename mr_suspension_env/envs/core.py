@@ -129,6 +129,9 @@ class QuarterCarBatch:
         in_core = compiled and road_mode != fast.ROAD_INPUTS
         self._numpy_road = not (self.filter_road or in_core)
         self._no_road = np.zeros((self.n, 2, 0))
+        # one car, road in the core, never refined: step's shortcut straight to the kernel
+        direct = compiled and self.n == 1 and not self._numpy_road and not self.damper.state_size
+        self._direct = self._kernel if direct else None
         self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
 
     # ------------------------------------------------------------------ views of the state
@@ -198,6 +201,30 @@ class QuarterCarBatch:
         values are clipped and flagged, non-finite ones raise ValueError before anything moves.
         The returned array is the batch's own and is overwritten by the next step.
         """
+        if (
+            self._direct is not None
+            and type(action) is np.ndarray
+            and action.shape == (1,)
+            and action.dtype.type in _FLOATS
+        ):
+            status = self._direct(
+                self.packed, self.state, self.keys, self._no_road, action, 1, self.out, self._work
+            )
+        else:
+            status = self._step(action)
+        if status < 0:
+            bad = np.asarray(action, dtype=float).ravel()
+            raise ValueError(f"actions must be finite; got {bad[~np.isfinite(bad)][:5]}")
+        if status > 0:
+            raise FloatingPointError(
+                f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
+                "the integration step is too large for this damper and road"
+            )
+        return self.out
+
+    def _step(self, action) -> int:
+        """Validate the actions, then run one period on the compiled core or the numpy path;
+        returns the kernels' status (-1: a non-finite action, else the non-finite cars)."""
         if type(action) is np.ndarray and action.dtype.type in _FLOATS and action.size == self.n:
             actions = action if action.shape == (self.n,) else action.reshape(self.n)
         else:
@@ -213,19 +240,9 @@ class QuarterCarBatch:
         refine = self.refinement()
         road_in = self._road_inputs(refine) if self._numpy_road else self._no_road
         if self._kernel is not None:
-            status = self._kernel(
-                self.packed, self.state, self.keys, road_in, actions, refine, self.out, self._work
-            )
-        else:
-            status = self._step_numpy(actions, refine, road_in)
-        if status < 0:
-            raise ValueError(f"actions must be finite; got {actions[~np.isfinite(actions)][:5]}")
-        if status > 0:
-            raise FloatingPointError(
-                f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
-                "the integration step is too large for this damper and road"
-            )
-        return self.out
+            args = (self.packed, self.state, self.keys, road_in, actions, refine, self.out)
+            return self._kernel(*args, self._work)
+        return self._step_numpy(actions, refine, road_in)
 
     def refinement(self) -> int:
         """Sub-step refinement for this period: keeps stiffness x step below STIFF_STEP."""

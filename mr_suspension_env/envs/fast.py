@@ -226,25 +226,68 @@ def _njit(function=None, **options):
 # ------------------------------------------------------------------ damper models
 # prepare(p, sc, i) stores what depends on the current only in the scratch vector sc;
 # force(p, sc, xd, vd, z) returns (force [N], state rate, outside domain, domain excess).
+_LOG2E = 1.4426950408889634
+_LN2_HI = 0.6931471803691238  # ln 2 in two parts (fdlibm's): k _LN2_HI is exact for |k| < 2^20
+_LN2_LO = 1.9082149292705877e-10
+_EXP_C = tuple(1.0 / math.factorial(k) for k in range(13))
+
+
 @_njit(fastmath=True, inline="always")
-def _gauss(p, base, size, sc, start, x, shift):
-    """Gaussian memberships of x into sc[start:start+size], over that of the closest centre if
-    ``shift`` (see MIN_COVER); returns their sum."""
-    total = 0.0
-    if shift:
-        top = -np.inf
-        for m in range(size):
-            e = -((x - p[base + m]) ** 2) * p[base + size + m]
-            sc[start + m] = e
-            top = max(top, e)
-        for m in range(size):
-            sc[start + m] = math.exp(sc[start + m] - top)
-            total += sc[start + m]
-    else:  # one exponential per membership, off the critical path of the previous ones
-        for m in range(size):
-            sc[start + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + size + m])
-            total += sc[start + m]
-    return total
+def _exp_lanes(sc, size):
+    """sc[:size] = exp(sc[:size]) for arguments <= 0, in one loop LLVM vectorises.
+
+    exp(x) = 2^k e^r with k = round(x / ln 2) and |r| <= ln(2) / 2; e^r by its Taylor
+    polynomial of degree 12 in Estrin's form (truncation below 2e-16 relative), 2^k from its
+    bits, written through the int64 view of sc. Arguments below -708 count as -708 (exp(-708)
+    is 3e-308: the smallest normal doubles). Relative error within 3e-14 of libm's exp over
+    [-708, 0] (tests/envs/test_fast.py), and libm's exp is a call per value that the 11
+    memberships of one force evaluation wait for one after another.
+    """
+    bits = sc.view(np.int64)
+    c = _EXP_C
+    for m in range(size):
+        x = max(sc[m], -708.0)
+        k = math.floor(x * _LOG2E + 0.5)
+        r = (x - k * _LN2_HI) - k * _LN2_LO
+        r2 = r * r
+        r4 = r2 * r2
+        q0 = (1.0 + r) + (c[2] + c[3] * r) * r2
+        q1 = (c[4] + c[5] * r) + (c[6] + c[7] * r) * r2
+        q2 = (c[8] + c[9] * r) + (c[10] + c[11] * r) * r2
+        poly = (q0 + q1 * r4) + (q2 + c[12] * r4) * (r4 * r4)
+        bits[m] = (np.int64(k) + 1023) << 52
+        sc[m] = poly * sc[m]
+
+
+@_njit(fastmath=True, inline="always")
+def _memberships(p, sc, u, du, n0, n1):
+    """Gaussian memberships of u into sc[:n0] and of du into sc[n0:n0+n1], each over that of
+    its closest centre if the network needs it (see MIN_COVER); returns their two sums."""
+    base = DAMPER_PARAMS + ANFIS_HEAD
+    for m in range(n0):
+        sc[m] = -((u - p[base + m]) ** 2) * p[base + n0 + m]
+    base += 2 * n0
+    for m in range(n1):
+        sc[n0 + m] = -((du - p[base + m]) ** 2) * p[base + n1 + m]
+    if p[DAMPER_PARAMS + 8] != 0.0:
+        top0 = -np.inf
+        for m in range(n0):
+            top0 = max(top0, sc[m])
+        top1 = -np.inf
+        for m in range(n0, n0 + n1):
+            top1 = max(top1, sc[m])
+        for m in range(n0):
+            sc[m] -= top0
+        for m in range(n0, n0 + n1):
+            sc[m] -= top1
+    _exp_lanes(sc, n0 + n1)
+    s0 = 0.0
+    for m in range(n0):
+        s0 += sc[m]
+    s1 = 0.0
+    for m in range(n0, n0 + n1):
+        s1 += sc[m]
+    return s0, s1
 
 
 @_njit(fastmath=True, inline="always")
@@ -294,10 +337,7 @@ def _anfis_sized(p, sc, xd, vd, n0, n1):
     gain = 1e3 / scale
     u = gain * xd
     du = gain * vd
-    base = o + ANFIS_HEAD
-    shift = p[o + 8] != 0.0
-    s0 = _gauss(p, base, n0, sc, 0, u, shift)
-    s1 = _gauss(p, base + 2 * n0, n1, sc, n0, du, shift)
+    s0, s1 = _memberships(p, sc, u, du, n0, n1)
     pairs = n0 * n1
     total_p = 0.0
     total_q = 0.0

@@ -10,6 +10,7 @@ import numpy as np
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import render as rendering
 from mr_suspension_env.envs.core import QuarterCarBatch
+from mr_suspension_env.envs.fast import OBS, REWARD
 from mr_suspension_env.envs.spec import make_config, single_spaces
 
 
@@ -122,11 +123,12 @@ class MRQuarterCarEnv(gym.Env):
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
-        # unpacked by hand in the order of fast.OBS, REWARD, TERMS and INFO_KEYS: half the
-        # cost of building the dicts with zip (tests/envs/test_api.py checks the order)
-        (o0, o1, o2, o3, o4, reward, comfort, rattle, holding, energy,
+        out = self.batch.step(action)
+        # unpacked by hand in the order of fast.REWARD, TERMS and INFO_KEYS: half the cost of
+        # building the dicts with zip (tests/envs/test_api.py checks the order)
+        (reward, comfort, rattle, holding, energy,
          body, wheel, deflection, tyre, current, command, force, outside, excess, clipped,
-         time) = self.batch.step(action).ravel().tolist()  # fmt: skip
+         time) = out[0, REWARD:].tolist()  # fmt: skip
         info: dict[str, Any] = {
             "body_acceleration": body,
             "wheel_acceleration": wheel,
@@ -151,7 +153,7 @@ class MRQuarterCarEnv(gym.Env):
         if truncated:
             info["episode_metrics"] = self.batch.metrics.result(0)
             self._needs_reset = True
-        return np.array((o0, o1, o2, o3, o4)), reward, False, truncated, info
+        return out[0, OBS:REWARD].copy(), reward, False, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from importlib.resources import files
 
 import numpy as np
@@ -107,6 +108,53 @@ def test_trained_network_sizes_and_other_models_are_handled() -> None:
     assert not fallback.compiled
     np.testing.assert_array_equal(fallback.state, reference.state)
     np.testing.assert_array_equal(fall_out, ref_out)
+
+
+def test_narrow_memberships_take_the_shifted_exponentials() -> None:
+    """MFs so narrow that some input values are hundreds of widths from every centre: the
+    pack detects it (fast.MIN_COVER) and the kernel subtracts each input's largest exponent
+    first, as the numpy model does; both paths still agree."""
+    data = json.loads((files("mr_suspension_env.dampers") / "data/anfis_paper.json").read_text())
+    data["inputs"][0]["sigma"] = [0.2] * len(data["inputs"][0]["sigma"])  # mm, centres 13 apart
+    narrow = AnfisDamper.from_dict(data)
+    _, packed = fast.pack(make_config(damper=narrow), np.zeros((0, 6)))
+    assert packed[fast.DAMPER_PARAMS + 8] == 1.0
+    _, published = fast.pack(make_config(), np.zeros((0, 6)))
+    assert published[fast.DAMPER_PARAMS + 8] == 0.0
+    # forces at random points against the numpy model (a trajectory would not do: the rule
+    # switch between two such MFs is so steep that rounding differences grow without bound)
+    numba = pytest.importorskip("numba")
+
+    @numba.njit
+    def forces(p, xd, vd, current):
+        sc = np.empty(int(p[fast.SCRATCH]))
+        out = np.empty(xd.size)
+        for k in range(xd.size):
+            fast._anfis_prepare(p, sc, current[k])
+            out[k] = fast._anfis(p, sc, xd[k], vd[k], 0.0)[0]
+        return out
+
+    rng = np.random.default_rng(5)
+    xd, vd = rng.uniform(-0.04, 0.04, 2000), rng.uniform(-0.4, 0.4, 2000)
+    current = rng.uniform(0.0, 0.8, 2000)
+    expected = narrow.force(xd, vd, current)
+    np.testing.assert_allclose(forces(packed, xd, vd, current), expected, rtol=1e-9, atol=1e-6)
+
+
+def test_vectorised_exponential_equals_libm() -> None:
+    """fast._exp_lanes against math.exp (glibc) over the kernel's range [-708, 0]."""
+    numba = pytest.importorskip("numba")
+
+    @numba.njit
+    def exp_lanes(x):
+        y = x.copy()
+        fast._exp_lanes(y, y.size)
+        return y
+
+    x = np.concatenate([-np.geomspace(1e-12, 708.0, 200_001), [0.0, -1e-300]])
+    expected = np.array([math.exp(v) for v in x])
+    np.testing.assert_allclose(exp_lanes(x), expected, rtol=3e-14, atol=0)
+    assert exp_lanes(np.array([-800.0]))[0] == pytest.approx(math.exp(-708.0), rel=1e-13)
 
 
 def test_bad_actions_raise_before_anything_moves() -> None:
