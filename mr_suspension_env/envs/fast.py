@@ -13,11 +13,12 @@ counts, LuGreDamper, LinearDamper); any other DamperModel runs on the numpy path
 ``tests/envs/test_fast.py`` holds both paths equal to 1e-9.
 
 Everything a kernel reads is one flat float64 parameter vector (:func:`pack`) and the batch's
-arrays, so a call passes seven arguments: numba's dispatch costs about 60 ns per argument,
-which is a fair share of a single environment's step. Inside, nothing allocates but one
-scratch vector per car and period. The current-dependent part of a damper model (the ANFIS
-current memberships, the LuGre parameter polynomials) is prepared once per stage time and
-shared by the Runge-Kutta stages at that time.
+arrays, so a call passes eight arguments: numba's dispatch costs about 60 ns per argument,
+which is a fair share of a single environment's step. Nothing allocates inside: each car's
+scratch row comes from the caller (``work``), and the serial kernels run without numba's
+reference counting (see :func:`_kernel`). The current-dependent part of a damper model (the
+ANFIS current memberships, the LuGre parameter polynomials) is prepared once per stage time
+and shared by the Runge-Kutta stages at that time.
 """
 
 from __future__ import annotations
@@ -184,7 +185,7 @@ def _pack_damper(damper: DamperModel) -> tuple:
             1.0 / dom.velocity_outer,
             dom.velocity_outer,
             damper.post_yield_damping,
-            cover < MIN_COVER,
+            cover < MIN_COVER,  # at ANFIS_SHIFT
         ]
         mf = [np.concatenate([c, k]) for c, k in zip(centers, widths, strict=True)]
         # consequents (rules, 4) with rule index (a n1 + b) n2 + c -> (4, n2, n0 n1)
@@ -203,12 +204,14 @@ def _pack_damper(damper: DamperModel) -> tuple:
 #: rule weights cannot underflow and the kernel takes the exponentials as they are; otherwise
 #: it subtracts each input's largest exponent first (exact in exact arithmetic either way).
 MIN_COVER = -500.0
-#: n0, n1, n2, 1/amplitude, 1/v_inner, 1/v_outer, v_outer, post-yield damping, shift
+#: n0, n1, n2, 1/amplitude, 1/v_inner, 1/v_outer, v_outer, post-yield damping, shift flag
 ANFIS_HEAD = 9
+ANFIS_SHIFT = 8  # the shift flag's index in the head
 
 
 def _worst_cover(center: np.ndarray, k: np.ndarray, bound: float) -> float:
-    """The lowest, over |x| <= bound, of the largest membership exponent -k (x - c)^2."""
+    """The lowest, over |x| <= bound, of the largest membership exponent -k (x - c)^2, on a
+    grid of 20001 points (MIN_COVER's margin to exp's underflow at -708 covers its step)."""
     x = np.linspace(-bound, bound, 20001)
     return float(np.min(np.max(-k[:, None] * (x - center[:, None]) ** 2, axis=0)))
 
@@ -239,9 +242,9 @@ def _exp_lanes(sc, size):
     exp(x) = 2^k e^r with k = round(x / ln 2) and |r| <= ln(2) / 2; e^r by its Taylor
     polynomial of degree 12 in Estrin's form (truncation below 2e-16 relative), 2^k from its
     bits, written through the int64 view of sc. Arguments below -708 count as -708 (exp(-708)
-    is 3e-308: the smallest normal doubles). Relative error within 3e-14 of libm's exp over
-    [-708, 0] (tests/envs/test_fast.py), and libm's exp is a call per value that the 11
-    memberships of one force evaluation wait for one after another.
+    is 3.3e-308, just above the smallest normal double). Within 3e-14 relative of libm's exp
+    over [-708, 0] (tests/envs/test_fast.py); libm's exp is a call per value, and the 11
+    memberships of one force evaluation waited for those calls one after another.
     """
     bits = sc.view(np.int64)
     c = _EXP_C
@@ -269,7 +272,7 @@ def _memberships(p, sc, u, du, n0, n1):
     base += 2 * n0
     for m in range(n1):
         sc[n0 + m] = -((du - p[base + m]) ** 2) * p[base + n1 + m]
-    if p[DAMPER_PARAMS + 8] != 0.0:
+    if p[DAMPER_PARAMS + ANFIS_SHIFT] != 0.0:
         top0 = -np.inf
         for m in range(n0):
             top0 = max(top0, sc[m])
@@ -652,8 +655,9 @@ def _bad_actions(action):
 def _kernel(function):
     """A serial kernel compiled without numba's reference counting (``_nrt=False``): every
     array comes from the caller (``work`` is the (N, SCRATCH) scratch). With the counting on,
-    the atomic increments and decrements of the arrays handed between the inlined parts took
-    about a fifth of a single car's period. (Parallel kernels need it for their threads.)"""
+    the atomic increments and decrements of the arrays handed to the damper functions held
+    about half of a single car's period (sampled with gdb; the ANFIS period went from 4.9 to
+    3.4 us without them). numba's parallel loops need the counting, so those keep it."""
     return _njit(function, _nrt=False)
 
 

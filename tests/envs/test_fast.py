@@ -118,9 +118,9 @@ def test_narrow_memberships_take_the_shifted_exponentials() -> None:
     data["inputs"][0]["sigma"] = [0.2] * len(data["inputs"][0]["sigma"])  # mm, centres 13 apart
     narrow = AnfisDamper.from_dict(data)
     _, packed = fast.pack(make_config(damper=narrow), np.zeros((0, 6)))
-    assert packed[fast.DAMPER_PARAMS + 8] == 1.0
+    assert packed[fast.DAMPER_PARAMS + fast.ANFIS_SHIFT] == 1.0
     _, published = fast.pack(make_config(), np.zeros((0, 6)))
-    assert published[fast.DAMPER_PARAMS + 8] == 0.0
+    assert published[fast.DAMPER_PARAMS + fast.ANFIS_SHIFT] == 0.0
     # forces at random points against the numpy model (a trajectory would not do: the rule
     # switch between two such MFs is so steep that rounding differences grow without bound)
     numba = pytest.importorskip("numba")
