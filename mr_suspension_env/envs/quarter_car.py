@@ -107,6 +107,7 @@ class MRQuarterCarEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space, self.action_space = single_spaces(self.config)
         self.batch = QuarterCarBatch(self.config, 1)
+        self._row = self.batch.out.reshape(-1)  # a view of the car's output row
         self._steps = 0
         self._max_steps = self.config.max_steps
         self._needs_reset = True
@@ -123,12 +124,12 @@ class MRQuarterCarEnv(gym.Env):
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
-        out = self.batch.step(action)
-        # unpacked by hand in the order of fast.REWARD, TERMS and INFO_KEYS: half the cost of
-        # building the dicts with zip (tests/envs/test_api.py checks the order)
-        (reward, comfort, rattle, holding, energy,
+        self.batch.step(action)
+        # unpacked by hand in the order of fast.OBS, REWARD, TERMS and INFO_KEYS: half the
+        # cost of building the dicts with zip (tests/envs/test_api.py checks the order)
+        (_, _, _, _, _, reward, comfort, rattle, holding, energy,
          body, wheel, deflection, tyre, current, command, force, outside, excess, clipped,
-         time) = out[0, REWARD:].tolist()  # fmt: skip
+         time) = self._row.tolist()  # fmt: skip
         info: dict[str, Any] = {
             "body_acceleration": body,
             "wheel_acceleration": wheel,
@@ -153,7 +154,7 @@ class MRQuarterCarEnv(gym.Env):
         if truncated:
             info["episode_metrics"] = self.batch.metrics.result(0)
             self._needs_reset = True
-        return out[0, OBS:REWARD].copy(), reward, False, truncated, info
+        return self._row[OBS:REWARD].copy(), reward, False, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
