@@ -122,7 +122,8 @@ def test_narrow_memberships_take_the_shifted_exponentials() -> None:
     _, published = fast.pack(make_config(), np.zeros((0, 6)))
     assert published[fast.DAMPER_PARAMS + fast.ANFIS_SHIFT] == 0.0
     # forces at random points against the numpy model (a trajectory would not do: the rule
-    # switch between two such MFs is so steep that rounding differences grow without bound)
+    # switch between two such MFs is so steep that rounding differences passed 1e-9 within
+    # half a second of driving)
     numba = pytest.importorskip("numba")
 
     @numba.njit
