@@ -657,7 +657,8 @@ def _kernel(function):
     array comes from the caller (``work`` is the (N, SCRATCH) scratch). With the counting on,
     the atomic increments and decrements of the arrays handed to the damper functions held
     about half of a single car's period (sampled with gdb; the ANFIS period went from 4.9 to
-    3.4 us without them). numba's parallel loops need the counting, so those keep it."""
+    3.4 us without them). numba's parallel loops need the counting, so those keep it.
+    ``_nrt`` is a private numba option (accepted by the numba 0.68 this was measured with)."""
     return _njit(function, _nrt=False)
 
 
