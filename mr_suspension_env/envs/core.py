@@ -240,8 +240,9 @@ class QuarterCarBatch:
         refine = self.refinement()
         road_in = self._road_inputs(refine) if self._numpy_road else self._no_road
         if self._kernel is not None:
-            args = (self.packed, self.state, self.keys, road_in, actions, refine, self.out)
-            return self._kernel(*args, self._work)
+            return self._kernel(
+                self.packed, self.state, self.keys, road_in, actions, refine, self.out, self._work
+            )
         return self._step_numpy(actions, refine, road_in)
 
     def refinement(self) -> int:

@@ -237,7 +237,7 @@ _EXP_C = tuple(1.0 / math.factorial(k) for k in range(13))
 
 @_njit(fastmath=True, inline="always")
 def _exp_lanes(sc, size):
-    """sc[:size] = exp(sc[:size]) for arguments <= 0, in one loop LLVM vectorises.
+    """sc[:size] = exp(sc[:size]) for arguments <= 0, in one loop of independent lanes.
 
     exp(x) = 2^k e^r with k = round(x / ln 2) and |r| <= ln(2) / 2; e^r by its Taylor
     polynomial of degree 12 in Estrin's form (truncation below 2e-16 relative), 2^k from its
