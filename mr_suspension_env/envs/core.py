@@ -33,6 +33,7 @@ from numpy.random import Generator
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import fast
 from mr_suspension_env.envs.fast import (
+    CACHE,
     CURRENT,
     DAMPER,
     INFO,
@@ -63,6 +64,7 @@ from mr_suspension_env.vehicle import evaluate
 STIFF_STEP = 1.0
 
 _FLOATS = (np.float32, np.float64)
+_F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
 
 
 class RoadBatch:
@@ -115,7 +117,7 @@ class QuarterCarBatch:
         self.keys = np.zeros((self.n, 2), dtype=np.uint64)
         self.out = np.zeros((self.n, OUT_SIZE))
         self.metrics = EpisodeMetrics(
-            self.n, self.h, self.params.static_tyre_load, data=self.state[:, METRICS:DAMPER]
+            self.n, self.h, self.params.static_tyre_load, data=self.state[:, METRICS:CACHE]
         )
         road_mode = fast.road_mode(config.road)
         self.filter_road = road_mode == fast.ROAD_FILTER
@@ -129,10 +131,10 @@ class QuarterCarBatch:
         in_core = compiled and road_mode != fast.ROAD_INPUTS
         self._numpy_road = not (self.filter_road or in_core)
         self._no_road = np.zeros((self.n, 2, 0))
+        self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
         # one car, road in the core, never refined: step's shortcut straight to the kernel
         direct = compiled and self.n == 1 and not self._numpy_road and not self.damper.state_size
-        self._direct = self._kernel if direct else None
-        self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
+        self._advance = self._single_car_step() if direct else self._step
 
     # ------------------------------------------------------------------ views of the state
     @property
@@ -201,26 +203,44 @@ class QuarterCarBatch:
         values are clipped and flagged, non-finite ones raise ValueError before anything moves.
         The returned array is the batch's own and is overwritten by the next step.
         """
-        if (
-            self._direct is not None
-            and type(action) is np.ndarray
-            and action.shape == (1,)
-            and action.dtype.type in _FLOATS
-        ):
-            status = self._direct(
-                self.packed, self.state, self.keys, self._no_road, action, 1, self.out, self._work
-            )
-        else:
-            status = self._step(action)
+        status = self._advance(action)
+        if status:
+            self._fail(status, action)
+        return self.out
+
+    def _fail(self, status: int, action) -> None:
+        """Raise for a step's non-zero status (-1: a non-finite action, nothing moved)."""
         if status < 0:
             bad = np.asarray(action, dtype=float).ravel()
             raise ValueError(f"actions must be finite; got {bad[~np.isfinite(bad)][:5]}")
-        if status > 0:
-            raise FloatingPointError(
-                f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
-                "the integration step is too large for this damper and road"
-            )
-        return self.out
+        raise FloatingPointError(
+            f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
+            "the integration step is too large for this damper and road"
+        )
+
+    def _single_car_step(self):
+        """The step of one car whose road is in the core: float32 or float64 actions of shape
+        (1,) go straight to the compiled kernel's entry point for their dtype (numba's
+        ``Dispatcher.compile`` returns it; calling it skips the argument typing of a
+        dispatcher call, about 0.15 us of a 5 us step), anything else to :meth:`_step`.
+        Returns the kernel's status like :meth:`_step`."""
+        kernel, general = self._kernel, self._step
+        p, state, keys, road, out, work = (
+            self.packed, self.state, self.keys, self._no_road, self.out, self._work
+        )  # fmt: skip
+        runs: dict[int, object] = {}  # id of the dtype (the two singletons below) -> entry
+
+        def advance(action) -> int:
+            if type(action) is np.ndarray and action.shape == (1,):
+                run = runs.get(id(action.dtype))
+                if run is None and (action.dtype is _F32 or action.dtype is _F64):
+                    args = (p, state, keys, road, action, 1, out, work)
+                    run = runs[id(action.dtype)] = fast.entry_point(kernel, args)
+                if run is not None:
+                    return run(p, state, keys, road, action, 1, out, work)
+            return general(action)
+
+        return advance
 
     def _step(self, action) -> int:
         """Validate the actions, then run one period on the compiled core or the numpy path;
@@ -258,11 +278,7 @@ class QuarterCarBatch:
     def _grid(self, refine: int) -> tuple[FloatArray, FloatArray]:
         """Stage time offsets and coil-current decay factors for ``substeps * refine`` steps."""
         if refine not in self._grids:
-            steps = self.config.substeps * refine
-            offsets = np.arange(2 * steps + 1) * (0.5 * self.h / refine)
-            tau = self.params.coil_time_constant
-            decay = np.exp(-offsets / tau) if tau > 0 else (offsets == 0) * 1.0
-            self._grids[refine] = (offsets, decay)
+            self._grids[refine] = fast.stage_grid(self.config, refine)
         return self._grids[refine]
 
     def _road_inputs(self, refine: int) -> FloatArray:
@@ -284,6 +300,7 @@ class QuarterCarBatch:
         else:
             road_z, road_v = road_in[:, 0], road_in[:, 1]
         current = command[:, None] + (self.current - command)[:, None] * decay
+        current[:, 0] = self.current  # exactly, as the kernels
         x, z = self.x.copy(), self.z.copy()
         samples = [np.empty((self.n, steps)) for _ in range(5)]
         acc, defl, tyre, bump, outside = samples

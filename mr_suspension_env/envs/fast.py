@@ -55,7 +55,12 @@ CURRENT = 4  # actual coil current [A]
 TIME = 5  # [s]
 ROAD = 6  # filter road window: y_k, z_k, y_k+1, z_k+1 and the level offset z(0), at 6..10
 METRICS = 11  # the running metrics of mr_suspension_env.metrics, METRIC_SIZE columns
-DAMPER = METRICS + METRIC_SIZE  # the damper's internal states (the compiled models have <= 1)
+#: The kernels' last evaluation of a period, which is the next period's first: a flag (1 when
+#: written), the state it was taken at (z_s, v_s, z_u, v_u, damper state, current, time) and
+#: its results (a_s, a_u, bump-stop force, tyre load, damper state rate, outside the domain).
+CACHE = METRICS + METRIC_SIZE
+CACHE_SIZE = 14
+DAMPER = CACHE + CACHE_SIZE  # the damper's internal states (the compiled models have <= 1)
 # keys: (N, 2) uint64, the road key and the index k of the window's first node.
 
 # ------------------------------------------------------------------ output columns
@@ -90,8 +95,22 @@ ROAD_ARGS = PHI  # the analytic roads' parameters (up to 8) share the filter's s
 #: 1 the ISO 8608 shaping filter, then the analytic roads evaluated in the kernel.
 ROAD_INPUTS, ROAD_FILTER, ROAD_FLAT, ROAD_SINE, ROAD_BUMP, ROAD_CHIRP = range(6)
 SCRATCH = 44  # scratch entries the damper model needs
-SOS_COUNT, SOS, SOS_END = 45, 46, 46 + 6 * MAX_SECTIONS  # Wk sections, 6 coefficients each
-DAMPER_PARAMS = SOS_END  # the damper's parameters follow
+DECAY = 45  # where the coil decay factors of the nominal stage times start (after the damper's)
+SOS_COUNT, SOS, SOS_END = 46, 47, 47 + 6 * MAX_SECTIONS  # Wk sections, 6 coefficients each
+DAMPER_PARAMS = SOS_END  # the damper's parameters follow, then the decay factors
+
+
+def stage_grid(config, refine: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Stage time offsets [s] from a period's start, for ``substeps * refine`` RK4 steps, and the
+    coil current's decay factors there: the current at offset s is c + (i0 - c) decay(s) for
+    the command c held from the actual current i0 (exactly c after the first stage if the coil
+    has no lag)."""
+    h = config.control_period / config.substeps / refine
+    offsets = np.arange(2 * config.substeps * refine + 1) * (0.5 * h)
+    offsets[-1] = config.control_period  # the next period's start, to the last bit
+    tau = config.vehicle.coil_time_constant
+    decay = np.exp(-offsets / tau) if tau > 0 else (offsets == 0) * 1.0
+    return offsets, decay
 
 
 def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
@@ -103,7 +122,8 @@ def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
     """
     kernels, damper_params, scratch = _pack_damper(config.damper)
     v = config.vehicle
-    p = np.zeros(DAMPER_PARAMS + damper_params.size)
+    decay = stage_grid(config)[1]
+    p = np.zeros(DAMPER_PARAMS + damper_params.size + decay.size)
     p[:9] = (
         1.0 / v.sprung_mass,
         1.0 / v.unsprung_mass,
@@ -147,7 +167,9 @@ def pack(config, sos: np.ndarray) -> tuple[tuple | None, np.ndarray]:
     p[SCRATCH] = scratch
     p[SOS_COUNT] = sos.shape[0]
     p[SOS : SOS + sos.size] = sos.ravel()
-    p[DAMPER_PARAMS:] = damper_params
+    p[DAMPER_PARAMS : DAMPER_PARAMS + damper_params.size] = damper_params
+    p[DECAY] = DAMPER_PARAMS + damper_params.size
+    p[int(p[DECAY]) :] = decay
     return kernels, p
 
 
@@ -536,11 +558,18 @@ def _command(p, a):
 
 
 @_njit(inline="always")
-def _stage_inputs(p, state, keys, road_in, n, j, t, cmd, i0, h_half):
-    """Coil current and road at stage time index j (offset j h/2 from the period start t)."""
-    offset = j * h_half
+def _stage_inputs(p, state, keys, road_in, n, j, t, cmd, i0, h_half, refine):
+    """Coil current and road at stage time index j (offset j h/2 from the period start t, the
+    last one the period itself, as in stage_grid); the current at j = 0 is i0 itself, the
+    nominal grid's decay factors are stored, a refined grid's are computed."""
+    last = 2 * int(p[STEPS]) * refine
+    offset = j * h_half if j < last else p[PERIOD]
     tau = p[TAU]
-    if tau > 0:
+    if j == 0:
+        i = i0
+    elif refine == 1:
+        i = cmd + (i0 - cmd) * p[int(p[DECAY]) + j]
+    elif tau > 0:
         i = cmd + (i0 - cmd) * math.exp(-offset / tau)
     else:
         i = i0 if j == 0 else cmd
@@ -575,11 +604,27 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
     c_defl = 0.0
     c_tyre = 0.0
     c_power = 0.0
-    i, zr, vr = _stage_inputs(p, state, keys, road_in, n, 0, t, cmd, i0, h_half)
-    prepare(p, sc, i)
+    c = CACHE
+    cached = (
+        state[n, c] == 1.0
+        and state[n, c + 1] == x0
+        and state[n, c + 2] == x1
+        and state[n, c + 3] == x2
+        and state[n, c + 4] == x3
+        and state[n, c + 5] == zz
+        and state[n, c + 6] == i0
+        and state[n, c + 7] == t
+    )
+    if cached:  # the previous period ended here: its last evaluation is this first one
+        i = i0  # and the scratch holds the contraction for it
+        a1, b1, fbs, load = state[n, c + 8], state[n, c + 9], state[n, c + 10], state[n, c + 11]
+        r1, out1 = state[n, c + 12], state[n, c + 13] != 0.0
+    else:
+        i, zr, vr = _stage_inputs(p, state, keys, road_in, n, 0, t, cmd, i0, h_half, refine)
+        prepare(p, sc, i)
+        a1, b1, _, fbs, load, r1, out1, _ = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
     for s in range(steps * refine):
         j = 2 * s
-        a1, b1, _, fbs, load, r1, out1, _ = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
         if s % refine == 0:  # metrics and reward sample at the nominal sub-step rate
             power = p[RESISTANCE] * i * i
             d = x0 - x2
@@ -590,7 +635,7 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
             c_power += power
             add_sample(p[SOS:SOS_END], int(p[SOS_COUNT]), state, n, METRICS,
                        a1, d, load, static, fbs != 0.0, power, 1.0 if out1 else 0.0)  # fmt: skip
-        i, zr_h, vr_h = _stage_inputs(p, state, keys, road_in, n, j + 1, t, cmd, i0, h_half)
+        i, zr_h, vr_h = _stage_inputs(p, state, keys, road_in, n, j + 1, t, cmd, i0, h_half, refine)
         prepare(p, sc, i)
         v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
         a2, b2, _, _, _, r2, _, _ = _car(
@@ -602,7 +647,7 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
             force, p, sc, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u, zz + h_half * r2,
             zr_h, vr_h,
         )  # fmt: skip
-        i, zr, vr = _stage_inputs(p, state, keys, road_in, n, j + 2, t, cmd, i0, h_half)
+        i, zr, vr = _stage_inputs(p, state, keys, road_in, n, j + 2, t, cmd, i0, h_half, refine)
         prepare(p, sc, i)
         v4s, v4u = x1 + h * a3, x3 + h * b3
         a4, b4, _, _, _, r4, _, _ = _car(
@@ -613,12 +658,19 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
         x1 = x1 + (h / 6) * (a1 + 2 * a2 + 2 * a3 + a4)
         x3 = x3 + (h / 6) * (b1 + 2 * b2 + 2 * b3 + b4)
         zz = zz + (h / 6) * (r1 + 2 * r2 + 2 * r3 + r4)
+        # the next sub-step's first stage; after the last sub-step, the period's end
+        a1, b1, fd, fbs, load, r1, out1, excess = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
     state[n, 0], state[n, 1], state[n, 2], state[n, 3] = x0, x1, x2, x3
     if has_state:
         state[n, DAMPER] = zz
     state[n, CURRENT] = i
     state[n, TIME] = t + p[PERIOD]
-    a, b, fd, _, load, _, outside, excess = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
+    key = (1.0, x0, x1, x2, x3, zz, i, t + p[PERIOD])
+    for k in range(8):
+        state[n, c + k] = key[k]
+    state[n, c + 8], state[n, c + 9], state[n, c + 10], state[n, c + 11] = a1, b1, fbs, load
+    state[n, c + 12], state[n, c + 13] = r1, 1.0 if out1 else 0.0
+    a, b, outside = a1, b1, out1
     # reward terms: -(weight) mean over the nominal sub-steps of (quantity / reference)^2
     terms = (c_acc, c_defl, c_tyre, c_power)
     total = 0.0
@@ -650,6 +702,18 @@ def _bad_actions(action):
         if not math.isfinite(action[n]):
             bad += 1
     return bad
+
+
+def entry_point(kernel, args: tuple):
+    """The compiled entry of ``kernel`` for the types of ``args`` (compiled or loaded from the
+    cache if needed), or ``kernel`` itself if this numba does not hand one out. The entry
+    converts its arguments without checking their types: call it only with arguments of
+    these types."""
+    try:
+        run = kernel.compile(tuple(numba.typeof(a) for a in args))
+    except Exception:  # pragma: no cover - another numba's internals: keep the dispatcher
+        return kernel
+    return run if callable(run) else kernel
 
 
 def _kernel(function):

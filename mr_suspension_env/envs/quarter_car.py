@@ -107,7 +107,8 @@ class MRQuarterCarEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space, self.action_space = single_spaces(self.config)
         self.batch = QuarterCarBatch(self.config, 1)
-        self._row = self.batch.out.reshape(-1)  # a view of the car's output row
+        self._row = self.batch.out.reshape(-1)  # views of the car's output row
+        self._observation = self._row[OBS:REWARD]
         self._steps = 0
         self._max_steps = self.config.max_steps
         self._needs_reset = True
@@ -154,7 +155,7 @@ class MRQuarterCarEnv(gym.Env):
         if truncated:
             info["episode_metrics"] = self.batch.metrics.result(0)
             self._needs_reset = True
-        return self._row[OBS:REWARD].copy(), reward, False, truncated, info
+        return self._observation.copy(), reward, False, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

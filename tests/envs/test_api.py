@@ -115,11 +115,33 @@ def test_coil_current_follows_a_first_order_lag() -> None:
     assert info["current"] == pytest.approx(0.8 * (1 - np.exp(-0.030 / 0.015)), rel=1e-12)
 
 
+def test_every_action_type_takes_the_same_step() -> None:
+    """float32 and float64 arrays of shape (1,) go to the kernel's entry point, other action
+    types through the batch's checks and numba's dispatcher: same outputs to the bit."""
+    actions = [
+        np.array([0.25], dtype=np.float32),
+        np.array([0.25]),
+        [0.25],
+        np.array([[0.25]]),
+        np.array([0.25], dtype=np.float16),
+        np.float64(0.25),
+    ]
+    outputs = []
+    for action in actions:
+        env = gym.make("MRQuarterCar-v0")
+        env.reset(seed=4)
+        outputs.append([env.step(action)[0] for _ in range(5)])
+    for other in outputs[1:]:
+        np.testing.assert_array_equal(other, outputs[0])
+
+
 def test_bad_actions_fail_or_are_clipped_and_counted() -> None:
     env = gym.make("MRQuarterCar-v0", episode_length=0.05)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="actions must be finite"):
         env.step(np.array([np.nan]))
+    with pytest.raises(ValueError, match="actions must be finite"):
+        env.step(np.array([np.inf], dtype=np.float32))
     with pytest.raises(ValueError, match="expected 1 action value"):
         env.step(np.array([0.1, 0.2]))
     *_, info = env.step(np.array([3.0]))

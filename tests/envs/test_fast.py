@@ -33,7 +33,10 @@ def run(backend: str, n: int = 4, steps: int = 300, **kwargs):
 
 def assert_same(compiled: QuarterCarBatch, reference: QuarterCarBatch, outputs) -> None:
     assert compiled.compiled and not reference.compiled
-    np.testing.assert_allclose(compiled.state, reference.state, rtol=1e-9, atol=1e-12)
+    integrated = np.r_[0 : fast.CACHE, fast.DAMPER : reference.state.shape[1]]  # not the cache
+    np.testing.assert_allclose(
+        compiled.state[:, integrated], reference.state[:, integrated], rtol=1e-9, atol=1e-12
+    )
     np.testing.assert_array_equal(compiled.keys, reference.keys)
     np.testing.assert_allclose(outputs[0], outputs[1], rtol=1e-9, atol=1e-9)
     for i in range(reference.n):
@@ -83,6 +86,27 @@ def test_compiled_step_equals_the_reference_in_other_modes(kwargs) -> None:
     reference, ref_out = run("numpy", n=n, steps=150, **kwargs)
     compiled, fast_out = run("fast", n=n, steps=150, **kwargs)
     assert_same(compiled, reference, (fast_out, ref_out))
+
+
+@pytest.mark.parametrize("damper", ["anfis", "lugre"])
+def test_a_period_reusing_the_last_evaluation_equals_one_that_recomputes_it(damper: str) -> None:
+    """The kernels take a period's first evaluation from the previous period's last (the state
+    cache); the same period with the cache cleared recomputes it and gives the same bits, and
+    a state changed from outside is recomputed, not served from the cache."""
+    cached, _ = run("fast", n=3, steps=40, damper=damper)
+    fresh = QuarterCarBatch(cached.config, 3)
+    fresh.state[:], fresh.keys[:], fresh._work[:] = cached.state, cached.keys, cached._work
+    fresh.state[:, fast.CACHE] = 0.0
+    actions = np.array([-0.7, 0.2, 1.0])
+    np.testing.assert_array_equal(cached.step(actions), fresh.step(actions))
+    np.testing.assert_array_equal(cached.state, fresh.state)
+
+    reference, _ = run("numpy", n=3, steps=40, damper=damper)
+    reference.step(actions)
+    for batch in (cached, reference):
+        batch.state[:, 1] += 0.05  # the body pushed up from outside
+    outputs = [(cached.step(actions).copy(), reference.step(actions).copy()) for _ in range(5)]
+    assert_same(cached, reference, np.array(outputs).transpose(1, 0, 2, 3))
 
 
 def test_trained_network_sizes_and_other_models_are_handled() -> None:
