@@ -4,9 +4,9 @@
 
 Prints, for the published ANFIS damper: one force evaluation (throughput over independent
 random inputs, and latency when each input depends on the previous force), one current
-contraction (latency), the compiled control period of one car, and ``gym.make`` step rates
-of the environment with the ANFIS and with the linear damper against CartPole-v1 (3 runs of
-50,000 pre-sampled actions each). Figures in nanoseconds or steps per second; medians of 5.
+contraction (latency); where a step's time goes (:func:`step_layers`, microseconds); and
+``gym.make`` step rates of the environment with the ANFIS and with the linear damper against
+CartPole-v1 (3 runs of 50,000 pre-sampled actions each). Medians of 5 unless said.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 import statistics
 import time
 
+import gymnasium as gym
 import numba
 import numpy as np
 
@@ -67,6 +68,53 @@ def median_ns(run, count: int) -> float:
     return statistics.median(times)
 
 
+@numba.njit
+def _periods(kernel, p, state, keys, road, actions, out, work):
+    action = np.zeros(1)
+    for a in actions:
+        action[0] = a
+        kernel(p, state, keys, road, action, 1, out, work)
+
+
+def step_layers(steps: int = 5_000, rounds: int = 20) -> dict[str, float]:
+    """Microseconds per step, medians of interleaved rounds: the compiled period alone (in a
+    compiled loop), the environment through gym.make with the batch's step replaced by
+    nothing (the Python around the physics), the environment, and CartPole-v1."""
+    env, bare, cartpole = (
+        gym.make(name) for name in ("MRQuarterCar-v0", "MRQuarterCar-v0", "CartPole-v1")
+    )
+    for e in (env, bare, cartpole):
+        e.reset(seed=0)
+        e.action_space.seed(0)
+    bare.unwrapped.batch.step = lambda action: None
+    batch = env.unwrapped.batch
+    actions = [env.action_space.sample() for _ in range(steps)]
+    moves = [cartpole.action_space.sample() for _ in range(steps)]
+    values = np.array(actions, dtype=float).ravel()
+    args = (batch.packed, batch.state, batch.keys, batch._no_road, values, batch.out, batch._work)
+    _periods(batch._kernel, *args)
+
+    def drive(e, chosen):
+        for a in chosen:
+            _, _, terminated, truncated, _ = e.step(a)
+            if terminated or truncated:
+                e.reset()
+
+    runs = {
+        "compiled period, one car, in a compiled loop": lambda: _periods(batch._kernel, *args),
+        "environment step without the physics (gym.make)": lambda: drive(bare, actions),
+        "environment step (gym.make)": lambda: drive(env, actions),
+        "CartPole-v1 step (gym.make)": lambda: drive(cartpole, moves),
+    }
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(rounds):
+        for name, run in runs.items():
+            start = time.perf_counter()
+            run()
+            times[name].append((time.perf_counter() - start) / steps * 1e6)
+    return {name: statistics.median(values) for name, values in times.items()}
+
+
 def main() -> None:
     batch = QuarterCarBatch(make_config(), 1)
     p, n = batch.packed, 1_000_000
@@ -75,16 +123,8 @@ def main() -> None:
     print(f"ANFIS force, throughput [ns]: {median_ns(lambda: _throughput(p, xs, vs), n):.0f}")
     print(f"ANFIS force, latency [ns]: {median_ns(lambda: _latency(p, n), n):.0f}")
     print(f"current contraction, latency [ns]: {median_ns(lambda: _prepare_latency(p, n), n):.0f}")
-    batch.reset(0, np.random.default_rng(0))
-    action = np.zeros(1)
-    args = (p, batch.state, batch.keys, batch._no_road, action, 1, batch.out, batch._work)
-    steps = 100_000
-
-    def period() -> None:
-        for _ in range(steps):
-            batch._kernel(*args)
-
-    print(f"compiled control period, one car [ns]: {median_ns(period, steps):.0f}")
+    for name, value in step_layers().items():
+        print(f"{name} [us]: {value:.2f}")
     for _ in range(3):
         anfis = steps_per_second("MRQuarterCar-v0", 50_000)
         linear = steps_per_second("MRQuarterCar-v0", 50_000, damper="linear")

@@ -2,13 +2,14 @@
 
 :class:`QuarterCarBatch` owns every integrated state of N cars in one array (body and wheel
 positions and velocities, the actual coil current, the time, the road generator's window, the
-running episode metrics and the damper's internal states). One :meth:`~QuarterCarBatch.step`
-advances all cars by one control period with ``substeps`` classical Runge-Kutta steps and
-fills one output row per car: observation, reward and its terms, and the info values
-(:data:`~mr_suspension_env.envs.fast.INFO_KEYS`). The coil current is integrated exactly
-(first-order lag towards the held command) and the road is sampled at every Runge-Kutta stage
-time. The compiled core (:mod:`mr_suspension_env.envs.fast`) runs the package's dampers; the
-numpy reference here runs any DamperModel and is what the compiled core is tested against.
+running episode metrics, the compiled core's copy of its last evaluation, and the damper's
+internal states). One :meth:`~QuarterCarBatch.step` advances all cars by one control period
+with ``substeps`` classical Runge-Kutta steps and fills one output row per car: observation,
+reward and its terms, and the info values (:data:`~mr_suspension_env.envs.fast.INFO_KEYS`).
+The coil current is integrated exactly (first-order lag towards the held command) and the road
+is sampled at every Runge-Kutta stage time. The compiled core
+(:mod:`mr_suspension_env.envs.fast`) runs the package's dampers; the numpy reference here runs
+any DamperModel and is what the compiled core is tested against.
 
 Integrator choice: the ANFIS force is steep near zero velocity (about 130 kN s/m on the damper
 axis at 0.8 A), which makes explicit Euler at 1 ms unreliable. RK4 with steps of 2 ms (5 per
