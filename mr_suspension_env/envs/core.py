@@ -134,8 +134,22 @@ class QuarterCarBatch:
         self._no_road = np.zeros((self.n, 2, 0))
         self._grids: dict[int, tuple[FloatArray, FloatArray]] = {}
         # one car, road in the core, never refined: step's shortcut straight to the kernel
-        direct = compiled and self.n == 1 and not self._numpy_road and not self.damper.state_size
-        self._advance = self._single_car_step() if direct else self._step
+        self._direct = (
+            compiled and self.n == 1 and not self._numpy_road and not self.damper.state_size
+        )
+        self._advance = self._single_car_step() if self._direct else self._step
+
+    # A copy (copy.deepcopy, pickle) gets its own step shortcut, a closure over this batch's
+    # arrays, and its metrics as a view of its own state again (a copied view is not one).
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["_advance"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.metrics.data = self.state[:, METRICS:CACHE]
+        self._advance = self._single_car_step() if self._direct else self._step
 
     # ------------------------------------------------------------------ views of the state
     @property

@@ -107,11 +107,23 @@ class MRQuarterCarEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space, self.action_space = single_spaces(self.config)
         self.batch = QuarterCarBatch(self.config, 1)
-        self._row = self.batch.out.reshape(-1)  # views of the car's output row
-        self._observation = self._row[OBS:REWARD]
+        self._bind_views()
         self._steps = 0
         self._max_steps = self.config.max_steps
         self._needs_reset = True
+
+    def _bind_views(self) -> None:
+        self._row = self.batch.out.reshape(-1)  # views of the car's output row
+        self._observation = self._row[OBS:REWARD]
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["_row"], state["_observation"]  # a copy would not be a view of the copy's row
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

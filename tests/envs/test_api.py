@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import pickle
 import subprocess
 import sys
 
@@ -133,6 +135,27 @@ def test_every_action_type_takes_the_same_step() -> None:
         outputs.append([env.step(action)[0] for _ in range(5)])
     for other in outputs[1:]:
         np.testing.assert_array_equal(other, outputs[0])
+
+
+def test_copied_and_pickled_environments_are_independent() -> None:
+    """A deep copy or an unpickled copy continues exactly like the original, on its own state
+    (the single car's shortcut to the kernel is rebuilt for the copy's arrays)."""
+    env = gym.make("MRQuarterCar-v0")
+    env.reset(seed=2)
+    for _ in range(3):
+        env.step(np.array([0.5], dtype=np.float32))
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    actions = [np.array([a], dtype=np.float32) for a in (-1.0, 0.3, 0.9, -0.2)]
+    for action in actions:
+        observation = env.step(action)[0]
+        for other in copies:
+            np.testing.assert_array_equal(other.step(action)[0], observation)
+    for e in (env, *copies):
+        assert e.unwrapped.batch.time[0] == pytest.approx(0.07)
+        batch = e.unwrapped.batch
+        assert np.shares_memory(batch.metrics.data, batch.state)
+    metrics = [e.unwrapped.batch.metrics.result(0) for e in (env, *copies)]
+    assert metrics[1] == metrics[0] and metrics[2] == metrics[0]
 
 
 def test_bad_actions_fail_or_are_clipped_and_counted() -> None:
