@@ -237,8 +237,8 @@ class QuarterCarBatch:
         """The step of one car whose road is in the core: float32 or float64 actions of shape
         (1,) go straight to the compiled kernel's entry point for their dtype (numba's
         ``Dispatcher.compile`` returns it; calling it skips the argument typing of a
-        dispatcher call, about 0.15 us of a 5 us step), anything else to :meth:`_step`.
-        Returns the kernel's status like :meth:`_step`."""
+        dispatcher call: 0.13 us instead of 0.3 us for the eight arguments), anything else
+        to :meth:`_step`. Returns the kernel's status like :meth:`_step`."""
         kernel, general = self._kernel, self._step
         p, state, keys, road, out, work = (
             self.packed, self.state, self.keys, self._no_road, self.out, self._work

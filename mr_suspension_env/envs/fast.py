@@ -572,7 +572,7 @@ def _stage_inputs(p, state, keys, road_in, n, j, t, cmd, i0, h_half, refine):
     elif tau > 0:
         i = cmd + (i0 - cmd) * math.exp(-offset / tau)
     else:
-        i = i0 if j == 0 else cmd
+        i = cmd
     mode = p[ROAD_MODE]
     if mode == ROAD_FILTER:
         zr, vr = _road_at(p, state, keys, n, t + offset)
@@ -615,16 +615,19 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
         and state[n, c + 6] == i0
         and state[n, c + 7] == t
     )
-    if cached:  # the previous period ended here: its last evaluation is this first one
-        i = i0  # and the scratch holds the contraction for it
-        a1, b1, fbs, load = state[n, c + 8], state[n, c + 9], state[n, c + 10], state[n, c + 11]
-        r1, out1 = state[n, c + 12], state[n, c + 13] != 0.0
-    else:
-        i, zr, vr = _stage_inputs(p, state, keys, road_in, n, 0, t, cmd, i0, h_half, refine)
+    i, zr, vr = _stage_inputs(p, state, keys, road_in, n, 0, t, cmd, i0, h_half, refine)
+    if not cached:
         prepare(p, sc, i)
-        a1, b1, _, fbs, load, r1, out1, _ = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
     for s in range(steps * refine):
         j = 2 * s
+        # the previous period ended here: its last evaluation is this one (taken here, not
+        # before the loop, where as loop-carried values they made numba's parallel compile
+        # of the kernels 2.6 times longer)
+        if s == 0 and cached:
+            a1, b1, fbs, load = state[n, c + 8], state[n, c + 9], state[n, c + 10], state[n, c + 11]
+            r1, out1 = state[n, c + 12], state[n, c + 13] != 0.0
+        else:
+            a1, b1, _, fbs, load, r1, out1, _ = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
         if s % refine == 0:  # metrics and reward sample at the nominal sub-step rate
             power = p[RESISTANCE] * i * i
             d = x0 - x2
@@ -658,8 +661,8 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
         x1 = x1 + (h / 6) * (a1 + 2 * a2 + 2 * a3 + a4)
         x3 = x3 + (h / 6) * (b1 + 2 * b2 + 2 * b3 + b4)
         zz = zz + (h / 6) * (r1 + 2 * r2 + 2 * r3 + r4)
-        # the next sub-step's first stage; after the last sub-step, the period's end
-        a1, b1, fd, fbs, load, r1, out1, excess = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
+    # the period's end: what the observation needs, and the next period's first evaluation
+    a, b, fd, fbs, load, rate, outside, excess = _car(force, p, sc, x0, x1, x2, x3, zz, zr, vr)
     state[n, 0], state[n, 1], state[n, 2], state[n, 3] = x0, x1, x2, x3
     if has_state:
         state[n, DAMPER] = zz
@@ -668,9 +671,8 @@ def _period(force, prepare, p, state, keys, road_in, action, refine, out, work, 
     key = (1.0, x0, x1, x2, x3, zz, i, t + p[PERIOD])
     for k in range(8):
         state[n, c + k] = key[k]
-    state[n, c + 8], state[n, c + 9], state[n, c + 10], state[n, c + 11] = a1, b1, fbs, load
-    state[n, c + 12], state[n, c + 13] = r1, 1.0 if out1 else 0.0
-    a, b, outside = a1, b1, out1
+    state[n, c + 8], state[n, c + 9], state[n, c + 10], state[n, c + 11] = a, b, fbs, load
+    state[n, c + 12], state[n, c + 13] = rate, 1.0 if outside else 0.0
     # reward terms: -(weight) mean over the nominal sub-steps of (quantity / reference)^2
     terms = (c_acc, c_defl, c_tyre, c_power)
     total = 0.0
