@@ -64,8 +64,9 @@ from mr_suspension_env.vehicle import evaluate
 #: RK4 is stable up to 2.78 and accurate well below it.
 STIFF_STEP = 1.0
 
-_FLOATS = (np.float32, np.float64)
+#: Action dtypes the kernels take as they are (native byte order; others are converted)
 _F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
+_FLOATS = (_F32, _F64)
 
 
 class RoadBatch:
@@ -260,7 +261,7 @@ class QuarterCarBatch:
     def _step(self, action) -> int:
         """Validate the actions, then run one period on the compiled core or the numpy path;
         returns the kernels' status (-1: a non-finite action, else the non-finite cars)."""
-        if type(action) is np.ndarray and action.dtype.type in _FLOATS and action.size == self.n:
+        if type(action) is np.ndarray and action.dtype in _FLOATS and action.size == self.n:
             actions = action if action.shape == (self.n,) else action.reshape(self.n)
         else:
             actions = np.asarray(action, dtype=float)

@@ -126,6 +126,7 @@ def test_every_action_type_takes_the_same_step() -> None:
         [0.25],
         np.array([[0.25]]),
         np.array([0.25], dtype=np.float16),
+        np.array([0.25], dtype=">f8"),  # not the machine's byte order: converted
         np.float64(0.25),
     ]
     outputs = []
