@@ -22,6 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
+from mr_suspension_env.core.jit import jit
+
 FloatArray = NDArray[np.float64]
 
 WK = {
@@ -149,10 +151,6 @@ class EpisodeMetrics:
         m = slice(None) if mask is None else np.asarray(mask, dtype=bool)
         self.data[m] = 0.0
 
-    def count_clips(self, clipped: ArrayLike) -> None:
-        """Add clipped actions (one flag per car) to the episode counts."""
-        self.data[:, CLIPS] += np.asarray(clipped, dtype=bool)
-
     def update(
         self,
         body_acceleration: FloatArray,
@@ -197,13 +195,15 @@ class EpisodeMetrics:
         }
 
 
-def _add_sample(sos, sections, data, car, col, acc, defl, tyre_load, static_load, bump, power, out):
+@jit
+def add_sample(sos, sections, data, car, col, acc, defl, tyre_load, static_load, bump, power, out):
     """Add one sample of car ``car`` to its running figures in data[car, col:col+METRIC_SIZE].
 
     The Wk filter is direct form II transposed, as scipy.signal.sosfilt, for sections
     normalised to a0 = 1 (as scipy's zpk2sos makes them); ``sos`` is the (sections, 6) array
     flattened. Lift-offs (tyre load <= 0) and bump-stop contacts count entries (False ->
-    True). Compiled with numba when available, and called from the compiled environment core.
+    True). Compiled into the simulation core's kernels; :meth:`EpisodeMetrics.update` runs it
+    over blocks of samples.
     """
     value = acc
     data[car, col] += value * value
@@ -234,20 +234,11 @@ def _add_sample(sos, sections, data, car, col, acc, defl, tyre_load, static_load
     data[car, col + SAMPLES] += 1.0
 
 
-def _accumulate_py(sos, sections, data, acc, defl, tyre_load, static_load, bump, power, outside):
+@jit(inline="never", cache=True)  # cached: it compiles code of this file only
+def _accumulate(sos, sections, data, acc, defl, tyre_load, static_load, bump, power, outside):
     """:func:`add_sample` over a block of samples (n_cars, n), in time order per car."""
     for car in range(acc.shape[0]):
         for k in range(acc.shape[1]):
             add_sample(sos, sections, data, car, 0, acc[car, k], defl[car, k],
                        tyre_load[car, k], static_load, bump[car, k], power[car, k],
                        outside[car, k])  # fmt: skip
-
-
-try:
-    import numba
-
-    add_sample = numba.njit(cache=True, inline="always")(_add_sample)
-    _accumulate = numba.njit(cache=True)(_accumulate_py)
-except ImportError:  # pragma: no cover
-    add_sample = _add_sample
-    _accumulate = _accumulate_py

@@ -1,6 +1,6 @@
 """The quarter car: parameters, equations of motion and the linear model for python-control.
 
-States are measured from static equilibrium (DESIGN.md section 3): body position z_s and
+States are measured from static equilibrium: body position z_s and
 velocity, wheel position z_u and velocity; road elevation z_r. The suspension deflection is
 d = z_s - z_u (positive = extension); the damper sees r d and r dd/dt, with r the motion
 ratio, and its force acts on the wheel axis as r F. Equations:
@@ -36,6 +36,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from mr_suspension_env.core import car
+from mr_suspension_env.core.layout import DAMPER
 from mr_suspension_env.dampers.base import DamperModel, FloatArray
 
 
@@ -100,28 +102,19 @@ def evaluate(
     """The equations of motion for a batch: returns the forces and d(damper_state)/dt.
 
     ``x`` has shape (..., 4) = (z_s, v_s, z_u, v_u); ``current`` [A] must already lie in the
-    damper's range (the environment clips the command). Inputs are not validated here: this
-    is the inner loop.
+    damper's range (the environment clips the command). The car is the simulation core's own
+    (:func:`mr_suspension_env.core.car.accelerations`, run on arrays), the damper force its
+    numpy interface. Inputs are not validated here.
     """
+    p = np.zeros(DAMPER)
+    car.pack(p, params)
     z_s, v_s, z_u, v_u = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
-    r = params.motion_ratio
-    xd = r * (z_s - z_u)
-    vd = r * (v_s - v_u)
+    xd, vd = car.damper_motion.py_func(p, z_s, v_s, z_u, v_u)
     f_damper = damper._force(xd, vd, current, damper_state)
-    excess = np.abs(xd) - params.half_stroke
-    f_bump = np.where(excess > 0, params.bump_stop_stiffness * np.sign(xd) * excess, 0.0)
-    suspension = params.spring_stiffness * (z_s - z_u) + r * (f_damper + f_bump)
-    tyre = params.tyre_stiffness * (z_u - road_z) + params.tyre_damping * (v_u - road_v)
-    tyre = np.minimum(tyre, params.static_tyre_load)
-    forces = Forces(
-        body_acceleration=-suspension / params.sprung_mass,
-        wheel_acceleration=(suspension - tyre) / params.unsprung_mass,
-        damper_force=f_damper,
-        bump_stop_force=f_bump,
-        tyre_load=params.static_tyre_load - tyre,
-        damper_displacement=xd,
-        damper_velocity=vd,
+    body, wheel, bump, load = car.accelerations.py_func(
+        p, z_s, v_s, z_u, v_u, f_damper, road_z, road_v
     )
+    forces = Forces(body, wheel, f_damper, bump, load, xd, vd)
     if damper.state_size:
         rate = damper._state_derivative(xd, vd, current, damper_state)
     else:

@@ -8,6 +8,7 @@ from mr_suspension_env.dampers.anfis import (
     TrainedDomain,
 )
 from mr_suspension_env.dampers.base import DamperModel
+from mr_suspension_env.dampers.forms import compiled_form, register_compiled_form
 from mr_suspension_env.dampers.linear import LinearDamper
 from mr_suspension_env.dampers.lugre import LuGreDamper, LuGreFileError
 from mr_suspension_env.dampers.rig import (
@@ -28,8 +29,10 @@ __all__ = [
     "LuGreDamper",
     "LuGreFileError",
     "TrainedDomain",
+    "compiled_form",
     "drive",
     "make_damper",
+    "register_compiled_form",
     "relative_error",
     "sinusoid",
     "steady_loop",

@@ -53,171 +53,33 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.layout import DAMPER
+from mr_suspension_env.dampers.anfis_network import (
+    FILE_FORMAT,
+    FILE_VERSION,
+    AnfisFileError,
+    AnfisInput,
+    AnfisNetwork,
+)
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, broadcast_inputs
 
-FILE_FORMAT = "mr_suspension_env.anfis"
-FILE_VERSION = 1
+__all__ = [
+    "DAMPER_INPUTS",
+    "FILE_FORMAT",
+    "FILE_VERSION",
+    "AnfisDamper",
+    "AnfisFileError",
+    "AnfisInput",
+    "AnfisNetwork",
+    "TrainedDomain",
+]
+
 #: Inputs and units an ANFIS must have to be used as a damper model.
 DAMPER_INPUTS = (("displacement", "mm"), ("velocity", "mm/s"), ("current", "A"))
 DAMPER_OUTPUT_UNIT = "kN"
 #: Cap on the post-yield viscous slope beyond the trained velocities [N s/m].
 MAX_POST_YIELD_DAMPING = 15e3
-#: Points evaluated per chunk, to bound the (points x rules) temporaries.
-_CHUNK = 1 << 15
-
-
-class AnfisFileError(ValueError):
-    """An ANFIS parameter file (or dict) that is corrupt, incomplete or of the wrong kind."""
-
-
-@dataclass(frozen=True)
-class AnfisInput:
-    """One input of the network: its name, unit and Gaussian membership functions."""
-
-    name: str
-    unit: str
-    sigma: tuple[float, ...]  # MF widths, in ``unit``
-    center: tuple[float, ...]  # MF centres, in ``unit``
-
-
-class AnfisNetwork:
-    """A first-order Sugeno ANFIS on a full grid of Gaussian MFs, eq. (1)-(5) of the paper.
-
-    Args:
-        inputs: the inputs in rule-grid order (the first varies slowest over the rules).
-        consequents: array (n_rules, n_inputs + 1): per rule the coefficient of each input,
-            then the constant (p, q, r, s in the paper).
-        output_unit: unit of the output (kN for the published damper).
-    """
-
-    def __init__(
-        self, inputs: Sequence[AnfisInput], consequents: ArrayLike, output_unit: str = "kN"
-    ) -> None:
-        self.inputs = tuple(inputs)
-        self.consequents = np.array(consequents, dtype=float)
-        self.output_unit = output_unit
-        n_rules = math.prod(len(x.center) for x in self.inputs)
-        if self.consequents.shape != (n_rules, len(self.inputs) + 1):
-            raise AnfisFileError(
-                f"consequents must have shape (n_rules, n_inputs + 1) = "
-                f"({n_rules}, {len(self.inputs) + 1}) for MFs "
-                f"{[len(x.center) for x in self.inputs]}; got {self.consequents.shape}"
-            )
-        self._centers = [np.array(x.center) for x in self.inputs]
-        self._inv_two_var = [1.0 / (2.0 * np.array(x.sigma) ** 2) for x in self.inputs]
-        self._coef = np.ascontiguousarray(self.consequents[:, :-1].T)
-        self._const = self.consequents[:, -1].copy()
-
-    @property
-    def n_rules(self) -> int:
-        return self.consequents.shape[0]
-
-    def rule_weights(self, *x: FloatArray) -> FloatArray:
-        """Normalised firing strengths, eq. (3): shape ``broadcast(x).shape + (n_rules,)``.
-
-        The products of eq. (2) are formed as sums of log-memberships and normalised by their
-        largest value first, which is the same ratio but never 0/0 far from the MF centres.
-        """
-        log_w = -((x[0][..., None] - self._centers[0]) ** 2) * self._inv_two_var[0]
-        for xi, c, k in zip(x[1:], self._centers[1:], self._inv_two_var[1:], strict=True):
-            log_mu = -((xi[..., None] - c) ** 2) * k
-            log_w = (log_w[..., :, None] + log_mu[..., None, :]).reshape((*xi.shape, -1))
-        w = np.exp(log_w - log_w.max(axis=-1, keepdims=True))
-        return w / w.sum(axis=-1, keepdims=True)
-
-    def __call__(self, *x: ArrayLike) -> FloatArray:
-        """Network output, eq. (5), for inputs in the network's units (any broadcastable shapes)."""
-        if len(x) != len(self.inputs):
-            names = [i.name for i in self.inputs]
-            raise TypeError(f"the network takes {len(names)} inputs {names}; got {len(x)}")
-        arrays = broadcast_inputs(
-            **{i.name: as_finite(i.name, xi) for i, xi in zip(self.inputs, x, strict=True)}
-        )
-        shape = arrays[0].shape
-        flat = [a.ravel() for a in arrays]
-        out = np.empty(flat[0].size)
-        for start in range(0, out.size, _CHUNK):
-            part = [a[start : start + _CHUNK] for a in flat]
-            w = self.rule_weights(*part)
-            g = np.stack(part, axis=-1) @ self._coef + self._const
-            out[start : start + _CHUNK] = np.einsum("...r,...r->...", w, g)
-        return out.reshape(shape)
-
-    # ------------------------------------------------------------------------- file format
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "format": FILE_FORMAT,
-            "version": FILE_VERSION,
-            "inputs": [
-                {"name": i.name, "unit": i.unit, "sigma": list(i.sigma), "center": list(i.center)}
-                for i in self.inputs
-            ],
-            "output": {"name": "force", "unit": self.output_unit},
-            "rule_order": "grid, first input slowest, last input fastest",
-            "consequents": self.consequents.tolist(),
-        }
-
-    @classmethod
-    def from_dict(
-        cls, document: Mapping[str, Any], source: str = "ANFIS parameters"
-    ) -> AnfisNetwork:
-        """Build a network from the parameter-file layout, validating every field."""
-
-        def fail(message: str) -> AnfisFileError:
-            return AnfisFileError(f"{source}: {message}")
-
-        if not isinstance(document, Mapping):
-            raise fail(f"must be a JSON object, got {type(document).__name__}")
-        if document.get("format") != FILE_FORMAT:
-            raise fail(f"'format' must be {FILE_FORMAT!r}; got {document.get('format')!r}")
-        if document.get("version") != FILE_VERSION:
-            raise fail(f"'version' must be {FILE_VERSION}; got {document.get('version')!r}")
-        for key in ("inputs", "output", "consequents"):
-            if key not in document:
-                raise fail(f"missing key {key!r}")
-        raw_inputs = document["inputs"]
-        if not isinstance(raw_inputs, list) or not raw_inputs:
-            raise fail("'inputs' must be a non-empty list")
-        inputs = []
-        for k, item in enumerate(raw_inputs):
-            if not isinstance(item, Mapping) or not {"name", "unit", "sigma", "center"} <= set(
-                item
-            ):
-                raise fail(f"inputs[{k}] must have 'name', 'unit', 'sigma' and 'center'")
-            sigma, center = (
-                _float_vector(item[f], f"inputs[{k}].{f}", fail) for f in ("sigma", "center")
-            )
-            if len(sigma) != len(center) or not sigma:
-                raise fail(
-                    f"inputs[{k}] ({item['name']}): 'sigma' and 'center' must be equally long and "
-                    f"non-empty; got {len(sigma)} and {len(center)}"
-                )
-            if min(sigma) <= 0:
-                raise fail(f"inputs[{k}] ({item['name']}): every sigma must be > 0; got {sigma}")
-            inputs.append(AnfisInput(str(item["name"]), str(item["unit"]), sigma, center))
-        output = document["output"]
-        if not isinstance(output, Mapping) or "unit" not in output:
-            raise fail("'output' must be an object with a 'unit'")
-        rows = document["consequents"]
-        if not isinstance(rows, list) or not all(isinstance(r, list) for r in rows):
-            raise fail("'consequents' must be a list of rows")
-        table = [_float_vector(r, f"consequents[{k}]", fail) for k, r in enumerate(rows)]
-        try:
-            return cls(
-                inputs, np.array(table, dtype=float).reshape(len(table), -1), str(output["unit"])
-            )
-        except (AnfisFileError, ValueError) as error:
-            raise fail(str(error)) from None
-
-
-def _float_vector(value: Any, where: str, fail: Any) -> tuple[float, ...]:
-    if not isinstance(value, list) or not all(
-        isinstance(x, int | float) and not isinstance(x, bool) for x in value
-    ):
-        raise fail(f"{where} must be a list of numbers; got {value!r}")
-    if not all(math.isfinite(x) for x in value):
-        raise fail(f"{where} must hold finite numbers; got {value!r}")
-    return tuple(float(x) for x in value)
 
 
 @dataclass(frozen=True)
@@ -404,3 +266,172 @@ class AnfisDamper(DamperModel):
             f"AnfisDamper({self.network.n_rules} rules, domain={self.domain}, "
             f"post_yield_damping={self.post_yield_damping:.1f} N s/m)"
         )
+
+
+# ------------------------------------------------------------------ the kernel form
+# (the compiled interface of mr_suspension_env.dampers.base, "Compiled form")
+#
+# With rule weights w_abc = e0_a e1_b e2_c (memberships of displacement, velocity, current),
+# the network's output sum_abc w (u P + du Q + i R + S) / sum_abc w factors as
+# (u e0.P'.e1 + du e0.Q'.e1 + e0.T'.e1) / (sum e0 sum e1 sum e2), with the rules contracted
+# over the current once per current value (prepare): P'_ab = sum_c e2_c P_abc, Q'_ab likewise,
+# T'_ab = sum_c e2_c (i R_abc + S_abc). Scratch: e0 (n0), e1 (n1), sum e2, P', Q', T', e2.
+HEAD = 8  # n0, n1, n2, 1/amplitude, 1/v_inner, 1/v_outer, v_outer, post-yield damping
+
+
+def pack(damper: AnfisDamper) -> tuple[np.ndarray, int]:
+    net, dom = damper.network, damper.domain
+    sizes = [len(x.center) for x in net.inputs]
+    head = [
+        *sizes,
+        1.0 / dom.amplitude,
+        1.0 / dom.velocity_inner,
+        1.0 / dom.velocity_outer,
+        dom.velocity_outer,
+        damper.post_yield_damping,
+    ]
+    mfs = [np.r_[x.center, 1.0 / (2.0 * np.asarray(x.sigma) ** 2)] for x in net.inputs]
+    # consequents (rules, 4), rule index (a n1 + b) n2 + c, as (4, n2, n0 n1)
+    pairs = sizes[0] * sizes[1]
+    coef = np.asarray(net.consequents).T.reshape(4, pairs, sizes[2]).transpose(0, 2, 1)
+    scratch = sizes[0] + sizes[1] + 1 + 3 * pairs + sizes[2]
+    return np.concatenate([head, *mfs, coef.ravel()]), scratch
+
+
+#: The published network's MF counts: as compile-time constants LLVM unrolls and vectorises
+#: the loops over them (about 10 times faster than counts read at run time, which any other
+#: network uses).
+PUBLISHED_SIZES = (5, 6, 3)
+
+
+#: Smallest sum of one input's memberships taken as it is: below it the memberships are taken
+#: again relative to the largest one (the network's output, a ratio, is the same), so that the
+#: product of the three sums in the output's denominator cannot underflow.
+TINY_COVER = 1e-100
+
+
+@jit(fastmath=True)
+def _memberships(p, sc, x, at, count, base):
+    """sc[at:at+count] = Gaussian memberships of x (the MF parameters at p[base:]); returns
+    their sum. Far from every centre they are taken relative to the closest one."""
+    total = 0.0
+    for m in range(count):
+        sc[at + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + count + m])
+        total += sc[at + m]
+    if total >= TINY_COVER:
+        return total
+    top = -np.inf
+    for m in range(count):
+        top = max(top, -((x - p[base + m]) ** 2) * p[base + count + m])
+    total = 0.0
+    for m in range(count):
+        sc[at + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + count + m] - top)
+        total += sc[at + m]
+    return total
+
+
+@jit(fastmath=True)
+def _prepare_sized(p, sc, i, n0, n1, n2):
+    pairs = n0 * n1
+    base = DAMPER + HEAD + 2 * (n0 + n1)  # the current's MFs
+    cp = base + 2 * n2  # the consequents P, Q, R, S, each (n2, pairs)
+    out = n0 + n1 + 1
+    weights = out + 3 * pairs  # the current's memberships
+    sc[n0 + n1] = _memberships(p, sc, i, weights, n2, base)
+    for ab in range(3 * pairs):
+        sc[out + ab] = 0.0
+    for c in range(n2):
+        w = sc[weights + c]
+        q = cp + c * pairs
+        for ab in range(pairs):
+            sc[out + ab] += w * p[q + ab]
+            sc[out + pairs + ab] += w * p[q + n2 * pairs + ab]
+            sc[out + 2 * pairs + ab] += w * (i * p[q + 2 * n2 * pairs + ab] + p[q + 3 * n2 * pairs + ab])
+
+
+@jit(fastmath=True)
+def _force_sized(p, sc, d, v, n0, n1):
+    """The network with the domain strategy of AnfisDamper (module docstring)."""
+    o = DAMPER
+    sd = d * p[o + 3]
+    s_in = v * p[o + 4]
+    s_out = v * p[o + 5]
+    rho_in = math.sqrt(sd * sd + s_in * s_in)
+    rho_out = math.sqrt(sd * sd + s_out * s_out)
+    inner = rho_in < 1.0
+    scale = rho_out if rho_out > 1.0 else 1.0
+    if inner and rho_in > 0.0:
+        scale = rho_in
+    u = 1e3 * d / scale  # mm and mm/s at the radial projection onto the ring
+    du = 1e3 * v / scale
+    s0 = _memberships(p, sc, u, 0, n0, o + HEAD)
+    s1 = _memberships(p, sc, du, n0, n1, o + HEAD + 2 * n0)
+    pairs = n0 * n1
+    total_p = 0.0
+    total_q = 0.0
+    total_t = 0.0
+    for a in range(n0):
+        row = n0 + n1 + 1 + a * n1
+        rp = 0.0
+        rq = 0.0
+        rt = 0.0
+        for b in range(n1):
+            w = sc[n0 + b]
+            rp += sc[row + b] * w
+            rq += sc[row + pairs + b] * w
+            rt += sc[row + 2 * pairs + b] * w
+        total_p += sc[a] * rp
+        total_q += sc[a] * rq
+        total_t += sc[a] * rt
+    force = (u * total_p + du * total_q + total_t) * 1e3 / (s0 * s1 * sc[n0 + n1])
+    if inner:
+        force *= rho_in
+    v_out = p[o + 6]
+    post_yield = p[o + 7] * (v - min(max(v, -v_out), v_out))
+    excess = max(rho_out - 1.0, 0.0) + max(1.0 - rho_in, 0.0)
+    return force + post_yield, rho_out > 1.0, excess
+
+
+# The published network's sizes and any other sizes as two compiled functions each, called
+# (not inlined) from the kernels: inlining them at every RK4 stage multiplies the compile time.
+@jit(inline="never")
+def _prepare_published(p, sc, i):
+    _prepare_sized(p, sc, i, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1], PUBLISHED_SIZES[2])
+
+
+@jit(inline="never")
+def _prepare_any(p, sc, i):
+    _prepare_sized(p, sc, i, int(p[DAMPER]), int(p[DAMPER + 1]), int(p[DAMPER + 2]))
+
+
+@jit(inline="never")
+def _force_published(p, sc, d, v):
+    return _force_sized(p, sc, d, v, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1])
+
+
+@jit(inline="never")
+def _force_any(p, sc, d, v):
+    return _force_sized(p, sc, d, v, int(p[DAMPER]), int(p[DAMPER + 1]))
+
+
+@jit
+def _published(p):
+    return (int(p[DAMPER]), int(p[DAMPER + 1]), int(p[DAMPER + 2])) == PUBLISHED_SIZES
+
+
+@jit
+def prepare(p, sc, i):
+    if _published(p):
+        _prepare_published(p, sc, i)
+    else:
+        _prepare_any(p, sc, i)
+
+
+@jit
+def force(p, sc, d, v, z, rate):
+    return _force_published(p, sc, d, v) if _published(p) else _force_any(p, sc, d, v)
+
+
+@jit
+def stiffness(p, sc, d, v):
+    return 0.0

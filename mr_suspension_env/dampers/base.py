@@ -5,7 +5,7 @@ with internal dynamics) an internal state. It never steps itself: whoever simula
 environment, or :func:`mr_suspension_env.dampers.rig.drive`) integrates
 :meth:`DamperModel.state_derivative`.
 
-Conventions (see ``DESIGN.md`` section 3):
+Conventions:
 
 * ``displacement`` d [m]: damper extension from its mid-stroke position (positive = extension).
 * ``velocity`` v [m/s]: rate of extension.
@@ -15,6 +15,13 @@ Conventions (see ``DESIGN.md`` section 3):
 
 Array arguments broadcast against each other (numpy rules). A state has the shape
 ``broadcast_shape + (state_size,)``.
+
+Compiled form
+-------------
+The environments and the test rig run a damper through its *kernel form*, scalar functions
+compiled with numba beside the class's numpy interface (:mod:`mr_suspension_env.dampers.forms`
+says what they are and how to register one for a new class). The numpy interface here stays
+the model's reference for library use and tests.
 """
 
 from __future__ import annotations

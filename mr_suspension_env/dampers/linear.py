@@ -8,6 +8,10 @@ paper's ANFIS damper on its 1.00 Hz, 25 mm test loop, c = W / (pi omega X^2): W 
 
 from __future__ import annotations
 
+import numpy as np
+
+from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.layout import DAMPER
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite
 
 
@@ -35,3 +39,25 @@ class LinearDamper(DamperModel):
 
     def __repr__(self) -> str:
         return f"LinearDamper(c_min={self.c_min}, c_max={self.c_max})"
+
+
+# ------------------------------------------------------------------ the kernel form
+# (the compiled interface of mr_suspension_env.dampers.base, "Compiled form")
+def pack(damper: LinearDamper) -> tuple[np.ndarray, int]:
+    return np.array([damper.c_min, damper.c_max, damper.current_range[1]]), 1
+
+
+@jit
+def prepare(p, sc, i):
+    o = DAMPER
+    sc[0] = p[o] + (p[o + 1] - p[o]) * i / p[o + 2]
+
+
+@jit
+def force(p, sc, d, v, z, rate):
+    return sc[0] * v, False, 0.0
+
+
+@jit
+def stiffness(p, sc, d, v):
+    return 0.0

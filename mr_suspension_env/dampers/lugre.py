@@ -42,6 +42,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.layout import DAMPER
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite
 
 FILE_FORMAT = "mr_suspension_env.lugre"
@@ -215,3 +217,35 @@ class LuGreDamper(DamperModel):
 
     def __repr__(self) -> str:
         return f"LuGreDamper(current_range={self.current_range})"
+
+
+# ------------------------------------------------------------------ the kernel form
+# (the compiled interface of mr_suspension_env.dampers.base, "Compiled form"); paper units
+# (kN, mm, mm/s) inside, SI outside, the state z [m]
+def pack(damper: LuGreDamper) -> tuple[np.ndarray, int]:
+    return np.array([damper.polynomials[p] for p in PARAMETERS]).ravel(), 5
+
+
+@jit
+def prepare(p, sc, i):
+    """A, B, C, alpha, a0 at current i by Horner's rule (cubic coefficients, highest first)."""
+    for k in range(5):
+        q = DAMPER + 4 * k
+        sc[k] = ((p[q] * i + p[q + 1]) * i + p[q + 2]) * i + p[q + 3]
+
+
+@jit
+def force(p, sc, d, v, z, rate):
+    v_mm = 1e3 * v
+    z_mm = 1e3 * z[0]
+    z_dot = v_mm - sc[4] * abs(v_mm) * z_mm
+    sign = 1.0 if v_mm > 0 else (-1.0 if v_mm < 0 else 0.0)
+    viscous = sc[2] * sign * abs(v_mm) ** sc[3]
+    rate[0] = 1e-3 * z_dot
+    return 1e3 * (sc[0] * z_dot + sc[1] * z_mm + viscous), False, 0.0
+
+
+@jit
+def stiffness(p, sc, d, v):
+    """a0 |v| [1/s], a0 in 1/mm and v in mm/s (see LuGreDamper.state_stiffness)."""
+    return sc[4] * abs(1e3 * v)

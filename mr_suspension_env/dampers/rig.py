@@ -22,6 +22,9 @@ from mr_suspension_env.dampers.base import (
     broadcast_inputs,
 )
 from mr_suspension_env.dampers.linear import LinearDamper
+from mr_suspension_env.core.kernels import kernels
+from mr_suspension_env.core.layout import DAMPER, P
+from mr_suspension_env.dampers.forms import compiled_form, form_name
 from mr_suspension_env.dampers.lugre import LuGreDamper
 from mr_suspension_env.resolver import resolve
 
@@ -74,9 +77,10 @@ def drive(
     (default: at rest, never moved) and are integrated with classical Runge-Kutta, ``substeps``
     steps per sample interval, the motion and current interpolated linearly in between. The
     force at sample k uses the state at sample k. With ``return_state`` the state history
-    (shape ``force.shape + (state_size,)``) is returned too.
+    (shape ``force.shape + (state_size,)``) is returned too. Runs the damper's compiled form
+    (:func:`mr_suspension_env.core.period.drive`), the integrator the environments use.
     """
-    if not dt > 0 or substeps < 1:
+    if not dt > 0 or int(substeps) != substeps or substeps < 1:
         raise ValueError(f"need dt > 0 s and substeps >= 1; got dt={dt}, substeps={substeps}")
     d, v, i = broadcast_inputs(
         displacement=as_finite("displacement_m", displacement_m),
@@ -85,33 +89,32 @@ def drive(
     )
     if d.ndim == 0:
         raise ValueError("drive needs samples along a time axis; got scalars")
-    z = damper.initial_state(d.shape[1:]) if state0 is None else as_finite("state0", state0)
-    if damper.state_size == 0:
-        states = np.zeros((*d.shape, 0))
-    else:
-        if z.shape != (*d.shape[1:], damper.state_size):
-            raise ValueError(
-                f"state0 must have shape {(*d.shape[1:], damper.state_size)}; got {z.shape}"
-            )
-        states = np.empty((*d.shape, damper.state_size))
-        h = dt / substeps
-        rate = damper._state_derivative  # inputs validated above
-        for k in range(d.shape[0]):
-            states[k] = z
-            if k + 1 == d.shape[0]:
-                break
-            for s in range(substeps):
-                a, b, c = s / substeps, (s + 0.5) / substeps, (s + 1) / substeps
-                p0 = [(1 - a) * x[k] + a * x[k + 1] for x in (d, v, i)]
-                pm = [(1 - b) * x[k] + b * x[k + 1] for x in (d, v, i)]
-                p1 = [(1 - c) * x[k] + c * x[k + 1] for x in (d, v, i)]
-                k1 = rate(*p0, z)
-                k2 = rate(*pm, z + 0.5 * h * k1)
-                k3 = rate(*pm, z + 0.5 * h * k2)
-                k4 = rate(*p1, z + h * k3)
-                z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    force = damper._force(d, v, i, states)
-    return (force, states) if return_state else force
+    batch, k = d.shape[1:], damper.state_size
+    z = damper.initial_state(batch) if state0 is None else as_finite("state0", state0)
+    if z.shape != (*batch, k):
+        raise ValueError(f"state0 must have shape {(*batch, k)}; got {z.shape}")
+    points = math.prod(batch)
+    flat = [np.ascontiguousarray(a.reshape(d.shape[0], points)) for a in (d, v, i)]
+    forces = np.empty((d.shape[0], points))
+    states = np.empty((d.shape[0], points, k))
+    p, work = damper_vector(damper)
+    kernels(form_name(damper)).drive(
+        p, *flat, np.ascontiguousarray(z.reshape(points, k)), int(substeps), float(dt), forces,
+        states, work,
+    )  # fmt: skip
+    force = forces.reshape(d.shape)
+    return (force, states.reshape((*d.shape, k))) if return_state else force
+
+
+def damper_vector(damper: DamperModel) -> tuple[FloatArray, FloatArray]:
+    """The core's parameter vector holding only ``damper``'s part, and a work row for it."""
+    params, scratch = compiled_form(damper).pack(damper)
+    p = np.zeros(DAMPER + params.size)
+    p[DAMPER:] = params
+    p[P.damper_states] = damper.state_size
+    p[P.damper_scratch] = scratch
+    p[P.work_rk4] = scratch
+    return p, np.zeros(scratch + 6 * damper.state_size)
 
 
 def steady_loop(

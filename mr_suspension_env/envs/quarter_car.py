@@ -9,8 +9,7 @@ import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import render as rendering
-from mr_suspension_env.envs.core import QuarterCarBatch
-from mr_suspension_env.envs.fast import OBS, REWARD
+from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import make_config, single_spaces
 
 
@@ -107,23 +106,10 @@ class MRQuarterCarEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space, self.action_space = single_spaces(self.config)
         self.batch = QuarterCarBatch(self.config, 1)
-        self._bind_views()
+        self._layout = self.batch.layout
         self._steps = 0
         self._max_steps = self.config.max_steps
         self._needs_reset = True
-
-    def _bind_views(self) -> None:
-        self._row = self.batch.out.reshape(-1)  # views of the car's output row
-        self._observation = self._row[OBS:REWARD]
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        del state["_row"], state["_observation"]  # a copy would not be a view of the copy's row
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._bind_views()
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -137,37 +123,16 @@ class MRQuarterCarEnv(gym.Env):
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
-        self.batch.step(action)
-        # unpacked by hand in the order of fast.OBS, REWARD, TERMS and INFO_KEYS: half the
-        # cost of building the dicts with zip (tests/envs/test_api.py checks the order)
-        (_, _, _, _, _, reward, comfort, rattle, holding, energy,
-         body, wheel, deflection, tyre, current, command, force, outside, excess, clipped,
-         time) = self._row.tolist()  # fmt: skip
-        info: dict[str, Any] = {
-            "body_acceleration": body,
-            "wheel_acceleration": wheel,
-            "suspension_deflection": deflection,
-            "tyre_force": tyre,
-            "current": current,
-            "command": command,
-            "damper_force": force,
-            "out_of_domain": outside != 0.0,
-            "domain_excess": excess,
-            "action_clipped": clipped != 0.0,
-            "reward_terms": {
-                "comfort": comfort,
-                "rattle": rattle,
-                "road_holding": holding,
-                "energy": energy,
-            },
-            "time": time,
-        }
+        row = self.batch.step(action)[0]
+        values = row.tolist()
+        info = self._layout.info_dict(values)
+        reward = values[self._layout.reward]
         self._steps += 1
         truncated = self._steps >= self._max_steps
         if truncated:
             info["episode_metrics"] = self.batch.metrics.result(0)
             self._needs_reset = True
-        return self._observation.copy(), reward, False, truncated, info
+        return row[self._layout.observation].copy(), reward, False, truncated, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.envs.core import QuarterCarBatch
+from mr_suspension_env.envs.batch import QuarterCarBatch
 
 EXAGGERATION = 3.0  # vertical motions are drawn three times larger than life
 

@@ -1,17 +1,25 @@
-"""What the single and the vector environment share: arguments, spaces, observations, reward."""
+"""What the single and the vector environment share: arguments, spaces, and the tables of
+observation entries, reward terms and info values.
+
+The tables drive the compiled core: each entry names a quantity of
+:data:`mr_suspension_env.core.observe.QUANTITIES`, and :func:`mr_suspension_env.core.params.pack`
+turns the tables into the index arrays the kernels gather from. Adding an observation mode, a
+reward term or an info value made of those quantities is an edit of a table here (or, at run
+time, of the dicts themselves, before the environment is made); a new quantity is one line in
+:func:`mr_suspension_env.core.observe.quantities`.
+"""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
 
 from mr_suspension_env.dampers import DamperModel, make_damper
-from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.roads import Road, make_road
 from mr_suspension_env.vehicle import QuarterCarParams
 
@@ -34,14 +42,47 @@ OBSERVATIONS: dict[str, tuple[tuple[str, str, float], ...]] = {
 }
 ACTION_MODES = ("normalized", "physical")
 
-#: Reward terms: name -> (default weight, reference value). Each term is -(quantity / ref)^2
-#: averaged over the sub-steps of the control period (energy: -P / P_max, not squared).
-REWARD_TERMS: dict[str, tuple[float, float]] = {
-    "comfort": (1.0, 2.0),  # body acceleration, reference 2 m/s^2
-    "rattle": (0.5, 0.02),  # suspension deflection, reference 20 mm
-    "road_holding": (0.5, 0.3),  # dynamic tyre load over static load, reference 30 %
-    "energy": (0.0, 1.0),  # coil power over its maximum R * (0.8 A)^2
+
+class RewardTerm(NamedTuple):
+    """A named reward term: -weight x the mean over the control period's sub-steps of
+    (quantity / reference)^2, or of quantity / reference if not ``squared``. ``quantity`` is
+    a name of :data:`mr_suspension_env.core.observe.QUANTITIES`; ``reference`` a value in its
+    unit or a function of the EnvConfig that gives one."""
+
+    weight: float
+    quantity: str
+    reference: float | Callable[[Any], float]
+    squared: bool = True
+
+
+def _largest_coil_power(config: EnvConfig) -> float:
+    return config.vehicle.coil_resistance * config.damper.current_range[1] ** 2
+
+
+#: The reward terms by name, with their default weights.
+REWARD_TERMS: dict[str, RewardTerm] = {
+    "comfort": RewardTerm(1.0, "body_acceleration", 2.0),  # 2 m/s^2
+    "rattle": RewardTerm(0.5, "suspension_deflection", 0.02),  # 20 mm
+    "road_holding": RewardTerm(0.5, "dynamic_tyre_load", 0.3),  # 30 % of the static load
+    "energy": RewardTerm(0.0, "coil_power", _largest_coil_power, squared=False),  # P / P_max
 }
+
+#: The info values of every step, quantities of mr_suspension_env.core.observe; FLAGS are
+#: reported as bool.
+INFO_KEYS: tuple[str, ...] = (
+    "body_acceleration",
+    "wheel_acceleration",
+    "suspension_deflection",
+    "tyre_force",
+    "current",
+    "command",
+    "damper_force",
+    "out_of_domain",
+    "domain_excess",
+    "action_clipped",
+    "time",
+)
+FLAGS = frozenset({"out_of_domain", "action_clipped"})
 
 
 @dataclass(frozen=True)
@@ -97,7 +138,7 @@ def make_config(
         )
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {list(ACTION_MODES)}")
-    weights = {name: default for name, (default, _) in REWARD_TERMS.items()}
+    weights = {name: term.weight for name, term in REWARD_TERMS.items()}
     for name, value in (reward_weights or {}).items():
         if name not in REWARD_TERMS:
             raise ValueError(f"unknown reward term {name!r}; the terms are {sorted(REWARD_TERMS)}")
@@ -137,16 +178,44 @@ def single_spaces(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
     return observation, action
 
 
-def command_from_action(config: EnvConfig, action: Any, n: int) -> tuple[FloatArray, FloatArray]:
-    """Coil command [A] for ``n`` cars (``n`` values), and which actions were out of range
-    (then clipped); the compiled core does the same per car."""
-    a = np.asarray(action, dtype=float).reshape(n)
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"actions must be finite; got {a[~np.isfinite(a)][:5]}")
-    lo, hi = config.damper.current_range
-    bounds = (-1.0, 1.0) if config.action_mode == "normalized" else (lo, hi)
-    clipped = (a < bounds[0]) | (a > bounds[1])
-    a = np.clip(a, *bounds)
-    if config.action_mode == "normalized":
-        a = lo + (a + 1.0) * 0.5 * (hi - lo)
-    return a, clipped
+class OutputTables(NamedTuple):
+    """The tables of one configuration as the core packs them (see core.params.pack)."""
+
+    observation: tuple[tuple[str, float], ...]  # (quantity, scale)
+    terms: tuple[tuple[str, float, float, bool], ...]  # (quantity, weight, reference, squared)
+    info: tuple[str, ...]
+
+
+class OutputLayout:
+    """The columns of the core's output row for one configuration: the observation, the
+    reward, its terms, then the info values, in the order of the tables."""
+
+    def __init__(self, config: EnvConfig) -> None:
+        self.observation_names = tuple(name for name, _, _ in OBSERVATIONS[config.observation])
+        self.term_names = tuple(REWARD_TERMS)
+        self.info_names = INFO_KEYS
+        n_obs, n_terms = len(self.observation_names), len(self.term_names)
+        self.observation = slice(0, n_obs)
+        self.reward = n_obs
+        self.terms = slice(n_obs + 1, n_obs + 1 + n_terms)
+        self.info = slice(self.terms.stop, self.terms.stop + len(INFO_KEYS))
+        self.size = self.info.stop
+        self.flags = tuple(name in FLAGS for name in INFO_KEYS)
+        self.flag_names = tuple(name for name in INFO_KEYS if name in FLAGS)
+        terms = []
+        for name, term in REWARD_TERMS.items():
+            reference = term.reference(config) if callable(term.reference) else term.reference
+            terms.append((term.quantity, config.reward_weights[name], reference, term.squared))
+        self.tables = OutputTables(
+            tuple((name, scale) for name, _, scale in OBSERVATIONS[config.observation]),
+            tuple(terms),
+            INFO_KEYS,
+        )
+
+    def info_dict(self, row: list[float]) -> dict[str, Any]:
+        """The info of one car from its output row (as a list)."""
+        info: dict[str, Any] = dict(zip(self.info_names, row[self.info], strict=True))
+        for name in self.flag_names:
+            info[name] = info[name] != 0.0
+        info["reward_terms"] = dict(zip(self.term_names, row[self.terms], strict=True))
+        return info

@@ -17,11 +17,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.envs.core import QuarterCarBatch
-from mr_suspension_env.envs.fast import INFO, INFO_KEYS, OBS, REWARD, TERMS
-from mr_suspension_env.envs.spec import REWARD_TERMS, make_config, single_spaces
-
-_FLAGS = ("out_of_domain", "action_clipped")
+from mr_suspension_env.envs.batch import QuarterCarBatch
+from mr_suspension_env.envs.spec import make_config, single_spaces
 
 
 class MRQuarterCarVectorEnv(VectorEnv):
@@ -69,14 +66,16 @@ class MRQuarterCarVectorEnv(VectorEnv):
         out = self.batch.step(actions)
         restart = self._autoreset.copy()
         self._steps += 1
-        observations = out[:, OBS : OBS + 5].copy()
-        reward = out[:, REWARD].copy()
+        layout = self.batch.layout
+        observations = out[:, layout.observation].copy()
+        reward = out[:, layout.reward].copy()
+        info_values = out[:, layout.info]
         infos: dict[str, Any] = {
-            name: out[:, INFO + k] != 0.0 if name in _FLAGS else out[:, INFO + k].copy()
-            for k, name in enumerate(INFO_KEYS)
+            name: info_values[:, k] != 0.0 if flag else info_values[:, k].copy()
+            for k, (name, flag) in enumerate(zip(layout.info_names, layout.flags, strict=True))
         }
         infos["reward_terms"] = {
-            name: out[:, TERMS + k].copy() for k, name in enumerate(REWARD_TERMS)
+            name: out[:, layout.terms][:, k].copy() for k, name in enumerate(layout.term_names)
         }
         truncated = self._steps >= self.config.max_steps
         for i in np.flatnonzero(truncated & ~restart):

@@ -88,24 +88,25 @@ def test_step_info_and_episode_metrics() -> None:
         env.step(np.array([0.0]))
 
 
-def test_single_env_unpacks_the_core_outputs_in_their_order() -> None:
-    """The single env names the core's output columns by hand (for speed): every entry of its
-    observation, reward and info equals the batch's output row under fast.INFO_KEYS."""
-    from mr_suspension_env.envs.fast import INFO, INFO_KEYS, OBS, REWARD, TERMS
-    from mr_suspension_env.envs.spec import REWARD_TERMS
+def test_single_env_reports_the_core_outputs_under_their_names() -> None:
+    """Every entry of the single env's observation, reward and info equals the batch's output
+    row in the columns its layout names."""
+    from mr_suspension_env.envs.spec import INFO_KEYS, REWARD_TERMS
 
     env = gym.make("MRQuarterCar-v0")
     env.reset(seed=3)
     for _ in range(20):
         obs, reward, _, _, info = env.step(np.array([1.3], dtype=np.float32))  # clipped
-    row = env.unwrapped.batch.out[0]
-    np.testing.assert_array_equal(obs, row[OBS : OBS + 5])
-    assert reward == row[REWARD]
-    for k, name in enumerate(REWARD_TERMS):
-        assert info["reward_terms"][name] == row[TERMS + k]
+    batch = env.unwrapped.batch
+    row, layout = batch.out[0], batch.layout
+    np.testing.assert_array_equal(obs, row[layout.observation])
+    assert reward == row[layout.reward]
+    assert list(info["reward_terms"]) == list(REWARD_TERMS)
+    for k, name in enumerate(layout.term_names):
+        assert info["reward_terms"][name] == row[layout.terms][k]
     assert [key for key in info if key != "reward_terms"] == list(INFO_KEYS)
     for k, name in enumerate(INFO_KEYS):
-        assert info[name] == row[INFO + k], name
+        assert info[name] == row[layout.info][k], name
     assert info["action_clipped"] is True and isinstance(info["out_of_domain"], bool)
 
 
@@ -118,8 +119,7 @@ def test_coil_current_follows_a_first_order_lag() -> None:
 
 
 def test_every_action_type_takes_the_same_step() -> None:
-    """float32 and float64 arrays of shape (1,) go to the kernel's entry point, other action
-    types through the batch's checks and numba's dispatcher: same outputs to the bit."""
+    """Every action type that holds one number gives the same step to the bit."""
     actions = [
         np.array([0.25], dtype=np.float32),
         np.array([0.25]),
@@ -140,7 +140,7 @@ def test_every_action_type_takes_the_same_step() -> None:
 
 def test_copied_and_pickled_environments_are_independent() -> None:
     """A deep copy or an unpickled copy continues exactly like the original, on its own state
-    (the single car's shortcut to the kernel is rebuilt for the copy's arrays)."""
+    (its metrics a view of its own state again)."""
     env = gym.make("MRQuarterCar-v0")
     env.reset(seed=2)
     for _ in range(3):

@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils import seeding
 
 import mr_suspension_env  # noqa: F401
-from mr_suspension_env.envs.core import QuarterCarBatch
+from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import make_config
 
 CURRENTS = np.array([0.0, 0.4, 0.8])

@@ -1,11 +1,5 @@
-"""Road profiles seen by the tyre, as functions of time for a vehicle at constant speed.
+"""ISO 8608 random roads.
 
-Every road exposes ``reset(rng)`` (draw a new realisation, for random roads) and
-``elevation(t)`` [m] and ``velocity(t)`` [m/s, vertical] for arrays of time [s]. Roads are
-passed to the environment as instances or by name through :func:`make_road`.
-
-ISO 8608 random roads
----------------------
 The displacement PSD of ISO 8608 is G_d(n) = G_d(n0) (n / n0)^-2 with n0 = 0.1 cycles/m and
 class means G_d(n0) = 16, 64, 256, 1024, 4096, 16384, 65536, 262144 x 1e-6 m^3 for classes A
 to H (the class mean, not its upper limit). Two generators draw it:
@@ -24,83 +18,19 @@ road velocity is the exact derivative of the elevation, and both start level (z(
 
 from __future__ import annotations
 
-import csv
 import math
-from abc import ABC, abstractmethod
-from pathlib import Path
-from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.signal import lfilter
 
-from mr_suspension_env.resolver import resolve
-
-FloatArray = NDArray[np.float64]
+from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.layout import P, S
+from mr_suspension_env.roads.base import FloatArray, SpatialRoad, _positive
 
 #: ISO 8608 class means G_d(n0) [m^3] at n0 = 0.1 cycles/m.
 ISO8608_CLASSES: dict[str, float] = {c: 16e-6 * 4**k for k, c in enumerate("ABCDEFGH")}
 ISO8608_N0 = 0.1  # cycles/m
-
-
-def _times(t: ArrayLike) -> FloatArray:
-    times = np.asarray(t, dtype=float)
-    if not np.all(np.isfinite(times)):
-        raise ValueError("road times must be finite")
-    return times
-
-
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive finite number; got {value}")
-    return value
-
-
-class Road(ABC):
-    """A road profile as seen by one tyre, in time."""
-
-    name: str = "road"
-
-    def reset(self, rng: np.random.Generator) -> None:  # noqa: B027 - deterministic roads
-        """Draw a new realisation (random roads); deterministic roads ignore it."""
-
-    @abstractmethod
-    def elevation(self, t: ArrayLike) -> FloatArray:
-        """Road elevation [m] under the tyre at times ``t`` [s]."""
-
-    @abstractmethod
-    def velocity(self, t: ArrayLike) -> FloatArray:
-        """Vertical velocity [m/s] of the road under the tyre at times ``t`` [s]."""
-
-
-class FlatRoad(Road):
-    """A perfectly flat road."""
-
-    name = "flat"
-
-    def elevation(self, t: ArrayLike) -> FloatArray:
-        return np.zeros_like(_times(t))
-
-    def velocity(self, t: ArrayLike) -> FloatArray:
-        return np.zeros_like(_times(t))
-
-
-class SpatialRoad(Road):
-    """A road given as elevation over distance x = speed * t (subclasses define the shape)."""
-
-    def __init__(self, speed: float) -> None:
-        self.speed = _positive("speed [m/s]", speed)
-
-    @abstractmethod
-    def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Elevation [m] and slope [m/m] at distances ``x`` [m]."""
-
-    def elevation(self, t: ArrayLike) -> FloatArray:
-        return self.profile(self.speed * _times(t))[0]
-
-    def velocity(self, t: ArrayLike) -> FloatArray:
-        return self.speed * self.profile(self.speed * _times(t))[1]
 
 
 class _ISO8608(SpatialRoad):
@@ -204,7 +134,7 @@ class ISO8608Road(_ISO8608):
         k = np.floor(index).astype(np.int64)
         y, z = self.nodes(int(k.max(initial=0)) + 2)
         slope = 2 * math.pi * self.n_max * (y - z)
-        return _hermite_numpy(
+        return hermite.py_func(
             index - k, z[k] - z[0], z[k + 1] - z[0], slope[k], slope[k + 1], self.dx
         )
 
@@ -247,28 +177,45 @@ def _cholesky2(m: FloatArray) -> FloatArray:
     return np.array([[l00, 0.0], [l10, math.sqrt(m[1, 1] - l10 * l10)]])
 
 
-_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+_GAMMA = 0x9E3779B97F4A7C15  # SplitMix64's increment
 
 
-def normal_pairs(key: ArrayLike, j: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Standard normal pairs number ``j`` of the streams ``key`` (SplitMix64, Box-Muller).
+@jit
+def _splitmix(z):
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@jit
+def normal_pair(key, j):
+    """Standard normal pair number ``j`` of the stream ``key`` (SplitMix64, Box-Muller).
 
     Pair j uses outputs 2j + 1 and 2j + 2 of SplitMix64 seeded with ``key``; any pair can be
-    drawn on its own, which is what lets the compiled core generate roads car by car. Keys
-    (integers below 2^64) and pair numbers broadcast.
+    drawn on its own, which is what lets the compiled core generate roads car by car. Compiled
+    for scalars; :func:`normal_pairs` runs the same code on arrays.
     """
-    key = np.asarray(key, dtype=np.uint64)
-    state = key + (2 * np.asarray(j, dtype=np.uint64) + np.uint64(1)) * _GAMMA
+    gamma = np.uint64(_GAMMA)
+    state = key + (np.uint64(2) * j + np.uint64(1)) * gamma
     u1 = ((_splitmix(state) >> np.uint64(11)) + np.uint64(1)) * 2.0**-53  # (0, 1]
-    u2 = (_splitmix(state + _GAMMA) >> np.uint64(11)) * 2.0**-53  # [0, 1)
+    u2 = (_splitmix(state + gamma) >> np.uint64(11)) * 2.0**-53  # [0, 1)
     radius = np.sqrt(-2.0 * np.log(u1))
     return radius * np.cos(2 * math.pi * u2), radius * np.sin(2 * math.pi * u2)
 
 
-def _splitmix(z: NDArray[np.uint64]) -> NDArray[np.uint64]:
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    return z ^ (z >> np.uint64(31))
+def normal_pairs(key: ArrayLike, j: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """:func:`normal_pair` for arrays of keys (integers below 2^64) and pair numbers, which
+    broadcast."""
+    keys, pairs = np.broadcast_arrays(np.asarray(key, dtype=np.uint64), np.asarray(j, np.uint64))
+    first, second = np.empty(keys.shape), np.empty(keys.shape)
+    _normal_pairs(keys.flatten(), pairs.flatten(), first.reshape(-1), second.reshape(-1))
+    return first, second
+
+
+@jit(inline="never", cache=True)  # cached: it compiles code of this file only
+def _normal_pairs(keys, pairs, first, second):
+    for m in range(keys.size):
+        first[m], second[m] = normal_pair(keys[m], pairs[m])
 
 
 def filter_nodes(
@@ -374,11 +321,13 @@ def interpolate_periodic(
     size = z.shape[-1]
     k %= size
     k1 = (k + 1) % size
-    return _hermite_numpy(t, z[k], z[k1], slope[k], slope[k1], dx)
+    return hermite.py_func(t, z[k], z[k1], slope[k], slope[k1], dx)
 
 
-def _hermite(t, z0, z1, s0, s1, dx):
-    """Cubic Hermite elevation and its derivative on one interval, t in [0, 1)."""
+@jit
+def hermite(t, z0, z1, s0, s1, dx):
+    """Cubic Hermite elevation and its derivative on one interval, t in [0, 1) (compiled for
+    scalars, ``hermite.py_func`` for arrays)."""
     t2, t3 = t * t, t * t * t
     elevation = (
         (2 * t3 - 3 * t2 + 1) * z0
@@ -390,7 +339,8 @@ def _hermite(t, z0, z1, s0, s1, dx):
     return elevation, gradient
 
 
-def _hermite_rows_py(index, z, slope, dx):
+@jit(inline="never", cache=True)  # cached: it compiles code of this file only
+def _hermite_rows(index, z, slope, dx):
     """Row-wise :func:`interpolate_periodic` for (N, M) samples and (N, K) indices."""
     elevation = np.empty(index.shape)
     gradient = np.empty(index.shape)
@@ -401,12 +351,12 @@ def _hermite_rows_py(index, z, slope, dx):
             base = np.floor(u)
             k = int(base) % size
             k1 = (k + 1) % size
-            e, g = _hermite(
+            e, g = hermite(
                 u - base,
-                float(z[n, k]),
-                float(z[n, k1]),
-                float(slope[n, k]),
-                float(slope[n, k1]),
+                np.float64(z[n, k]),
+                np.float64(z[n, k1]),
+                np.float64(slope[n, k]),
+                np.float64(slope[n, k1]),
                 dx,
             )
             elevation[n, j] = e
@@ -414,172 +364,32 @@ def _hermite_rows_py(index, z, slope, dx):
     return elevation, gradient
 
 
-_hermite_numpy = _hermite
-
-try:  # compiled when numba is there: the batched environment samples roads every step
-    import numba
-
-    _hermite = numba.njit(cache=True, inline="always")(_hermite)
-    _hermite_rows = numba.njit(cache=True)(_hermite_rows_py)
-except ImportError:  # pragma: no cover
-    _hermite_rows = _hermite_rows_py
+# ------------------------------------------------------------------ the kernel form
+def pack(p: np.ndarray, road: ISO8608Road) -> None:
+    """Write the filter road's parameters into the road block of the vector ``p``."""
+    q = P.road
+    p[q : q + 3] = (road.speed, road.dx, 2 * math.pi * road.n_max)
+    p[q + 3 : q + 7] = road.transition.ravel()
+    p[q + 7 : q + 11] = road.noise.ravel()
 
 
-class BumpRoad(SpatialRoad):
-    """A single (1 - cos) bump of ``height`` [m] and ``length`` [m] starting at ``start`` [m].
-
-    A negative height makes a rounded pothole of that depth (see :class:`PotholeRoad`).
-    """
-
-    name = "bump"
-
-    def __init__(
-        self, height: float = 0.05, length: float = 0.5, speed: float = 10.0, start: float = 5.0
-    ) -> None:
-        super().__init__(speed)
-        self.height = float(height)
-        self.length = _positive("length [m]", length)
-        self.start = float(start)
-
-    def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        phase = 2 * math.pi * (x - self.start) / self.length
-        inside = (x >= self.start) & (x <= self.start + self.length)
-        z = np.where(inside, 0.5 * self.height * (1 - np.cos(phase)), 0.0)
-        slope = np.where(inside, math.pi * self.height / self.length * np.sin(phase), 0.0)
-        return z, slope
-
-
-class PotholeRoad(BumpRoad):
-    """A rounded pothole: a (1 - cos) dip of ``depth`` [m] over ``length`` [m]."""
-
-    name = "pothole"
-
-    def __init__(
-        self, depth: float = 0.05, length: float = 0.4, speed: float = 10.0, start: float = 5.0
-    ) -> None:
-        super().__init__(-abs(float(depth)), length, speed, start)
-
-
-class SineRoad(Road):
-    """z_r = amplitude * sin(2 pi f t), a pure tone in time (for frequency responses)."""
-
-    name = "sine"
-
-    def __init__(self, amplitude: float = 0.01, frequency: float = 1.0) -> None:
-        self.amplitude = float(amplitude)
-        self.frequency = _positive("frequency [Hz]", frequency)
-
-    def elevation(self, t: ArrayLike) -> FloatArray:
-        return self.amplitude * np.sin(2 * math.pi * self.frequency * _times(t))
-
-    def velocity(self, t: ArrayLike) -> FloatArray:
-        omega = 2 * math.pi * self.frequency
-        return self.amplitude * omega * np.cos(omega * _times(t))
-
-
-class ChirpRoad(Road):
-    """A linear chirp z_r = A sin(phi(t)) from f0 to f1 [Hz] over ``duration`` [s], then f1."""
-
-    name = "chirp"
-
-    def __init__(
-        self, amplitude: float = 0.01, f0: float = 0.5, f1: float = 20.0, duration: float = 20.0
-    ) -> None:
-        self.amplitude = float(amplitude)
-        self.f0 = _positive("f0 [Hz]", f0)
-        self.f1 = _positive("f1 [Hz]", f1)
-        self.duration = _positive("duration [s]", duration)
-
-    def _phase(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        rate = (self.f1 - self.f0) / self.duration
-        tc = np.minimum(t, self.duration)
-        phase = 2 * math.pi * (self.f0 * tc + 0.5 * rate * tc**2 + self.f1 * (t - tc))
-        frequency = np.where(t < self.duration, self.f0 + rate * tc, self.f1)
-        return phase, frequency
-
-    def elevation(self, t: ArrayLike) -> FloatArray:
-        return self.amplitude * np.sin(self._phase(_times(t))[0])
-
-    def velocity(self, t: ArrayLike) -> FloatArray:
-        phase, frequency = self._phase(_times(t))
-        return self.amplitude * 2 * math.pi * frequency * np.cos(phase)
-
-
-class ProfileRoad(SpatialRoad):
-    """A recorded profile: elevation [m] at increasing distances [m], linearly interpolated.
-
-    Beyond the last point the road stays at its last elevation.
-    """
-
-    name = "profile"
-
-    def __init__(self, distance: ArrayLike, elevation: ArrayLike, speed: float = 20.0) -> None:
-        super().__init__(speed)
-        x = np.asarray(distance, dtype=float)
-        z = np.asarray(elevation, dtype=float)
-        if x.ndim != 1 or x.shape != z.shape or x.size < 2:
-            raise ValueError(
-                f"a profile needs two 1-D arrays of equal length >= 2; got {x.shape} and {z.shape}"
-            )
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
-            raise ValueError("a profile must hold finite distances and elevations")
-        if np.any(np.diff(x) <= 0):
-            raise ValueError("profile distances must be strictly increasing")
-        self.distance, self.z = x, z
-        self._slope = np.diff(z) / np.diff(x)
-
-    @classmethod
-    def from_csv(cls, path: str | Path, speed: float = 20.0) -> ProfileRoad:
-        """Read a CSV with a header row and the columns ``distance`` [m] and ``elevation`` [m]."""
-        path = Path(path)
-        with path.open(newline="") as handle:
-            reader = csv.DictReader(handle)
-            if reader.fieldnames is None or not {"distance", "elevation"} <= set(reader.fieldnames):
-                raise ValueError(
-                    f"{path}: the CSV needs a header with 'distance' and 'elevation' columns "
-                    f"(in metres); got {reader.fieldnames}"
-                )
-            try:
-                rows = [(float(r["distance"]), float(r["elevation"])) for r in reader]
-            except (TypeError, ValueError) as error:
-                raise ValueError(
-                    f"{path}: every distance and elevation must be a number ({error})"
-                ) from None
-        if not rows:
-            raise ValueError(f"{path}: no data rows")
-        x, z = np.array(rows).T
-        try:
-            return cls(x, z, speed)
-        except ValueError as error:
-            raise ValueError(f"{path}: {error}") from None
-
-    def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        z = np.interp(x, self.distance, self.z)
-        k = np.clip(np.searchsorted(self.distance, x, side="right") - 1, 0, self._slope.size - 1)
-        inside = (x >= self.distance[0]) & (x < self.distance[-1])
-        return z, np.where(inside, self._slope[k], 0.0)
-
-
-def _profile(path: str | Path | None = None, **params: Any) -> ProfileRoad:
-    return ProfileRoad.from_csv(path, **params) if path is not None else ProfileRoad(**params)
-
-
-ROADS: dict[str, Any] = {
-    cls.name: cls
-    for cls in (
-        ISO8608Road,
-        HarmonicISO8608Road,
-        BumpRoad,
-        PotholeRoad,
-        SineRoad,
-        ChirpRoad,
-        FlatRoad,
-    )
-} | {"profile": _profile}
-
-
-def make_road(road: str | Road, **params: Any) -> Road:
-    """Resolve a road by name (``iso8608``, ``iso8608_harmonic``, ``bump``, ``pothole``,
-    ``sine``, ``chirp``, ``flat``, ``profile`` with ``path=`` a CSV or the arrays) with
-    constructor ``params``, or pass an instance through."""
-    return resolve("road", road, ROADS, Road, **params)
+@jit
+def filter_road_at(p, state, keys, n, t):
+    """Elevation [m] and velocity [m/s] of car n's filter road at time t (non-decreasing per
+    car), moving its window of two filter nodes (state columns ``S.road``) forward as needed;
+    ``keys[n]`` holds the road's key and the index of the window's first node."""
+    q, w = P.road, S.road
+    speed, dx, gain = p[q], p[q + 1], p[q + 2]
+    u = speed * t / dx
+    k = np.uint64(math.floor(u))
+    while keys[n, 1] < k:
+        w1, w2 = normal_pair(keys[n, 0], keys[n, 1] + np.uint64(2))
+        y, z = state[n, w + 2], state[n, w + 3]
+        state[n, w], state[n, w + 1] = y, z
+        state[n, w + 2] = p[q + 3] * y + p[q + 7] * w1
+        state[n, w + 3] = p[q + 5] * y + p[q + 6] * z + p[q + 9] * w1 + p[q + 10] * w2
+        keys[n, 1] += np.uint64(1)
+    y0, z0, y1, z1 = state[n, w], state[n, w + 1], state[n, w + 2], state[n, w + 3]
+    offset = state[n, w + 4]
+    e, g = hermite(u - np.float64(k), z0 - offset, z1 - offset, gain * (y0 - z0), gain * (y1 - z1), dx)
+    return e, speed * g

@@ -1,0 +1,91 @@
+"""Named columns of the arrays the compiled core works on, declared once.
+
+Each layout is a named tuple of column offsets, so compiled code reads ``p[P.spring_stiffness]``
+(numba freezes a global named tuple into constants) and Python code the same way.
+
+* :data:`P`: the parameter vector of one environment configuration (filled by
+  :func:`mr_suspension_env.core.params.pack`). The damper model's own parameters start at
+  :data:`DAMPER`; the observation, reward and info tables follow them at the offsets stored in
+  ``P.obs_table``, ``P.term_table`` and ``P.info_table``.
+* :data:`S`: one car's row of the state array: the integrated car state, the coil current, the
+  time, the filter road's window and the running episode metrics; the damper model's internal
+  states follow at ``S_SIZE``.
+* The work row of a car (scratch, no state kept between calls) is laid out by ``pack``: the
+  damper's scratch from 0, then the RK4 vectors at ``P.work_rk4``, the quantities at
+  ``P.work_quantities`` and the reward sums at ``P.work_terms``.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+from mr_suspension_env.metrics import MAX_SECTIONS, METRIC_SIZE
+
+
+def offsets(name: str, *fields: tuple[str, int]) -> tuple[tuple, int]:
+    """A named tuple of the offsets of ``fields`` (name, size) laid end to end, and the size."""
+    names, starts, at = [], [], 0
+    for field, size in fields:
+        names.append(field)
+        starts.append(at)
+        at += size
+    return namedtuple(name, names)(*starts), at
+
+
+#: Size of the road block in P, shared by every road's kernel form.
+ROAD_SIZE = 12
+
+P, DAMPER = offsets(
+    "Params",
+    # the vehicle (mr_suspension_env.core.car.pack)
+    ("inv_sprung_mass", 1),  # 1/kg
+    ("inv_unsprung_mass", 1),  # 1/kg
+    ("spring_stiffness", 1),  # N/m
+    ("tyre_stiffness", 1),  # N/m
+    ("tyre_damping", 1),  # N s/m
+    ("motion_ratio", 1),
+    ("half_stroke", 1),  # m
+    ("bump_stop_stiffness", 1),  # N/m
+    ("static_load", 1),  # N
+    ("coil_time_constant", 1),  # s
+    ("coil_resistance", 1),  # Ohm
+    # the control period
+    ("period", 1),  # s
+    ("substeps", 1),  # nominal RK4 steps per period
+    ("h", 1),  # nominal RK4 step [s]
+    # the action: mode (0 normalized, 1 physical) and the current range [A]
+    ("physical", 1),
+    ("current_lo", 1),
+    ("current_hi", 1),
+    # the road: its kernel form (mr_suspension_env.roads.kernel) and that form's parameters
+    ("road_mode", 1),
+    ("road", ROAD_SIZE),
+    # ISO 2631-1 Wk filter sections of the running metrics (6 coefficients each)
+    ("sos_count", 1),
+    ("sos", 6 * MAX_SECTIONS),
+    # the damper model: internal states, scratch entries
+    ("damper_states", 1),
+    ("damper_scratch", 1),
+    # where the tables after the damper's parameters start, and the work row's parts
+    ("obs_table", 1),
+    ("term_table", 1),
+    ("info_table", 1),
+    ("work_rk4", 1),
+    ("work_quantities", 1),
+    ("work_terms", 1),
+)
+
+#: The car's integrated state, first in the state row and in the RK4 vectors.
+CAR = ("z_s", "v_s", "z_u", "v_u")  # m, m/s, m, m/s from static equilibrium
+
+S, S_SIZE = offsets(
+    "State",
+    ("z_s", 1),
+    ("v_s", 1),
+    ("z_u", 1),
+    ("v_u", 1),
+    ("current", 1),  # actual coil current [A]
+    ("time", 1),  # s
+    ("road", 5),  # filter road window: y_k, z_k, y_k+1, z_k+1 and the level offset z(0)
+    ("metrics", METRIC_SIZE),  # the running metrics of mr_suspension_env.metrics
+)

@@ -1,0 +1,65 @@
+"""The named quantities of one evaluation of the car, from which the observation, the reward
+terms and the info values are drawn.
+
+:data:`QUANTITIES` names them in the order :func:`quantities` writes them. The tables of
+:mod:`mr_suspension_env.envs.spec` (observation modes, reward terms, info keys) refer to
+these names; :func:`mr_suspension_env.core.params.pack` turns the tables into index arrays,
+and the kernels gather from the quantities. A new observation entry, reward term or info key
+made of these quantities is an edit of a table only; a new quantity is a name here and one
+line in :func:`quantities`.
+"""
+
+from __future__ import annotations
+
+from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.layout import P, offsets
+
+#: name -> unit
+QUANTITIES: dict[str, str] = {
+    "body_acceleration": "m/s^2",
+    "wheel_acceleration": "m/s^2",
+    "suspension_deflection": "m",  # z_s - z_u
+    "suspension_velocity": "m/s",
+    "body_velocity": "m/s",
+    "tyre_deflection": "m",  # z_u - z_r
+    "wheel_velocity": "m/s",
+    "current": "A",  # actual coil current
+    "command": "A",  # commanded coil current
+    "tyre_force": "N",  # tyre normal load, never negative
+    "dynamic_tyre_load": "1",  # (tyre load - static load) / static load
+    "damper_force": "N",  # on the damper axis, > 0 resists extension
+    "bump_stop_force": "N",  # on the damper axis
+    "coil_power": "W",  # R i^2
+    "out_of_domain": "1",  # 1 outside the damper model's trusted domain
+    "domain_excess": "1",  # distance from the damper model's fitted domain
+    "action_clipped": "1",  # 1 if the action was outside the action space
+    "time": "s",
+}
+Q, Q_SIZE = offsets("Quantities", *((name, 1) for name in QUANTITIES))
+
+
+@jit
+def quantities(q, p, z_s, v_s, z_u, v_u, forces, road_z, current, command, clipped, time):
+    """Write every quantity into ``q`` from the car state, the evaluation's ``forces``
+    (a_s, a_u, damper force, bump stop, tyre load, outside, excess), the road elevation, the
+    coil current and command [A], the clip flag and the time [s]."""
+    body, wheel, damper, bump, load, outside, excess = forces
+    static = p[P.static_load]
+    q[Q.body_acceleration] = body
+    q[Q.wheel_acceleration] = wheel
+    q[Q.suspension_deflection] = z_s - z_u
+    q[Q.suspension_velocity] = v_s - v_u
+    q[Q.body_velocity] = v_s
+    q[Q.tyre_deflection] = z_u - road_z
+    q[Q.wheel_velocity] = v_u
+    q[Q.current] = current
+    q[Q.command] = command
+    q[Q.tyre_force] = load
+    q[Q.dynamic_tyre_load] = (load - static) / static
+    q[Q.damper_force] = damper
+    q[Q.bump_stop_force] = bump
+    q[Q.coil_power] = p[P.coil_resistance] * current * current
+    q[Q.out_of_domain] = 1.0 if outside else 0.0
+    q[Q.domain_excess] = excess
+    q[Q.action_clipped] = 1.0 if clipped else 0.0
+    q[Q.time] = time

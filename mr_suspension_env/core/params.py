@@ -1,0 +1,58 @@
+"""Pack an environment configuration into the one parameter vector the kernels read."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mr_suspension_env.core import car
+from mr_suspension_env.core.layout import DAMPER, P
+from mr_suspension_env.core.observe import QUANTITIES, Q_SIZE
+from mr_suspension_env.dampers import compiled_form
+from mr_suspension_env.metrics import MAX_SECTIONS
+from mr_suspension_env.roads import kernel as road_kernel
+
+
+def _index(name: str, table: str) -> int:
+    if name not in QUANTITIES:
+        raise ValueError(
+            f"{table} names the quantity {name!r}, which the core does not compute; the "
+            f"quantities are {list(QUANTITIES)} (mr_suspension_env.core.observe)"
+        )
+    return list(QUANTITIES).index(name)
+
+
+def pack(config, sos: np.ndarray, tables) -> tuple[np.ndarray, int]:
+    """(parameter vector, work row size) of an EnvConfig with the Wk sections ``sos`` and the
+    output ``tables`` (:class:`mr_suspension_env.envs.spec.OutputTables`)."""
+    if sos.shape[0] > MAX_SECTIONS:  # pragma: no cover - Wk has 4 sections
+        raise ValueError(f"the layout holds {MAX_SECTIONS} filter sections")
+    damper_params, scratch = compiled_form(config.damper).pack(config.damper)
+    obs = [len(tables.observation)]
+    for name, scale in tables.observation:
+        obs += [_index(name, "the observation mode"), scale]
+    terms = [len(tables.terms)]
+    for quantity, weight, reference, squared in tables.terms:
+        terms += [_index(quantity, "a reward term"), weight, reference, squared]
+    info = [len(tables.info), *(_index(name, "the info table") for name in tables.info)]
+    tail = np.concatenate([damper_params, obs, terms, info])
+    p = np.zeros(DAMPER + tail.size)
+    p[DAMPER:] = tail
+    car.pack(p, config.vehicle)
+    p[P.period] = config.control_period
+    p[P.substeps] = config.substeps
+    p[P.h] = config.control_period / config.substeps
+    p[P.physical] = config.action_mode == "physical"
+    p[P.current_lo], p[P.current_hi] = config.damper.current_range
+    road_kernel.pack(p, config.road)
+    p[P.sos_count] = sos.shape[0]
+    p[P.sos : P.sos + sos.size] = sos.ravel()
+    states = config.damper.state_size
+    p[P.damper_states] = states
+    p[P.damper_scratch] = scratch
+    p[P.obs_table] = DAMPER + damper_params.size
+    p[P.term_table] = p[P.obs_table] + len(obs)
+    p[P.info_table] = p[P.term_table] + len(terms)
+    p[P.work_rk4] = scratch
+    p[P.work_quantities] = scratch + 6 * states  # z, its four stage rates, a stage's z
+    p[P.work_terms] = p[P.work_quantities] + Q_SIZE
+    return p, int(p[P.work_terms]) + len(tables.terms)

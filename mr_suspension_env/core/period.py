@@ -1,0 +1,278 @@
+"""One control period of one car: the only integrator of the package.
+
+A period holds the command (from the action, clipped to the action space) while the coil
+current follows it with its first-order lag, integrated exactly; the car and the damper's
+internal states advance by ``substeps`` classical Runge-Kutta steps, with the road and the
+current evaluated at every stage time. At the start of each RK4 step the running episode
+metrics and the reward terms take a sample; at the period's end the car is evaluated once more
+for the observation and the info values.
+
+Integrator choice: the ANFIS force is steep near zero velocity (about 130 kN s/m on the damper
+axis at 0.8 A), which makes explicit Euler at 1 ms unreliable. RK4 with steps of 2 ms (5 per
+default 10 ms control period) changes the RMS body acceleration, deflection and dynamic tyre
+load of a 20 s class C run at 20 m/s by at most 0.03 % against a 10 times finer step, at 0,
+0.4 and 0.8 A (``tests/envs/test_convergence.py``). Damper models with stiff internal states
+(the LuGre z: rate a0 |v|, thousands per second on rough roads) report their stiffness; when
+stiffness x step would exceed :data:`STIFF_STEP` at the start of a period, that car's period
+runs with proportionally more, smaller RK4 steps (metrics and rewards keep their nominal
+sample rate).
+
+The damper model comes in as its three compiled functions (``prepare``, ``force``,
+``stiffness``: the interface of :mod:`mr_suspension_env.dampers.base`); the kernels of
+:mod:`mr_suspension_env.core.kernels` name them.
+"""
+
+from __future__ import annotations
+
+import math
+
+from mr_suspension_env.core import car
+from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.layout import P, S, S_SIZE
+from mr_suspension_env.core.observe import quantities
+from mr_suspension_env.metrics import CLIPS, add_sample
+from mr_suspension_env.roads.kernel import road_at
+
+#: Largest (state stiffness x RK4 step) allowed for damper states before the step is refined;
+#: RK4 is stable up to 2.78 and accurate well below it.
+STIFF_STEP = 1.0
+
+
+@jit
+def command(p, action):
+    """(command [A], clipped) of one action in the configured action mode."""
+    physical = p[P.physical] != 0.0
+    lo = p[P.current_lo] if physical else -1.0
+    hi = p[P.current_hi] if physical else 1.0
+    clipped = action < lo or action > hi
+    a = min(max(action, lo), hi)
+    if not physical:
+        a = p[P.current_lo] + (a + 1.0) * 0.5 * (p[P.current_hi] - p[P.current_lo])
+    return a, clipped
+
+
+@jit
+def _along(tmp, z, h, rate):
+    """tmp = z + h rate: a Runge-Kutta stage's damper states."""
+    for m in range(z.size):
+        tmp[m] = z[m] + h * rate[m]
+
+
+@jit
+def _rk4(x, h, k1, k2, k3, k4):
+    """The classical Runge-Kutta step of x from its four stage derivatives."""
+    return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+@jit(inline="never")
+def _damper_vectors(p, row):
+    """Views of the work row: the damper states z, their four stage rates and a stage's z."""
+    k = int(p[P.damper_states])
+    at = int(p[P.work_rk4])
+    return (
+        row[at : at + k],
+        row[at + k : at + 2 * k],
+        row[at + 2 * k : at + 3 * k],
+        row[at + 3 * k : at + 4 * k],
+        row[at + 4 * k : at + 5 * k],
+        row[at + 5 * k : at + 6 * k],
+    )
+
+
+@jit(inline="always")  # takes the damper's functions: see core.jit
+def evaluate(force, p, sc, z_s, v_s, z_u, v_u, z, rate, road_z, road_v):
+    """The car's accelerations and forces at one state, the damper states' rates into
+    ``rate``: (a_s, a_u [m/s^2], damper force, bump stop [N], tyre load [N], outside, excess)."""
+    d, v = car.damper_motion(p, z_s, v_s, z_u, v_u)
+    f_damper, outside, excess = force(p, sc, d, v, z, rate)
+    body, wheel, bump, load = car.accelerations(p, z_s, v_s, z_u, v_u, f_damper, road_z, road_v)
+    return body, wheel, f_damper, bump, load, outside, excess
+
+
+@jit(inline="always")  # takes the damper's functions: see core.jit
+def refinement(prepare, stiffness, p, state, work, n):
+    """RK4 steps per nominal step for car n this period: keeps stiffness x step <= STIFF_STEP."""
+    sc = work[n]
+    prepare(p, sc, state[n, S.current])
+    d, v = car.damper_motion(p, state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u])
+    return max(1, math.ceil(stiffness(p, sc, d, v) * p[P.h] / STIFF_STEP))
+
+
+@jit
+def _stage(p, state, keys, road_in, n, j, last, h_half, t, cmd, i0):
+    """Coil current [A] and road (elevation, velocity) at stage time index j: offset j h/2
+    from the period's start t, the last index the period's end to the last bit."""
+    offset = j * h_half if j < last else p[P.period]
+    tau = p[P.coil_time_constant]
+    if j == 0:
+        i = i0
+    elif tau > 0:
+        i = cmd + (i0 - cmd) * math.exp(-offset / tau)
+    else:
+        i = cmd
+    road_z, road_v = road_at(p, state, keys, road_in, n, j, t + offset)
+    return i, road_z, road_v, t + offset
+
+
+@jit(inline="always")  # takes the damper's functions: see core.jit
+def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, n):
+    """Advance car n by one control period and write its output row; returns 1 if its state
+    became non-finite, else 0. ``refine`` 0 lets the car choose its own refinement."""
+    row = work[n]
+    z, r1, r2, r3, r4, ztmp = _damper_vectors(p, row)
+    q = row[int(p[P.work_quantities]) :]
+    sums = row[int(p[P.work_terms]) :]
+    terms = int(p[P.term_table])
+    n_terms = int(p[terms])
+
+    cmd, clipped = command(p, action[n])
+    state[n, S.metrics + CLIPS] += 1.0 if clipped else 0.0
+    x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
+    for m in range(z.size):
+        z[m] = state[n, S_SIZE + m]
+    if refine == 0:
+        refine = refinement(prepare, stiffness, p, state, work, n)
+    steps = int(p[P.substeps])
+    last = 2 * steps * refine
+    h = p[P.h] / refine
+    h_half = 0.5 * h
+    i0, t = state[n, S.current], state[n, S.time]
+    for k in range(n_terms):
+        sums[k] = 0.0
+
+    i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, 0, last, h_half, t, cmd, i0)
+    prepare(p, row, i)
+    for s in range(steps * refine):
+        j = 2 * s
+        forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
+        a1, b1 = forces[0], forces[1]
+        if s % refine == 0:  # metrics and reward terms sample at the nominal sub-step rate
+            quantities(q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
+            add_sample(p[P.sos :], int(p[P.sos_count]), state, n, S.metrics,
+                       a1, x0 - x2, forces[4], p[P.static_load], forces[3] != 0.0,
+                       p[P.coil_resistance] * i * i, 1.0 if forces[5] else 0.0)  # fmt: skip
+            for k in range(n_terms):
+                value = q[int(p[terms + 1 + 4 * k])] / p[terms + 3 + 4 * k]
+                sums[k] += value * value if p[terms + 4 + 4 * k] != 0.0 else value
+        i, zh, vh, _ = _stage(p, state, keys, road_in, n, j + 1, last, h_half, t, cmd, i0)
+        prepare(p, row, i)
+        v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
+        _along(ztmp, z, h_half, r1)
+        forces = evaluate(force, p, row, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, ztmp,
+                          r2, zh, vh)  # fmt: skip
+        a2, b2 = forces[0], forces[1]
+        v3s, v3u = x1 + h_half * a2, x3 + h_half * b2
+        _along(ztmp, z, h_half, r2)
+        forces = evaluate(force, p, row, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u, ztmp,
+                          r3, zh, vh)  # fmt: skip
+        a3, b3 = forces[0], forces[1]
+        i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, j + 2, last, h_half, t, cmd, i0)
+        prepare(p, row, i)
+        v4s, v4u = x1 + h * a3, x3 + h * b3
+        _along(ztmp, z, h, r3)
+        forces = evaluate(force, p, row, x0 + h * v3s, v4s, x2 + h * v3u, v4u, ztmp, r4,
+                          road_z, road_v)  # fmt: skip
+        a4, b4 = forces[0], forces[1]
+        x0 = _rk4(x0, h, x1, v2s, v3s, v4s)
+        x2 = _rk4(x2, h, x3, v2u, v3u, v4u)
+        x1 = _rk4(x1, h, a1, a2, a3, a4)
+        x3 = _rk4(x3, h, b1, b2, b3, b4)
+        for m in range(z.size):
+            z[m] = _rk4(z[m], h, r1[m], r2[m], r3[m], r4[m])
+
+    state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u] = x0, x1, x2, x3
+    finite = math.isfinite(x0 + x1 + x2 + x3)
+    for m in range(z.size):
+        state[n, S_SIZE + m] = z[m]
+        finite = finite and math.isfinite(z[m])
+    state[n, S.current] = i
+    state[n, S.time] = t + p[P.period]
+    forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
+    quantities(q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, t + p[P.period])
+    write_outputs(p, q, sums, steps, out, n)
+    return 0 if finite else 1
+
+
+@jit(inline="always")  # takes the damper's functions: see core.jit
+def look(prepare, force, p, state, keys, road_in, out, work, n):
+    """Car n's observation and info values at its present state, without stepping (what a
+    reset returns); the reward columns are zero."""
+    row = work[n]
+    z, rate, _, _, _, _ = _damper_vectors(p, row)
+    for m in range(z.size):
+        z[m] = state[n, S_SIZE + m]
+    x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
+    i, t = state[n, S.current], state[n, S.time]
+    road_z, road_v = road_at(p, state, keys, road_in, n, 0, t)
+    prepare(p, row, i)
+    forces = evaluate(force, p, row, x0, x1, x2, x3, z, rate, road_z, road_v)
+    q = row[int(p[P.work_quantities]) :]
+    quantities(q, p, x0, x1, x2, x3, forces, road_z, i, i, False, t)
+    write_outputs(p, q, q[:0], 0, out, n)
+
+
+@jit(inline="never")
+def write_outputs(p, q, sums, steps, out, n):
+    """Out row of car n from the quantities q and the reward sums over ``steps`` samples:
+    the observation, the reward, its terms, then the info values (the tables of spec)."""
+    obs, terms, info = int(p[P.obs_table]), int(p[P.term_table]), int(p[P.info_table])
+    n_obs, n_terms, n_info = int(p[obs]), int(p[terms]), int(p[info])
+    for k in range(n_obs):
+        out[n, k] = q[int(p[obs + 1 + 2 * k])] / p[obs + 2 + 2 * k]
+    total = 0.0
+    for k in range(n_terms):
+        value = -p[terms + 2 + 4 * k] * sums[k] / steps if steps else 0.0
+        out[n, n_obs + 1 + k] = value
+        total += value
+    out[n, n_obs] = total
+    for k in range(n_info):
+        out[n, n_obs + 1 + n_terms + k] = q[int(p[info + 1 + k])]
+
+
+@jit(inline="never")
+def finite_actions(action):
+    for n in range(action.shape[0]):
+        if not math.isfinite(action[n]):
+            return False
+    return True
+
+
+@jit(inline="always")  # takes the damper's functions: see core.jit
+def drive(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
+    """The test rig: a damper along prescribed motion, without a car.
+
+    ``d`` [m], ``v`` [m/s] and ``i`` [A] are (K, M): K samples ``dt`` [s] apart of M motions;
+    the damper states start at ``z0`` (M, k) and advance by ``substeps`` RK4 steps per sample
+    interval, the motion and current interpolated linearly in between. Writes the force [N]
+    at every sample, from the state there, into ``forces`` (K, M) and the states into
+    ``states`` (K, M, k).
+    """
+    z, r1, r2, r3, r4, ztmp = _damper_vectors(p, work)
+    h = dt / substeps
+    samples = d.shape[0]
+    for m in range(d.shape[1]):
+        z[:] = z0[m]
+        for s in range(samples):
+            states[s, m] = z
+            prepare(p, work, i[s, m])
+            forces[s, m] = force(p, work, d[s, m], v[s, m], z, r1)[0]
+            if s + 1 == samples or z.size == 0:
+                continue
+            for sub in range(substeps):
+                a, b, c = sub / substeps, (sub + 0.5) / substeps, (sub + 1) / substeps
+                prepare(p, work, (1 - a) * i[s, m] + a * i[s + 1, m])
+                force(p, work, (1 - a) * d[s, m] + a * d[s + 1, m],
+                      (1 - a) * v[s, m] + a * v[s + 1, m], z, r1)  # fmt: skip
+                dd = (1 - b) * d[s, m] + b * d[s + 1, m]
+                dv = (1 - b) * v[s, m] + b * v[s + 1, m]
+                prepare(p, work, (1 - b) * i[s, m] + b * i[s + 1, m])
+                _along(ztmp, z, 0.5 * h, r1)
+                force(p, work, dd, dv, ztmp, r2)
+                _along(ztmp, z, 0.5 * h, r2)
+                force(p, work, dd, dv, ztmp, r3)
+                prepare(p, work, (1 - c) * i[s, m] + c * i[s + 1, m])
+                _along(ztmp, z, h, r3)
+                force(p, work, (1 - c) * d[s, m] + c * d[s + 1, m],
+                      (1 - c) * v[s, m] + c * v[s + 1, m], ztmp, r4)  # fmt: skip
+                for k in range(z.size):
+                    z[k] = _rk4(z[k], h, r1[k], r2[k], r3[k], r4[k])

@@ -1,0 +1,65 @@
+"""Which damper classes the simulation core compiles, and where their kernel forms live.
+
+A kernel form is a module beside the damper's numpy interface that defines (see
+:mod:`mr_suspension_env.dampers.base`, "Compiled form"):
+
+* ``pack(damper) -> (params, scratch)``: the damper's parameters as a float64 array, which
+  the core places at :data:`mr_suspension_env.core.layout.DAMPER` of its parameter vector
+  ``p``, and the number of scratch entries the functions below need;
+* ``prepare(p, sc, i)``: store what depends on the current i [A] only in the scratch ``sc``;
+* ``force(p, sc, d, v, z, rate) -> (force [N], outside, excess)`` at damper displacement d [m]
+  and velocity v [m/s], with the damper's internal states in the array ``z``; writes their
+  rates into the array ``rate``; ``outside`` (bool) and ``excess`` describe the model's trusted domain;
+* ``stiffness(p, sc, d, v) -> float``: a bound [1/s] on d(rate)/d(state), for the step
+  refinement (0 for models without states).
+
+All four use only what numba compiles in nopython mode (the three functions decorated with
+:func:`mr_suspension_env.core.jit.jit`). Forms are looked up by the damper's exact class: a
+subclass may change the force, so it registers its own form.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+from mr_suspension_env.dampers.anfis import AnfisDamper
+from mr_suspension_env.dampers.base import DamperModel
+from mr_suspension_env.dampers.linear import LinearDamper
+from mr_suspension_env.dampers.lugre import LuGreDamper
+
+#: Damper class -> the module of its kernel form.
+COMPILED_FORMS: dict[type, str] = {
+    AnfisDamper: "mr_suspension_env.dampers.anfis",
+    LuGreDamper: "mr_suspension_env.dampers.lugre",
+    LinearDamper: "mr_suspension_env.dampers.linear",
+}
+
+
+def register_compiled_form(damper_class: type, module: str) -> None:
+    """Let the simulation core run ``damper_class`` with the kernel form in ``module``."""
+    if not (isinstance(damper_class, type) and issubclass(damper_class, DamperModel)):
+        raise TypeError(f"expected a DamperModel subclass; got {damper_class!r}")
+    form = importlib.import_module(module)
+    missing = [f for f in ("pack", "prepare", "force", "stiffness") if not hasattr(form, f)]
+    if missing:
+        raise TypeError(f"{module} is not a kernel form: it lacks {missing}")
+    COMPILED_FORMS[damper_class] = module
+
+
+def compiled_form(damper: DamperModel) -> ModuleType:
+    """The kernel form module of ``damper``, or TypeError saying how to add one."""
+    module = COMPILED_FORMS.get(type(damper))
+    if module is None:
+        raise TypeError(
+            f"{type(damper).__name__} has no compiled form, so the simulation core cannot run "
+            "it; write one (mr_suspension_env.dampers.forms says what it defines) and register "
+            f"it with register_compiled_form({type(damper).__name__}, 'your.module'). Compiled: "
+            f"{sorted(c.__name__ for c in COMPILED_FORMS)}"
+        )
+    return importlib.import_module(module)
+
+
+def form_name(damper: DamperModel) -> str:
+    """The module name of ``damper``'s kernel form (compiled_form's error if it has none)."""
+    return compiled_form(damper).__name__

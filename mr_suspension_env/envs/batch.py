@@ -1,0 +1,209 @@
+"""N quarter cars of one environment configuration, stepped together by the compiled core.
+
+:class:`QuarterCarBatch` owns every integrated state of N cars in one array (the layout
+:data:`mr_suspension_env.core.layout.S`: body and wheel positions and velocities, the actual
+coil current, the time, the filter road's window, the running episode metrics, then the
+damper's internal states). One :meth:`~QuarterCarBatch.step` advances all cars by one control
+period (:mod:`mr_suspension_env.core.period`) and fills one output row per car: observation,
+reward, its terms and the info values, in the columns of :class:`~.spec.OutputLayout`. The
+single and the vector environment are glue over it.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.random import Generator
+
+from mr_suspension_env.core.kernels import compile_announced, kernels
+from mr_suspension_env.core.layout import S, S_SIZE
+from mr_suspension_env.core.params import pack
+from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.envs.spec import EnvConfig, OutputLayout
+from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
+from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
+from mr_suspension_env.roads import kernel as road_kernel
+
+
+class RoadBatch:
+    """The roads of N cars that the core does not evaluate itself, sampled in numpy.
+
+    Every random road gives each car its own realisation: harmonic ISO 8608 roads keep one
+    stored realisation per car, stacked in float32 to halve the memory (elevation exact to
+    1e-7 relative, road velocity to 1e-5 of its peak); any other road whose ``reset`` draws
+    (a Road subclass that overrides it) is copied once per car. Deterministic roads are the
+    same for every car and are evaluated once.
+    """
+
+    def __init__(self, road: Road, n_cars: int) -> None:
+        self.road, self.n = road, n_cars
+        self.stored = type(road) is HarmonicISO8608Road
+        random = type(road).reset is not Road.reset
+        self.copies = [copy.deepcopy(road) for _ in range(n_cars)] if random and not self.stored else None
+        self._z: np.ndarray | None = None
+        self._slope: np.ndarray | None = None
+
+    def reset(self, index: int, rng: Generator) -> None:
+        if self.copies is not None:
+            self.copies[index].reset(rng)
+            return
+        self.road.reset(rng)
+        if self.stored:
+            z, slope = self.road.grid
+            if self._z is None:
+                self._z = np.zeros((self.n, z.size), dtype=np.float32)
+                self._slope = np.zeros((self.n, z.size), dtype=np.float32)
+            self._z[index], self._slope[index] = z, slope
+
+    def sample(self, t: FloatArray) -> FloatArray:
+        """(N, 2, K): elevation [m] and vertical velocity [m/s] at the times ``t`` (N, K)."""
+        if self.copies is not None:
+            z = np.stack([r.elevation(tn) for r, tn in zip(self.copies, t, strict=True)])
+            v = np.stack([r.velocity(tn) for r, tn in zip(self.copies, t, strict=True)])
+        elif self.stored:
+            road = self.road
+            z, slope = interpolate_periodic(road.speed * t / road.dx, self._z, self._slope, road.dx)
+            v = road.speed * slope
+        else:
+            z, v = self.road.elevation(t), self.road.velocity(t)
+        return np.ascontiguousarray(np.stack([z, v], axis=1), dtype=float)
+
+
+class QuarterCarBatch:
+    """N quarter cars of one environment configuration, stepped together as arrays."""
+
+    def __init__(self, config: EnvConfig, n_cars: int) -> None:
+        self.config, self.n = config, int(n_cars)
+        self.layout = OutputLayout(config)
+        self.kernels = kernels(form_name(config.damper))
+        h = config.control_period / config.substeps
+        states = config.damper.state_size
+        self.state = np.zeros((self.n, S_SIZE + states))
+        self.keys = np.zeros((self.n, 2), dtype=np.uint64)  # filter road key, window node
+        self.metrics = EpisodeMetrics(
+            self.n,
+            h,
+            config.vehicle.static_tyre_load,
+            data=self.state[:, S.metrics : S.metrics + METRIC_SIZE],
+        )
+        self.packed, work = pack(config, self.metrics.sos, self.layout.tables)
+        self.out = np.zeros((self.n, self.layout.size))
+        self._work = np.zeros((self.n, work))
+        mode = road_kernel.mode(config.road)
+        self.filter_road = mode == road_kernel.FILTER
+        self.roads = RoadBatch(config.road, self.n) if mode == road_kernel.FROM_NUMPY else None
+        self._no_road = np.zeros((self.n, 2, 0))
+        self._step_kernel = self.kernels.step_one if self.n == 1 else self.kernels.step_many
+        self._announce = True
+
+    # A copy (copy.deepcopy, pickle) keeps its metrics as a view of its own state (a copied
+    # view is not one).
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.metrics.data = self.state[:, S.metrics : S.metrics + METRIC_SIZE]
+
+    # ------------------------------------------------------------------ views of the state
+    @property
+    def x(self) -> FloatArray:
+        """(N, 4): body position and velocity, wheel position and velocity [m, m/s]."""
+        return self.state[:, S.z_s : S.v_u + 1]
+
+    @property
+    def z(self) -> FloatArray:
+        """(N, k): the damper's internal states."""
+        return self.state[:, S_SIZE:]
+
+    @property
+    def current(self) -> FloatArray:
+        return self.state[:, S.current]
+
+    @property
+    def time(self) -> FloatArray:
+        return self.state[:, S.time]
+
+    # ------------------------------------------------------------------ episodes
+    def reset(self, index: int | Sequence[int], rng: Generator | Sequence[Generator]) -> None:
+        """Cars ``index`` (one or a sequence) at rest at static equilibrium, coil off, t = 0,
+        each on a new road drawn from its own generator in ``rng``."""
+        indices = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        rngs = [rng] if isinstance(rng, Generator) else list(rng)
+        if len(rngs) != indices.size:
+            raise ValueError(f"need one generator per car; got {len(rngs)} for {indices.size}")
+        self.state[indices] = 0.0
+        self.state[indices, S_SIZE:] = self.config.damper.initial_state()
+        road = self.config.road
+        if self.filter_road:
+            keys = []
+            for generator in rngs:
+                road.reset(generator)
+                keys.append(road.key)
+            nodes = road.first_nodes(keys)
+            self.state[indices, S.road : S.road + 4] = nodes
+            self.state[indices, S.road + 4] = nodes[:, 1]  # level offset z(0)
+            self.keys[indices, 0] = keys
+            self.keys[indices, 1] = 0
+        elif self.roads is not None:
+            for i, generator in zip(indices, rngs, strict=True):
+                self.roads.reset(i, generator)
+
+    def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
+        """Observations of cars ``index`` at their present state (after :meth:`reset`: at rest
+        at the start of the road): shape (5,) for one car, (k, 5) for k."""
+        indices = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        road_in = self._road_inputs(np.zeros(1)) if self.roads else self._no_road
+        compile_announced(
+            self.kernels.look, self.packed, self.state, self.keys, road_in, self.out, self._work,
+            indices,
+        )  # fmt: skip
+        observations = self.out[indices, self.layout.observation].copy()
+        return observations[0] if np.ndim(index) == 0 else observations
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, action) -> FloatArray:
+        """Advance every car by one control period; returns the output rows (N, layout.size).
+
+        ``action`` holds one value per car in the configured action mode; out-of-range
+        values are clipped and flagged, non-finite ones raise ValueError before anything moves.
+        The returned array is the batch's own and is overwritten by the next step.
+        """
+        actions = np.asarray(action, dtype=np.float64)
+        if actions.size != self.n:
+            raise ValueError(
+                f"expected {self.n} action value(s), shape "
+                f"{(self.n, 1) if self.n > 1 else (1,)}; got shape {actions.shape}"
+            )
+        actions = np.ascontiguousarray(actions.reshape(self.n))
+        refine, road_in = 0, self._no_road  # 0: each car refines its own steps if it must
+        if self.roads is not None:  # the stage times must be known here: one refinement
+            refine = self.kernels.refinement(self.packed, self.state, self._work)
+            road_in = self._road_inputs(self._stage_offsets(refine))
+        args = (self.packed, self.state, self.keys, road_in, actions, refine, self.out, self._work)
+        if self._announce:  # the first step may compile the kernel: say so
+            self._announce = False
+            status = compile_announced(self._step_kernel, *args)
+        else:
+            status = self._step_kernel(*args)
+        if status:
+            self._fail(status, actions)
+        return self.out
+
+    def _fail(self, status: int, actions: FloatArray) -> None:
+        if status < 0:
+            raise ValueError(f"actions must be finite; got {actions[~np.isfinite(actions)][:5]}")
+        raise FloatingPointError(
+            f"the quarter-car state became non-finite at t = {self.time.max():.4f} s; "
+            "the integration step is too large for this damper and road"
+        )
+
+    def _stage_offsets(self, refine: int) -> FloatArray:
+        """Stage time offsets [s] from a period's start, as the core takes them."""
+        h = self.config.control_period / self.config.substeps / refine
+        offsets = np.arange(2 * self.config.substeps * refine + 1) * (0.5 * h)
+        offsets[-1] = self.config.control_period
+        return offsets
+
+    def _road_inputs(self, offsets: FloatArray) -> FloatArray:
+        return self.roads.sample(self.time[:, None] + offsets)
