@@ -1,6 +1,10 @@
-"""Performance benchmarks of issue 5: figures and ratios against peers, measured in one run.
+"""Performance benchmarks: figures and ratios against peers, measured in one run.
 
-    python -m benchmarks.run [--quick] [--json benchmarks/results/run.json]
+    python -m benchmarks.run [--quick] [--record]
+
+Writes ``benchmarks/results/latest/run.json`` (not tracked), or with ``--record`` the
+tracked ``benchmarks/results/run.json``, and prints the headline figures beside the recorded
+ones.
 
 1. Single environment through ``gym.make`` (default wrappers), random actions, against
    Gymnasium's ``CartPole-v1`` through ``gym.make``: steps per second, alternating runs.
@@ -13,8 +17,8 @@
    interpreter.
 
 Each figure is the median of the repetitions; the spread (min-max) is printed beside it.
-Targets (issue 5): (1) ratio >= 1.5; (2) >= 3000 car-s/s at N = 4096, linear cost, < 1 GB at
-N = 16384; (3) env share < 10 % and PPO steps/s within 10 % of Pendulum's; (4) < 2 s warm.
+Floors: (1) ratio >= 0.8; (2) >= 4000 car-s/s at N = 4096; (3) env share < 5 %; (4) < 2 s
+warm. Run it twice after editing the core: the first run compiles inside the benchmark.
 """
 
 from __future__ import annotations
@@ -160,8 +164,17 @@ def startup(repeats: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
-    parser.add_argument("--json", type=Path, default=Path(__file__).parent / "results" / "run.json")
+    parser.add_argument(
+        "--record",
+        action="store_true",
+        help="write the figures to benchmarks/results/run.json (tracked) instead of "
+        "benchmarks/results/latest/run.json (ignored by git)",
+    )
     args = parser.parse_args()
+    results = Path(__file__).parent / "results"
+    target = results / "run.json" if args.record else results / "latest" / "run.json"
+    recorded = results / "run.json"
+    before = json.loads(recorded.read_text()) if recorded.exists() else None
     quick = args.quick
     report = {
         "machine": f"{platform.machine()}, Python {platform.python_version()}",
@@ -175,8 +188,24 @@ def main() -> None:
         "startup": startup(repeats=2 if quick else 5),
     }
     print(json.dumps(report, indent=1))
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=1) + "\n")
+    if before is not None:
+        print("against the recorded run (benchmarks/results/run.json):")
+        for name, get in HEADLINES.items():
+            print(f"  {name}: {get(report):.3g} now, {get(before):.3g} recorded")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(report, indent=1) + "\n")
+    print(f"wrote {target}")
+
+
+#: The figures the floors are about, from a report.
+HEADLINES = {
+    "single env / CartPole-v1 (median)": lambda r: r["single env"]["ratio"]["median"],
+    "vector env N = 4096 [car-s/s]": lambda r: r["vector env"]["car-seconds per second"][
+        "4096" if "4096" in r["vector env"]["car-seconds per second"] else 4096
+    ]["median"],
+    "PPO env share": lambda r: r["ppo"]["MRQuarterCar-v0"]["env share"]["median"],
+    "start-up warm [s]": lambda r: r["startup"]["import + first reset + step [s]"]["median"],
+}
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Resolve components passed by short name or as instances (DESIGN.md style rule 4)."""
+"""Resolve components passed by short name or as instances."""
 
 from __future__ import annotations
 

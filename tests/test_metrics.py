@@ -18,7 +18,7 @@ from mr_suspension_env.metrics import (
     wk_magnitude,
 )
 
-# DESIGN.md section 5, from the ISO 2631-1 tables.
+# From the ISO 2631-1 tables.
 WK_TABLE = {0.5: 0.418, 1.0: 0.482, 4.0: 0.967, 6.3: 1.054, 10.0: 0.988, 20.0: 0.636}
 
 

@@ -22,7 +22,7 @@ from mr_suspension_env.roads import (
 
 
 def test_class_table_is_the_iso_8608_class_means() -> None:
-    """DESIGN.md section 5: class means, not upper limits, in 1e-6 m^3 at n0 = 0.1 cycles/m."""
+    """ISO 8608: class means, not upper limits, in 1e-6 m^3 at n0 = 0.1 cycles/m."""
     expected = [16, 64, 256, 1024, 4096, 16384, 65536, 262144]
     assert [ISO8608_CLASSES[c] * 1e6 for c in "ABCDEFGH"] == pytest.approx(expected, rel=1e-12)
 
@@ -45,7 +45,7 @@ def test_harmonic_psd_matches_the_class_psd(road_class: str) -> None:
 def test_filter_road_psd_matches_the_class_psd(road_class: str) -> None:
     """Welch estimate of 100 km of the interpolated road (sampled at dx / 2): within 15 % of
     the ISO class PSD in 0.1-1 cycles/m, where the filter's corners change it by < 1.3 %, and
-    within 15 % of the filter's own PSD from 0.02 to 10 cycles/m (DESIGN.md: the factor 2 of
+    within 15 % of the filter's own PSD from 0.02 to 10 cycles/m (the factor 2 of
     filtered white noise is the common mistake)."""
     road = ISO8608Road(road_class, speed=20.0)
     road.reset(np.random.default_rng(11))

@@ -101,7 +101,9 @@ def source_key(extra: tuple[Path, ...] = ()) -> str:
     digest = hashlib.sha256(f"{numba.__version__} {sys.version}".encode())
     files = sorted({f for pattern in SOURCES for f in PACKAGE.glob(pattern)} | set(extra))
     for path in files:
-        digest.update(str(path.relative_to(PACKAGE) if path.is_relative_to(PACKAGE) else path).encode())
+        digest.update(
+            str(path.relative_to(PACKAGE) if path.is_relative_to(PACKAGE) else path).encode()
+        )
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from mr_suspension_env.core import car
 from mr_suspension_env.core.layout import DAMPER, P
-from mr_suspension_env.core.observe import QUANTITIES, Q_SIZE
+from mr_suspension_env.core.observe import Q_SIZE, QUANTITIES
 from mr_suspension_env.dampers import compiled_form
 from mr_suspension_env.metrics import MAX_SECTIONS
 from mr_suspension_env.roads import kernel as road_kernel

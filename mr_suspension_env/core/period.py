@@ -28,7 +28,7 @@ import math
 
 from mr_suspension_env.core import car
 from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import P, S, S_SIZE
+from mr_suspension_env.core.layout import S_SIZE, P, S
 from mr_suspension_env.core.observe import quantities
 from mr_suspension_env.metrics import CLIPS, add_sample
 from mr_suspension_env.roads.kernel import road_at

@@ -346,7 +346,9 @@ def _prepare_sized(p, sc, i, n0, n1, n2):
         for ab in range(pairs):
             sc[out + ab] += w * p[q + ab]
             sc[out + pairs + ab] += w * p[q + n2 * pairs + ab]
-            sc[out + 2 * pairs + ab] += w * (i * p[q + 2 * n2 * pairs + ab] + p[q + 3 * n2 * pairs + ab])
+            sc[out + 2 * pairs + ab] += w * (
+                i * p[q + 2 * n2 * pairs + ab] + p[q + 3 * n2 * pairs + ab]
+            )
 
 
 @jit(fastmath=True)

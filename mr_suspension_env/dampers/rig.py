@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mr_suspension_env.core.kernels import kernels
+from mr_suspension_env.core.layout import DAMPER, P
 from mr_suspension_env.dampers.anfis import AnfisDamper
 from mr_suspension_env.dampers.base import (
     DamperModel,
@@ -21,10 +23,8 @@ from mr_suspension_env.dampers.base import (
     as_finite,
     broadcast_inputs,
 )
-from mr_suspension_env.dampers.linear import LinearDamper
-from mr_suspension_env.core.kernels import kernels
-from mr_suspension_env.core.layout import DAMPER, P
 from mr_suspension_env.dampers.forms import compiled_form, form_name
+from mr_suspension_env.dampers.linear import LinearDamper
 from mr_suspension_env.dampers.lugre import LuGreDamper
 from mr_suspension_env.resolver import resolve
 

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.random import Generator
 
 from mr_suspension_env.core.kernels import compile_announced, kernels
-from mr_suspension_env.core.layout import S, S_SIZE
+from mr_suspension_env.core.layout import S_SIZE, S
 from mr_suspension_env.core.params import pack
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
@@ -42,7 +42,9 @@ class RoadBatch:
         self.road, self.n = road, n_cars
         self.stored = type(road) is HarmonicISO8608Road
         random = type(road).reset is not Road.reset
-        self.copies = [copy.deepcopy(road) for _ in range(n_cars)] if random and not self.stored else None
+        self.copies = (
+            [copy.deepcopy(road) for _ in range(n_cars)] if random and not self.stored else None
+        )
         self._z: np.ndarray | None = None
         self._slope: np.ndarray | None = None
 
@@ -78,7 +80,7 @@ class QuarterCarBatch:
     def __init__(self, config: EnvConfig, n_cars: int) -> None:
         self.config, self.n = config, int(n_cars)
         self.layout = OutputLayout(config)
-        self.kernels = kernels(form_name(config.damper))
+        self._form = form_name(config.damper)
         h = config.control_period / config.substeps
         states = config.damper.state_size
         self.state = np.zeros((self.n, S_SIZE + states))
@@ -96,14 +98,24 @@ class QuarterCarBatch:
         self.filter_road = mode == road_kernel.FILTER
         self.roads = RoadBatch(config.road, self.n) if mode == road_kernel.FROM_NUMPY else None
         self._no_road = np.zeros((self.n, 2, 0))
+        self._bind_kernels()
+
+    def _bind_kernels(self) -> None:
+        self.kernels = kernels(self._form)
         self._step_kernel = self.kernels.step_one if self.n == 1 else self.kernels.step_many
         self._announce = True
 
-    # A copy (copy.deepcopy, pickle) keeps its metrics as a view of its own state (a copied
-    # view is not one).
+    # A copy (copy.deepcopy, pickle) finds the kernels again by the damper form's name and
+    # keeps its metrics as a view of its own state (a copied view is not one).
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["kernels"], state["_step_kernel"]
+        return state
+
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self.metrics.data = self.state[:, S.metrics : S.metrics + METRIC_SIZE]
+        self._bind_kernels()
 
     # ------------------------------------------------------------------ views of the state
     @property
@@ -178,7 +190,7 @@ class QuarterCarBatch:
         actions = np.ascontiguousarray(actions.reshape(self.n))
         refine, road_in = 0, self._no_road  # 0: each car refines its own steps if it must
         if self.roads is not None:  # the stage times must be known here: one refinement
-            refine = self.kernels.refinement(self.packed, self.state, self._work)
+            refine = self.refinement()
             road_in = self._road_inputs(self._stage_offsets(refine))
         args = (self.packed, self.state, self.keys, road_in, actions, refine, self.out, self._work)
         if self._announce:  # the first step may compile the kernel: say so
@@ -189,6 +201,11 @@ class QuarterCarBatch:
         if status:
             self._fail(status, actions)
         return self.out
+
+    def refinement(self) -> int:
+        """The most RK4 steps per nominal step any car takes in the next period (each car
+        chooses its own when the core evaluates the road; all take this one otherwise)."""
+        return self.kernels.refinement(self.packed, self.state, self._work)
 
     def _fail(self, status: int, actions: FloatArray) -> None:
         if status < 0:

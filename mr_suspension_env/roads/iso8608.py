@@ -391,5 +391,7 @@ def filter_road_at(p, state, keys, n, t):
         keys[n, 1] += np.uint64(1)
     y0, z0, y1, z1 = state[n, w], state[n, w + 1], state[n, w + 2], state[n, w + 3]
     offset = state[n, w + 4]
-    e, g = hermite(u - np.float64(k), z0 - offset, z1 - offset, gain * (y0 - z0), gain * (y1 - z1), dx)
+    e, g = hermite(
+        u - np.float64(k), z0 - offset, z1 - offset, gain * (y0 - z0), gain * (y1 - z1), dx
+    )
     return e, speed * g

@@ -85,7 +85,9 @@ def test_the_core_reproduces_the_numpy_reference_period(case: str) -> None:
     """
     batch, out = run(CASES[case])
     layout = batch.layout
-    expect = {key.split("/", 1)[1]: REFERENCE[key] for key in REFERENCE if key.startswith(f"{case}/")}
+    expect = {
+        key.split("/", 1)[1]: REFERENCE[key] for key in REFERENCE if key.startswith(f"{case}/")
+    }
 
     def check(name: str, got: np.ndarray) -> None:
         np.testing.assert_allclose(got, expect[name], rtol=1e-9, atol=1e-9, err_msg=name)
@@ -123,7 +125,13 @@ def test_a_reward_term_and_an_observation_mode_added_at_run_time(monkeypatch) ->
     np.testing.assert_allclose(obs[..., 2], info["time"], rtol=1e-12)
     # body velocity / 0.5, as in the "full" mode
     np.testing.assert_allclose(obs[..., 0], plain_out[..., plain.layout.observation][..., 1])
-    terms = dict(zip(mixed.layout.term_names, np.moveaxis(mixed_out[..., mixed.layout.terms], -1, 0), strict=True))
+    terms = dict(
+        zip(
+            mixed.layout.term_names,
+            np.moveaxis(mixed_out[..., mixed.layout.terms], -1, 0),
+            strict=True,
+        )
+    )
     assert set(terms) == {"comfort", "rattle", "road_holding", "energy", "hop"}
     # the hop term is -0.5 mean((a_u / 10)^2) over the sub-steps: at least the end-of-period
     # sample's order, negative, and the reward is the sum of the terms
@@ -132,7 +140,9 @@ def test_a_reward_term_and_an_observation_mode_added_at_run_time(monkeypatch) ->
     # the other terms did not move
     for name in ("comfort", "rattle", "road_holding"):
         k = plain.layout.term_names.index(name)
-        np.testing.assert_allclose(terms[name], plain_out[..., plain.layout.terms][..., k], rtol=1e-12)
+        np.testing.assert_allclose(
+            terms[name], plain_out[..., plain.layout.terms][..., k], rtol=1e-12
+        )
 
 
 INFO = spec.INFO_KEYS
@@ -231,7 +241,9 @@ def test_an_edit_of_an_inlined_function_takes_effect_on_the_next_run(tmp_path) -
     env = {"PYTHONPATH": str(root), "MR_SUSPENSION_ENV_CACHE": str(tmp_path / "cache"), "PATH": ""}
 
     def weighted_rms() -> float:
-        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+        done = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
         return float(done.stdout.strip().splitlines()[-1])
 
     before = weighted_rms()

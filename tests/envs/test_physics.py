@@ -76,7 +76,7 @@ def test_linear_damper_matches_python_control_frequency_response(frequency: floa
 
 @pytest.mark.parametrize("damping", [1000.0, 8000.0, 30000.0])
 def test_invariant_points_hold_for_any_damping(damping: float) -> None:
-    """DESIGN.md section 5, true for any force between the masses.
+    """True for any force between the masses (a property of the two-mass model).
 
     At w = sqrt(k_t/m_u), |a_s / z_r| = k_t/m_s; at sqrt(k_t/(m_s+m_u)), |d/z_r| = (m_s+m_u)/m_s.
     """
