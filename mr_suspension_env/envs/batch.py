@@ -182,12 +182,13 @@ class QuarterCarBatch:
         The returned array is the batch's own and is overwritten by the next step.
         """
         actions = np.asarray(action, dtype=np.float64)
-        if actions.size != self.n:
-            raise ValueError(
-                f"expected {self.n} action value(s), shape "
-                f"{(self.n, 1) if self.n > 1 else (1,)}; got shape {actions.shape}"
-            )
-        actions = np.ascontiguousarray(actions.reshape(self.n))
+        if actions.shape != (self.n,) or not actions.flags.c_contiguous:
+            if actions.size != self.n:
+                raise ValueError(
+                    f"expected {self.n} action value(s), shape "
+                    f"{(self.n, 1) if self.n > 1 else (1,)}; got shape {actions.shape}"
+                )
+            actions = np.ascontiguousarray(actions.reshape(self.n))
         refine, road_in = 0, self._no_road  # 0: each car refines its own steps if it must
         if self.roads is not None:  # the stage times must be known here: one refinement
             refine = self.refinement()

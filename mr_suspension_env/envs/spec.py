@@ -214,8 +214,8 @@ class OutputLayout:
 
     def info_dict(self, row: list[float]) -> dict[str, Any]:
         """The info of one car from its output row (as a list)."""
-        info: dict[str, Any] = dict(zip(self.info_names, row[self.info], strict=True))
+        info: dict[str, Any] = dict(zip(self.info_names, row[self.info]))  # noqa: B905
         for name in self.flag_names:
             info[name] = info[name] != 0.0
-        info["reward_terms"] = dict(zip(self.term_names, row[self.terms], strict=True))
+        info["reward_terms"] = dict(zip(self.term_names, row[self.terms]))  # noqa: B905
         return info
