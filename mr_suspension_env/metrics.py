@@ -196,19 +196,20 @@ class EpisodeMetrics:
 
 
 @jit
-def add_sample(sos, sections, data, car, col, acc, defl, tyre_load, static_load, bump, power, out):
+def add_sample(sos, first, sections, data, car, col, acc, defl, tyre_load, static_load, bump, power,
+               out):  # fmt: skip
     """Add one sample of car ``car`` to its running figures in data[car, col:col+METRIC_SIZE].
 
     The Wk filter is direct form II transposed, as scipy.signal.sosfilt, for sections
-    normalised to a0 = 1 (as scipy's zpk2sos makes them); ``sos`` is the (sections, 6) array
-    flattened. Lift-offs (tyre load <= 0) and bump-stop contacts count entries (False ->
-    True). Compiled into the simulation core's kernels; :meth:`EpisodeMetrics.update` runs it
-    over blocks of samples.
+    normalised to a0 = 1 (as scipy's zpk2sos makes them), in ``sos`` from ``first`` on as the
+    (sections, 6) array flattened. Lift-offs (tyre load <= 0) and bump-stop contacts count
+    entries (False -> True). Compiled into the simulation core's kernels;
+    :meth:`EpisodeMetrics.update` runs it over blocks of samples.
     """
     value = acc
     data[car, col] += value * value
     for s in range(sections):
-        q = 6 * s  # b0, b1, b2, a0 = 1, a1, a2
+        q = first + 6 * s  # b0, b1, b2, a0 = 1, a1, a2
         b0, b1, b2, a1, a2 = sos[q], sos[q + 1], sos[q + 2], sos[q + 4], sos[q + 5]
         z = col + FILTER + 2 * s
         result = b0 * value + data[car, z]
@@ -239,6 +240,6 @@ def _accumulate(sos, sections, data, acc, defl, tyre_load, static_load, bump, po
     """:func:`add_sample` over a block of samples (n_cars, n), in time order per car."""
     for car in range(acc.shape[0]):
         for k in range(acc.shape[1]):
-            add_sample(sos, sections, data, car, 0, acc[car, k], defl[car, k],
+            add_sample(sos, 0, sections, data, car, 0, acc[car, k], defl[car, k],
                        tyre_load[car, k], static_load, bump[car, k], power[car, k],
                        outside[car, k])  # fmt: skip

@@ -39,27 +39,27 @@ Q, Q_SIZE = offsets("Quantities", *((name, 1) for name in QUANTITIES))
 
 
 @jit
-def quantities(q, p, z_s, v_s, z_u, v_u, forces, road_z, current, command, clipped, time):
-    """Write every quantity into ``q`` from the car state, the evaluation's ``forces``
+def quantities(row, q, p, z_s, v_s, z_u, v_u, forces, road_z, current, command, clipped, time):
+    """Write every quantity into row[q:] from the car state, the evaluation's ``forces``
     (a_s, a_u, damper force, bump stop, tyre load, outside, excess), the road elevation, the
     coil current and command [A], the clip flag and the time [s]."""
     body, wheel, damper, bump, load, outside, excess = forces
     static = p[P.static_load]
-    q[Q.body_acceleration] = body
-    q[Q.wheel_acceleration] = wheel
-    q[Q.suspension_deflection] = z_s - z_u
-    q[Q.suspension_velocity] = v_s - v_u
-    q[Q.body_velocity] = v_s
-    q[Q.tyre_deflection] = z_u - road_z
-    q[Q.wheel_velocity] = v_u
-    q[Q.current] = current
-    q[Q.command] = command
-    q[Q.tyre_force] = load
-    q[Q.dynamic_tyre_load] = (load - static) / static
-    q[Q.damper_force] = damper
-    q[Q.bump_stop_force] = bump
-    q[Q.coil_power] = p[P.coil_resistance] * current * current
-    q[Q.out_of_domain] = 1.0 if outside else 0.0
-    q[Q.domain_excess] = excess
-    q[Q.action_clipped] = 1.0 if clipped else 0.0
-    q[Q.time] = time
+    row[q + Q.body_acceleration] = body
+    row[q + Q.wheel_acceleration] = wheel
+    row[q + Q.suspension_deflection] = z_s - z_u
+    row[q + Q.suspension_velocity] = v_s - v_u
+    row[q + Q.body_velocity] = v_s
+    row[q + Q.tyre_deflection] = z_u - road_z
+    row[q + Q.wheel_velocity] = v_u
+    row[q + Q.current] = current
+    row[q + Q.command] = command
+    row[q + Q.tyre_force] = load
+    row[q + Q.dynamic_tyre_load] = (load - static) / static
+    row[q + Q.damper_force] = damper
+    row[q + Q.bump_stop_force] = bump
+    row[q + Q.coil_power] = p[P.coil_resistance] * current * current
+    row[q + Q.out_of_domain] = 1.0 if outside else 0.0
+    row[q + Q.domain_excess] = excess
+    row[q + Q.action_clipped] = 1.0 if clipped else 0.0
+    row[q + Q.time] = time

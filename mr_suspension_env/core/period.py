@@ -52,10 +52,10 @@ def command(p, action):
 
 
 @jit
-def _along(tmp, z, h, rate):
-    """tmp = z + h rate: a Runge-Kutta stage's damper states."""
-    for m in range(z.size):
-        tmp[m] = z[m] + h * rate[m]
+def _along(row, tmp, z, h, rate, k):
+    """row[tmp:tmp+k] = row[z:z+k] + h row[rate:rate+k]: a Runge-Kutta stage's damper states."""
+    for m in range(k):
+        row[tmp + m] = row[z + m] + h * row[rate + m]
 
 
 @jit
@@ -64,25 +64,12 @@ def _rk4(x, h, k1, k2, k3, k4):
     return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-@jit(inline="never")
-def _damper_vectors(p, row):
-    """Views of the work row: the damper states z, their four stage rates and a stage's z."""
-    k = int(p[P.damper_states])
-    at = int(p[P.work_rk4])
-    return (
-        row[at : at + k],
-        row[at + k : at + 2 * k],
-        row[at + 2 * k : at + 3 * k],
-        row[at + 3 * k : at + 4 * k],
-        row[at + 4 * k : at + 5 * k],
-        row[at + 5 * k : at + 6 * k],
-    )
-
-
 @jit(inline="always")  # takes the damper's functions: see core.jit
 def evaluate(force, p, sc, z_s, v_s, z_u, v_u, z, rate, road_z, road_v):
-    """The car's accelerations and forces at one state, the damper states' rates into
-    ``rate``: (a_s, a_u [m/s^2], damper force, bump stop [N], tyre load [N], outside, excess)."""
+    """The car's accelerations and forces at one state, with the damper's states at sc[z:]
+    and their rates written to sc[rate:]: (a_s, a_u [m/s^2], damper force, bump stop [N],
+    tyre load [N], outside, excess). Arrays travel with offsets, not as views: a view is a
+    reference count, shared by the threads of the parallel kernel."""
     d, v = car.damper_motion(p, z_s, v_s, z_u, v_u)
     f_damper, outside, excess = force(p, sc, d, v, z, rate)
     body, wheel, bump, load = car.accelerations(p, z_s, v_s, z_u, v_u, f_damper, road_z, road_v)
@@ -119,17 +106,18 @@ def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, o
     """Advance car n by one control period and write its output row; returns 1 if its state
     became non-finite, else 0. ``refine`` 0 lets the car choose its own refinement."""
     row = work[n]
-    z, r1, r2, r3, r4, ztmp = _damper_vectors(p, row)
-    q = row[int(p[P.work_quantities]) :]
-    sums = row[int(p[P.work_terms]) :]
+    k = int(p[P.damper_states])
+    z = int(p[P.work_rk4])  # offsets in row: the damper states, their stage rates, a stage's
+    r1, r2, r3, r4, zt = z + k, z + 2 * k, z + 3 * k, z + 4 * k, z + 5 * k
+    q, sums = int(p[P.work_quantities]), int(p[P.work_terms])
     terms = int(p[P.term_table])
     n_terms = int(p[terms])
 
     cmd, clipped = command(p, action[n])
     state[n, S.metrics + CLIPS] += 1.0 if clipped else 0.0
     x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
-    for m in range(z.size):
-        z[m] = state[n, S_SIZE + m]
+    for m in range(k):
+        row[z + m] = state[n, S_SIZE + m]
     if refine == 0:
         refine = refinement(prepare, stiffness, p, state, work, n)
     steps = int(p[P.substeps])
@@ -137,8 +125,8 @@ def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, o
     h = p[P.h] / refine
     h_half = 0.5 * h
     i0, t = state[n, S.current], state[n, S.time]
-    for k in range(n_terms):
-        sums[k] = 0.0
+    for t_ in range(n_terms):
+        row[sums + t_] = 0.0
 
     i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, 0, last, h_half, t, cmd, i0)
     prepare(p, row, i)
@@ -147,49 +135,49 @@ def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, o
         forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
         a1, b1 = forces[0], forces[1]
         if s % refine == 0:  # metrics and reward terms sample at the nominal sub-step rate
-            quantities(q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
-            add_sample(p[P.sos :], int(p[P.sos_count]), state, n, S.metrics,
+            quantities(row, q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
+            add_sample(p, P.sos, int(p[P.sos_count]), state, n, S.metrics,
                        a1, x0 - x2, forces[4], p[P.static_load], forces[3] != 0.0,
                        p[P.coil_resistance] * i * i, 1.0 if forces[5] else 0.0)  # fmt: skip
-            for k in range(n_terms):
-                value = q[int(p[terms + 1 + 4 * k])] / p[terms + 3 + 4 * k]
-                sums[k] += value * value if p[terms + 4 + 4 * k] != 0.0 else value
+            for t_ in range(n_terms):
+                value = row[q + int(p[terms + 1 + 4 * t_])] / p[terms + 3 + 4 * t_]
+                row[sums + t_] += value * value if p[terms + 4 + 4 * t_] != 0.0 else value
         i, zh, vh, _ = _stage(p, state, keys, road_in, n, j + 1, last, h_half, t, cmd, i0)
         prepare(p, row, i)
         v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
-        _along(ztmp, z, h_half, r1)
-        forces = evaluate(force, p, row, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, ztmp,
+        _along(row, zt, z, h_half, r1, k)
+        forces = evaluate(force, p, row, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, zt,
                           r2, zh, vh)  # fmt: skip
         a2, b2 = forces[0], forces[1]
         v3s, v3u = x1 + h_half * a2, x3 + h_half * b2
-        _along(ztmp, z, h_half, r2)
-        forces = evaluate(force, p, row, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u, ztmp,
+        _along(row, zt, z, h_half, r2, k)
+        forces = evaluate(force, p, row, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u, zt,
                           r3, zh, vh)  # fmt: skip
         a3, b3 = forces[0], forces[1]
         i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, j + 2, last, h_half, t, cmd, i0)
         prepare(p, row, i)
         v4s, v4u = x1 + h * a3, x3 + h * b3
-        _along(ztmp, z, h, r3)
-        forces = evaluate(force, p, row, x0 + h * v3s, v4s, x2 + h * v3u, v4u, ztmp, r4,
+        _along(row, zt, z, h, r3, k)
+        forces = evaluate(force, p, row, x0 + h * v3s, v4s, x2 + h * v3u, v4u, zt, r4,
                           road_z, road_v)  # fmt: skip
         a4, b4 = forces[0], forces[1]
         x0 = _rk4(x0, h, x1, v2s, v3s, v4s)
         x2 = _rk4(x2, h, x3, v2u, v3u, v4u)
         x1 = _rk4(x1, h, a1, a2, a3, a4)
         x3 = _rk4(x3, h, b1, b2, b3, b4)
-        for m in range(z.size):
-            z[m] = _rk4(z[m], h, r1[m], r2[m], r3[m], r4[m])
+        for m in range(k):
+            row[z + m] = _rk4(row[z + m], h, row[r1 + m], row[r2 + m], row[r3 + m], row[r4 + m])
 
     state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u] = x0, x1, x2, x3
     finite = math.isfinite(x0 + x1 + x2 + x3)
-    for m in range(z.size):
-        state[n, S_SIZE + m] = z[m]
-        finite = finite and math.isfinite(z[m])
+    for m in range(k):
+        state[n, S_SIZE + m] = row[z + m]
+        finite = finite and math.isfinite(row[z + m])
     state[n, S.current] = i
     state[n, S.time] = t + p[P.period]
     forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
-    quantities(q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, t + p[P.period])
-    write_outputs(p, q, sums, steps, out, n)
+    quantities(row, q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, t + p[P.period])
+    write_outputs(p, row, q, sums, steps, out, n)
     return 0 if finite else 1
 
 
@@ -198,35 +186,37 @@ def look(prepare, force, p, state, keys, road_in, out, work, n):
     """Car n's observation and info values at its present state, without stepping (what a
     reset returns); the reward columns are zero."""
     row = work[n]
-    z, rate, _, _, _, _ = _damper_vectors(p, row)
-    for m in range(z.size):
-        z[m] = state[n, S_SIZE + m]
+    k = int(p[P.damper_states])
+    z = int(p[P.work_rk4])
+    for m in range(k):
+        row[z + m] = state[n, S_SIZE + m]
     x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
     i, t = state[n, S.current], state[n, S.time]
     road_z, road_v = road_at(p, state, keys, road_in, n, 0, t)
     prepare(p, row, i)
-    forces = evaluate(force, p, row, x0, x1, x2, x3, z, rate, road_z, road_v)
-    q = row[int(p[P.work_quantities]) :]
-    quantities(q, p, x0, x1, x2, x3, forces, road_z, i, i, False, t)
-    write_outputs(p, q, q[:0], 0, out, n)
+    forces = evaluate(force, p, row, x0, x1, x2, x3, z, z + k, road_z, road_v)
+    q = int(p[P.work_quantities])
+    quantities(row, q, p, x0, x1, x2, x3, forces, road_z, i, i, False, t)
+    write_outputs(p, row, q, 0, 0, out, n)
 
 
 @jit(inline="never")
-def write_outputs(p, q, sums, steps, out, n):
-    """Out row of car n from the quantities q and the reward sums over ``steps`` samples:
-    the observation, the reward, its terms, then the info values (the tables of spec)."""
+def write_outputs(p, row, q, sums, steps, out, n):
+    """Out row of car n from the quantities at row[q:] and the reward sums at row[sums:] over
+    ``steps`` samples: the observation, the reward, its terms, then the info values (the
+    tables of spec)."""
     obs, terms, info = int(p[P.obs_table]), int(p[P.term_table]), int(p[P.info_table])
     n_obs, n_terms, n_info = int(p[obs]), int(p[terms]), int(p[info])
     for k in range(n_obs):
-        out[n, k] = q[int(p[obs + 1 + 2 * k])] / p[obs + 2 + 2 * k]
+        out[n, k] = row[q + int(p[obs + 1 + 2 * k])] / p[obs + 2 + 2 * k]
     total = 0.0
     for k in range(n_terms):
-        value = -p[terms + 2 + 4 * k] * sums[k] / steps if steps else 0.0
+        value = -p[terms + 2 + 4 * k] * row[sums + k] / steps if steps else 0.0
         out[n, n_obs + 1 + k] = value
         total += value
     out[n, n_obs] = total
     for k in range(n_info):
-        out[n, n_obs + 1 + n_terms + k] = q[int(p[info + 1 + k])]
+        out[n, n_obs + 1 + n_terms + k] = row[q + int(p[info + 1 + k])]
 
 
 @jit(inline="never")
@@ -247,16 +237,20 @@ def drive(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
     at every sample, from the state there, into ``forces`` (K, M) and the states into
     ``states`` (K, M, k).
     """
-    z, r1, r2, r3, r4, ztmp = _damper_vectors(p, work)
+    k = int(p[P.damper_states])
+    z = int(p[P.work_rk4])  # offsets in work: the states, their stage rates, a stage's
+    r1, r2, r3, r4, zt = z + k, z + 2 * k, z + 3 * k, z + 4 * k, z + 5 * k
     h = dt / substeps
     samples = d.shape[0]
     for m in range(d.shape[1]):
-        z[:] = z0[m]
+        for c in range(k):
+            work[z + c] = z0[m, c]
         for s in range(samples):
-            states[s, m] = z
+            for c in range(k):
+                states[s, m, c] = work[z + c]
             prepare(p, work, i[s, m])
             forces[s, m] = force(p, work, d[s, m], v[s, m], z, r1)[0]
-            if s + 1 == samples or z.size == 0:
+            if s + 1 == samples or k == 0:
                 continue
             for sub in range(substeps):
                 a, b, c = sub / substeps, (sub + 0.5) / substeps, (sub + 1) / substeps
@@ -266,13 +260,14 @@ def drive(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
                 dd = (1 - b) * d[s, m] + b * d[s + 1, m]
                 dv = (1 - b) * v[s, m] + b * v[s + 1, m]
                 prepare(p, work, (1 - b) * i[s, m] + b * i[s + 1, m])
-                _along(ztmp, z, 0.5 * h, r1)
-                force(p, work, dd, dv, ztmp, r2)
-                _along(ztmp, z, 0.5 * h, r2)
-                force(p, work, dd, dv, ztmp, r3)
+                _along(work, zt, z, 0.5 * h, r1, k)
+                force(p, work, dd, dv, zt, r2)
+                _along(work, zt, z, 0.5 * h, r2, k)
+                force(p, work, dd, dv, zt, r3)
                 prepare(p, work, (1 - c) * i[s, m] + c * i[s + 1, m])
-                _along(ztmp, z, h, r3)
+                _along(work, zt, z, h, r3, k)
                 force(p, work, (1 - c) * d[s, m] + c * d[s + 1, m],
-                      (1 - c) * v[s, m] + c * v[s + 1, m], ztmp, r4)  # fmt: skip
-                for k in range(z.size):
-                    z[k] = _rk4(z[k], h, r1[k], r2[k], r3[k], r4[k])
+                      (1 - c) * v[s, m] + c * v[s + 1, m], zt, r4)  # fmt: skip
+                for e in range(k):
+                    work[z + e] = _rk4(work[z + e], h, work[r1 + e], work[r2 + e],
+                                       work[r3 + e], work[r4 + e])  # fmt: skip

@@ -8,9 +8,9 @@ A kernel form is a module beside the damper's numpy interface that defines (see
   ``p``, and the number of scratch entries the functions below need;
 * ``prepare(p, sc, i)``: store what depends on the current i [A] only in the scratch ``sc``;
 * ``force(p, sc, d, v, z, rate) -> (force [N], outside, excess)`` at damper displacement d [m]
-  and velocity v [m/s], with the damper's internal states in the array ``z``; writes their
-  rates into the array ``rate``; ``outside`` (bool) and ``excess`` describe the model's
-  trusted domain;
+  and velocity v [m/s], with the damper's internal states at ``sc[z:z+k]`` (``z`` an offset
+  into the scratch row) and their rates to be written to ``sc[rate:rate+k]``; ``outside``
+  (bool) and ``excess`` describe the model's trusted domain;
 * ``stiffness(p, sc, d, v) -> float``: a bound [1/s] on d(rate)/d(state), for the step
   refinement (0 for models without states).
 

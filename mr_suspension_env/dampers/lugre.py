@@ -221,7 +221,7 @@ class LuGreDamper(DamperModel):
 
 # ------------------------------------------------------------------ the kernel form
 # (the compiled interface of mr_suspension_env.dampers.base, "Compiled form"); paper units
-# (kN, mm, mm/s) inside, SI outside, the state z [m]
+# (kN, mm, mm/s) inside, SI outside; the state z [m] at sc[z], its rate to sc[rate]
 def pack(damper: LuGreDamper) -> tuple[np.ndarray, int]:
     return np.array([damper.polynomials[p] for p in PARAMETERS]).ravel(), 5
 
@@ -237,11 +237,11 @@ def prepare(p, sc, i):
 @jit
 def force(p, sc, d, v, z, rate):
     v_mm = 1e3 * v
-    z_mm = 1e3 * z[0]
+    z_mm = 1e3 * sc[z]
     z_dot = v_mm - sc[4] * abs(v_mm) * z_mm
     sign = 1.0 if v_mm > 0 else (-1.0 if v_mm < 0 else 0.0)
     viscous = sc[2] * sign * abs(v_mm) ** sc[3]
-    rate[0] = 1e-3 * z_dot
+    sc[rate] = 1e-3 * z_dot
     return 1e3 * (sc[0] * z_dot + sc[1] * z_mm + viscous), False, 0.0
 
 
