@@ -4,22 +4,10 @@ Every road exposes ``reset(rng)`` (draw a new realisation, for random roads) and
 ``elevation(t)`` [m] and ``velocity(t)`` [m/s, vertical] for arrays of time [s]. Roads are
 passed to the environment as instances or by name through :func:`make_road`.
 
-ISO 8608 random roads
----------------------
-The displacement PSD of ISO 8608 is G_d(n) = G_d(n0) (n / n0)^-2 with n0 = 0.1 cycles/m and
-class means G_d(n0) = 16, 64, 256, 1024, 4096, 16384, 65536, 262144 x 1e-6 m^3 for classes A
-to H (the class mean, not its upper limit). Two generators draw it:
-
-- :class:`ISO8608Road` (``"iso8608"``, the environment's default): a two-pole shaping filter
-  sampled exactly on a 2.5 cm grid, generated as the car drives from a 64-bit key, so a batch
-  of N cars needs constant memory per car. Its PSD is the class PSD between the corner
-  frequencies ``n_min`` = 0.011 and ``n_max`` = 10 cycles/m, rolling off outside them.
-- :class:`HarmonicISO8608Road` (``"iso8608_harmonic"``): harmonic superposition by inverse FFT,
-  the class PSD exactly inside [n_min, n_max] and nothing outside, periodic and stored (the
-  environment keeps one realisation per car: about 144 kB per car for a 450 m drive).
-
-Both interpolate elevation and slope between grid points by cubic Hermite splines, so the
-road velocity is the exact derivative of the elevation, and both start level (z(0) = 0).
+Modules: :mod:`~mr_suspension_env.roads.iso8608` (the ISO 8608 random roads: the shaping-filter
+road generated as the car drives, the default, and harmonic superposition),
+:mod:`~mr_suspension_env.roads.shapes` (bump, pothole, sine, chirp, recorded profile) and
+:mod:`~mr_suspension_env.roads.kernel` (how the compiled core evaluates each road).
 """
 
 from __future__ import annotations
