@@ -4,8 +4,10 @@ drive what it reports, and its cache follows the sources it compiles."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+import sysconfig
 from importlib.resources import files
 from pathlib import Path
 
@@ -233,18 +235,28 @@ def test_an_edit_of_an_inlined_function_takes_effect_on_the_next_run(tmp_path) -
     shutil.copytree(Path(mr_suspension_env.__file__).parent, root / "mr_suspension_env")
     code = (
         "import numpy as np, gymnasium as gym, mr_suspension_env\n"
+        "print(mr_suspension_env.__file__)\n"
         "env = gym.make('MRQuarterCar-v0', damper='linear', episode_length=0.05)\n"
         "env.reset(seed=0)\n"
         "for _ in range(5): *_, info = env.step(np.array([0.0]))\n"
         "print(info['episode_metrics']['weighted_rms'])\n"
     )
-    env = {"PYTHONPATH": str(root), "MR_SUSPENSION_ENV_CACHE": str(tmp_path / "cache"), "PATH": ""}
+    # -S: no site processing, so the editable install's import hook cannot shadow the copy;
+    # the installed dependencies come from site-packages on the path instead
+    site_packages = sysconfig.get_paths()["purelib"]
+    env = {
+        "PYTHONPATH": os.pathsep.join([str(root), site_packages]),
+        "MR_SUSPENSION_ENV_CACHE": str(tmp_path / "cache"),
+    }
 
     def weighted_rms() -> float:
         done = subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-        )
-        return float(done.stdout.strip().splitlines()[-1])
+            [sys.executable, "-S", "-c", code],
+            env=env, cwd=tmp_path, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        lines = done.stdout.strip().splitlines()
+        assert lines[0] == str(root / "mr_suspension_env" / "__init__.py")  # the copy ran
+        return float(lines[-1])
 
     before = weighted_rms()
     assert weighted_rms() == before  # the cached kernels give the same
