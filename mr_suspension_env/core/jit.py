@@ -1,4 +1,4 @@
-"""The one numba decorator of the simulation core."""
+"""The numba decorators of the simulation core."""
 
 from __future__ import annotations
 
@@ -11,13 +11,24 @@ def jit(function=None, **options):
 
     Functions that take the damper's functions as arguments are inlined (``inline="always"``)
     into the kernels, which name the damper's functions as globals: numba cannot cache a
-    kernel that calls a function it was handed. The others are compiled on their own and left
-    to LLVM to inline, which compiles much faster than numba's inlining.
+    kernel that calls a function it was handed. Small scalar functions are inlined too; larger
+    ones are compiled on their own and called (:func:`called`): inlining those at every RK4
+    stage multiplied the compile time and ran no faster.
 
-    Functions of the core are not cached on their own: only the generated kernels are
-    (:mod:`mr_suspension_env.core.kernels`), in a folder keyed on every source they compile.
+    Functions of the core are not cached on their own: the generated kernels are
+    (:mod:`mr_suspension_env.core.kernels`), in a folder keyed on every source they compile,
+    and so are a few array helpers called from Python that compile their own file only.
     """
     if function is None:
         return lambda f: jit(f, **options)
     options.setdefault("inline", "always")
     return numba.njit(error_model="numpy", **options)(function)
+
+
+def called(function):
+    """:func:`jit` for a function compiled on its own and called from the kernels (not
+    inlined), without numba's reference counting (``_nrt=False``, an option outside numba's
+    documented API). Such a function must not allocate. The counts are atomic updates of the
+    arrays handed to the function, shared by the threads of the parallel kernel, where they
+    cost about a fifth of its time."""
+    return jit(function, inline="never", _nrt=False)

@@ -44,6 +44,8 @@ from {module} import force, prepare, stiffness
 _OPTIONS = {{"cache": True, "error_model": "numpy"}}
 
 
+# without reference counting, as core.jit.called: nothing in a period allocates; numba's
+# parallel loops need the counting, so step_many keeps it
 @numba.njit(_nrt=False, **_OPTIONS)
 def step_one(p, state, keys, road_in, action, refine, out, work):
     """One period of the single car of the arrays; -1 if the action is not finite."""

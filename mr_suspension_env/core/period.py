@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 
 from mr_suspension_env.core import car
-from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.jit import called, jit
 from mr_suspension_env.core.layout import S_SIZE, P, S
 from mr_suspension_env.core.observe import quantities
 from mr_suspension_env.metrics import CLIPS, add_sample
@@ -200,7 +200,7 @@ def look(prepare, force, p, state, keys, road_in, out, work, n):
     write_outputs(p, row, q, 0, 0, out, n)
 
 
-@jit(inline="never")
+@called
 def write_outputs(p, row, q, sums, steps, out, n):
     """Out row of car n from the quantities at row[q:] and the reward sums at row[sums:] over
     ``steps`` samples: the observation, the reward, its terms, then the info values (the
@@ -219,7 +219,7 @@ def write_outputs(p, row, q, sums, steps, out, n):
         out[n, n_obs + 1 + n_terms + k] = row[q + int(p[info + 1 + k])]
 
 
-@jit(inline="never")
+@called
 def finite_actions(action):
     for n in range(action.shape[0]):
         if not math.isfinite(action[n]):

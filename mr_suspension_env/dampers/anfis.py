@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.jit import called, jit
 from mr_suspension_env.core.layout import DAMPER
 from mr_suspension_env.dampers.anfis_network import (
     FILE_FORMAT,
@@ -396,22 +396,22 @@ def _force_sized(p, sc, d, v, n0, n1):
 
 # The published network's sizes and any other sizes as two compiled functions each, called
 # (not inlined) from the kernels: inlining them at every RK4 stage multiplies the compile time.
-@jit(inline="never")
+@called
 def _prepare_published(p, sc, i):
     _prepare_sized(p, sc, i, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1], PUBLISHED_SIZES[2])
 
 
-@jit(inline="never")
+@called
 def _prepare_any(p, sc, i):
     _prepare_sized(p, sc, i, int(p[DAMPER]), int(p[DAMPER + 1]), int(p[DAMPER + 2]))
 
 
-@jit(inline="never")
+@called
 def _force_published(p, sc, d, v):
     return _force_sized(p, sc, d, v, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1])
 
 
-@jit(inline="never")
+@called
 def _force_any(p, sc, d, v):
     return _force_sized(p, sc, d, v, int(p[DAMPER]), int(p[DAMPER + 1]))
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.core.jit import jit
+from mr_suspension_env.core.jit import called
 from mr_suspension_env.core.layout import P
 from mr_suspension_env.roads import iso8608, shapes
 from mr_suspension_env.roads.base import FlatRoad, Road
@@ -41,7 +41,7 @@ def pack(p: np.ndarray, road: Road) -> None:
         write(p, road)
 
 
-@jit(inline="never")
+@called
 def road_at(p, state, keys, road_in, n, j, t):
     """Elevation [m] and velocity [m/s] of car n's road at time t, stage j of the period."""
     road_mode = p[P.road_mode]
