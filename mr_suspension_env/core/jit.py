@@ -29,6 +29,6 @@ def called(function):
     """:func:`jit` for a function compiled on its own and called from the kernels (not
     inlined), without numba's reference counting (``_nrt=False``, an option outside numba's
     documented API). Such a function must not allocate. The counts are atomic updates of the
-    arrays handed to the function, shared by the threads of the parallel kernel, where they
-    cost about a fifth of its time."""
+    arrays handed to the function, and in the parallel kernel both threads update the same
+    arrays' counts, so they contend for them."""
     return jit(function, inline="never", _nrt=False)

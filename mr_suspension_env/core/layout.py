@@ -11,7 +11,8 @@ Each layout is a named tuple of column offsets, so compiled code reads ``p[P.spr
   time, the filter road's window and the running episode metrics; the damper model's internal
   states follow at ``S_SIZE``.
 * The work row of a car (scratch, no state kept between calls) is laid out by ``pack``: the
-  damper's scratch from 0, then the RK4 vectors at ``P.work_rk4``, the quantities at
+  damper's scratch from 0, then the damper's states, their four RK4 stage rates and a
+  stage's states at ``P.work_rk4``, the quantities at
   ``P.work_quantities`` and the reward sums at ``P.work_terms``.
 """
 
@@ -63,9 +64,8 @@ P, DAMPER = offsets(
     # ISO 2631-1 Wk filter sections of the running metrics (6 coefficients each)
     ("sos_count", 1),
     ("sos", 6 * MAX_SECTIONS),
-    # the damper model: internal states, scratch entries
+    # the damper model's internal states
     ("damper_states", 1),
-    ("damper_scratch", 1),
     # where the tables after the damper's parameters start, and the work row's parts
     ("obs_table", 1),
     ("term_table", 1),
@@ -74,9 +74,6 @@ P, DAMPER = offsets(
     ("work_quantities", 1),
     ("work_terms", 1),
 )
-
-#: The car's integrated state, first in the state row and in the RK4 vectors.
-CAR = ("z_s", "v_s", "z_u", "v_u")  # m, m/s, m, m/s from static equilibrium
 
 S, S_SIZE = offsets(
     "State",

@@ -7,7 +7,7 @@ import numpy as np
 from mr_suspension_env.core import car
 from mr_suspension_env.core.layout import DAMPER, P
 from mr_suspension_env.core.observe import Q_SIZE, QUANTITIES
-from mr_suspension_env.dampers import compiled_form
+from mr_suspension_env.dampers.forms import compiled_form
 from mr_suspension_env.metrics import MAX_SECTIONS
 from mr_suspension_env.roads import kernel as road_kernel
 
@@ -19,6 +19,23 @@ def _index(name: str, table: str) -> int:
             f"quantities are {list(QUANTITIES)} (mr_suspension_env.core.observe)"
         )
     return list(QUANTITIES).index(name)
+
+
+def _damper_work(p: np.ndarray, states: int, scratch: int) -> int:
+    """Lay out the work row after the damper's ``scratch`` entries: its ``states``, their four
+    RK4 stage rates and a stage's states; returns where that part ends."""
+    p[P.damper_states] = states
+    p[P.work_rk4] = scratch
+    return scratch + 6 * states
+
+
+def damper_vector(damper) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter vector holding only ``damper``'s part, and a work row for it (what the
+    test rig's kernel reads)."""
+    params, scratch = compiled_form(damper).pack(damper)
+    p = np.zeros(DAMPER + params.size)
+    p[DAMPER:] = params
+    return p, np.zeros(_damper_work(p, damper.state_size, scratch))
 
 
 def pack(config, sos: np.ndarray, tables) -> tuple[np.ndarray, int]:
@@ -46,13 +63,9 @@ def pack(config, sos: np.ndarray, tables) -> tuple[np.ndarray, int]:
     road_kernel.pack(p, config.road)
     p[P.sos_count] = sos.shape[0]
     p[P.sos : P.sos + sos.size] = sos.ravel()
-    states = config.damper.state_size
-    p[P.damper_states] = states
-    p[P.damper_scratch] = scratch
     p[P.obs_table] = DAMPER + damper_params.size
     p[P.term_table] = p[P.obs_table] + len(obs)
     p[P.info_table] = p[P.term_table] + len(terms)
-    p[P.work_rk4] = scratch
-    p[P.work_quantities] = scratch + 6 * states  # z, its four stage rates, a stage's z
+    p[P.work_quantities] = _damper_work(p, config.damper.state_size, scratch)
     p[P.work_terms] = p[P.work_quantities] + Q_SIZE
     return p, int(p[P.work_terms]) + len(tables.terms)

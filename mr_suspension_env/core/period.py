@@ -18,7 +18,7 @@ runs with proportionally more, smaller RK4 steps (metrics and rewards keep their
 sample rate).
 
 The damper model comes in as its three compiled functions (``prepare``, ``force``,
-``stiffness``: the interface of :mod:`mr_suspension_env.dampers.base`); the kernels of
+``stiffness``: the interface of :mod:`mr_suspension_env.dampers.forms`); the kernels of
 :mod:`mr_suspension_env.core.kernels` name them.
 """
 

@@ -269,7 +269,7 @@ class AnfisDamper(DamperModel):
 
 
 # ------------------------------------------------------------------ the kernel form
-# (the compiled interface of mr_suspension_env.dampers.base, "Compiled form")
+# (the interface described in mr_suspension_env.dampers.forms)
 #
 # With rule weights w_abc = e0_a e1_b e2_c (memberships of displacement, velocity, current),
 # the network's output sum_abc w (u P + du Q + i R + S) / sum_abc w factors as
@@ -298,9 +298,8 @@ def pack(damper: AnfisDamper) -> tuple[np.ndarray, int]:
     return np.concatenate([head, *mfs, coef.ravel()]), scratch
 
 
-#: The published network's MF counts: as compile-time constants LLVM unrolls and vectorises
-#: the loops over them (about 10 times faster than counts read at run time, which any other
-#: network uses).
+#: The published network's MF counts, compiled in as constants so that LLVM can unroll and
+#: vectorise the loops over them; any other network's counts are read at run time.
 PUBLISHED_SIZES = (5, 6, 3)
 
 

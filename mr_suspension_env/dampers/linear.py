@@ -42,7 +42,7 @@ class LinearDamper(DamperModel):
 
 
 # ------------------------------------------------------------------ the kernel form
-# (the compiled interface of mr_suspension_env.dampers.base, "Compiled form")
+# (the interface described in mr_suspension_env.dampers.forms)
 def pack(damper: LinearDamper) -> tuple[np.ndarray, int]:
     return np.array([damper.c_min, damper.c_max, damper.current_range[1]]), 1
 

@@ -220,7 +220,7 @@ class LuGreDamper(DamperModel):
 
 
 # ------------------------------------------------------------------ the kernel form
-# (the compiled interface of mr_suspension_env.dampers.base, "Compiled form"); paper units
+# (the interface described in mr_suspension_env.dampers.forms); paper units
 # (kN, mm, mm/s) inside, SI outside; the state z [m] at sc[z], its rate to sc[rate]
 def pack(damper: LuGreDamper) -> tuple[np.ndarray, int]:
     return np.array([damper.polynomials[p] for p in PARAMETERS]).ravel(), 5

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mr_suspension_env.core.kernels import kernels
-from mr_suspension_env.core.layout import DAMPER, P
+from mr_suspension_env.core.params import damper_vector
 from mr_suspension_env.dampers.anfis import AnfisDamper
 from mr_suspension_env.dampers.base import (
     DamperModel,
@@ -23,7 +23,7 @@ from mr_suspension_env.dampers.base import (
     as_finite,
     broadcast_inputs,
 )
-from mr_suspension_env.dampers.forms import compiled_form, form_name
+from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.dampers.linear import LinearDamper
 from mr_suspension_env.dampers.lugre import LuGreDamper
 from mr_suspension_env.resolver import resolve
@@ -104,17 +104,6 @@ def drive(
     )  # fmt: skip
     force = forces.reshape(d.shape)
     return (force, states.reshape((*d.shape, k))) if return_state else force
-
-
-def damper_vector(damper: DamperModel) -> tuple[FloatArray, FloatArray]:
-    """The core's parameter vector holding only ``damper``'s part, and a work row for it."""
-    params, scratch = compiled_form(damper).pack(damper)
-    p = np.zeros(DAMPER + params.size)
-    p[DAMPER:] = params
-    p[P.damper_states] = damper.state_size
-    p[P.damper_scratch] = scratch
-    p[P.work_rk4] = scratch
-    return p, np.zeros(scratch + 6 * damper.state_size)
 
 
 def steady_loop(
