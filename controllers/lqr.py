@@ -34,6 +34,7 @@ import numpy as np
 
 from controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.dampers.inverse import compiled_force
 from mr_suspension_env.metrics import wk_analog
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 
@@ -172,8 +173,9 @@ class LQR(Controller):
         if self.mapping == "continuous":
             return self.current_for(wanted, x)
         d, v = self.damper_motion(x)
-        now = self.damper.force(d, v, np.clip(x["current"], self.lo, self.hi),
-                                self.damper.sliding_state(v, x["current"]))  # fmt: skip
+        # the force now, at the measured current and the sliding state (the compiled force)
+        now = compiled_force(self.damper)(d, v, np.clip(x["current"], self.lo, self.hi)[:, None],
+                                          None)[:, 0]  # fmt: skip
         return self.on_off((wanted - now) * now > 0)
 
     def parameters(self) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""The ``mr-suspension`` command line.
+"""The library's part of the ``mr-suspension`` command line (the whole command is
+:mod:`agents.cli`, which adds ``compare`` and ``train``).
 
     mr-suspension fit-anfis data.csv --out model.json [--mfs 5,6,3] [--epochs 3500]
 
@@ -30,10 +31,11 @@ def _mf_counts(text: str) -> tuple[int, ...]:
     return counts
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
-    commands = parser.add_subparsers(dest="command", required=True)
-    fit = commands.add_parser("fit-anfis", help="train an ANFIS damper model on test data")
+def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
+    """Add the ``fit-anfis`` command to a sub-command parser."""
+    fit = commands.add_parser("fit-anfis", help="train an ANFIS damper model on test data",
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     fit.add_argument("data", help="CSV of damper test data")
     fit.add_argument("--out", required=True, help="parameter file to write (JSON)")
     fit.add_argument("--mfs", type=_mf_counts, default=(5, 6, 3), help="MFs per input (5,6,3)")
@@ -43,8 +45,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     fit.add_argument("--seed", type=int, default=0)
     fit.add_argument("--velocity-cutoff", type=float, default=10.0, help="Hz, when differentiating")
     fit.add_argument("--quiet", action="store_true")
-    args = parser.parse_args(argv)
+    fit.set_defaults(run=fit_anfis)
 
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The library's own commands (``fit-anfis``); the installed ``mr-suspension`` command
+    (:mod:`agents.cli`) adds ``compare`` and ``train``."""
+    parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
+    add_fit_anfis(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+def fit_anfis(args: argparse.Namespace) -> int:
     try:
         from mr_suspension_env.dampers import anfis_training
     except ImportError as error:  # torch missing

@@ -45,7 +45,7 @@ import numpy as np
 from scipy import linalg, signal
 
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_N0
+from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_CLASSES, ISO8608_N0
 from mr_suspension_env.vehicle import linear_state_space
 
 STATES = (
@@ -91,12 +91,22 @@ class KalmanModel(NamedTuple):
     p0: FloatArray  # covariance at a reset (the car at rest, the offsets unknown)
 
 
+#: The road a filter is designed for when the environment's road is not an ISO 8608 one (a
+#: bump, a sine, a profile): a car's filter does not know the road ahead, so it keeps the
+#: process noise of the default road, class C, at the road's speed (20 m/s if it has none).
+DESIGN_ROAD_CLASS = "C"
+DESIGN_SPEED = 20.0
+
+
 def road_velocity_intensity(road) -> float:
-    """White-noise intensity [m^2/s] of an ISO 8608 road's vertical velocity at its speed;
-    0 for other roads (the filter then trusts the model)."""
-    if not isinstance(road, _ISO8608):
-        return 0.0
-    return 2 * math.pi**2 * road.g0 * ISO8608_N0**2 * road.speed
+    """White-noise intensity [m^2/s] of the road's vertical velocity: for an ISO 8608 road its
+    class at its speed, for any other road the design road's (:data:`DESIGN_ROAD_CLASS`)."""
+    if isinstance(road, _ISO8608):
+        g0, speed = road.g0, road.speed
+    else:
+        g0 = ISO8608_CLASSES[DESIGN_ROAD_CLASS]
+        speed = float(getattr(road, "speed", DESIGN_SPEED))
+    return 2 * math.pi**2 * g0 * ISO8608_N0**2 * speed
 
 
 def discrete_model(config, force_noise: float = FORCE_NOISE) -> KalmanModel:

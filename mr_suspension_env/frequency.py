@@ -63,12 +63,10 @@ def sine_response(
         def act(_obs: np.ndarray) -> np.ndarray:
             return constant
 
+    dt = env_kwargs.get("control_period", 0.01)
     out = np.empty(len(frequencies), dtype=complex)
     for k, f in enumerate(frequencies):
-        dt = env_kwargs.get("control_period", 0.01)
-        settle = max(settle_time, settle_periods / f)
-        n_measure = round(measure_periods / (f * dt))
-        n_total = math.ceil(settle / dt) + n_measure
+        n_total, n_measure = sine_schedule(f, dt, settle_periods, measure_periods, settle_time)
         env = MRQuarterCarEnv(
             road="sine",
             road_kwargs={"amplitude": amplitude, "frequency": float(f)},
@@ -80,13 +78,36 @@ def sine_response(
         for i in range(n_total):
             obs, _, _, _, info = env.step(act(obs))
             times[i], accel[i] = info["time"], info["body_acceleration"]
-        t, a = times[-n_measure:], accel[-n_measure:]
-        omega = 2 * math.pi * f
-        # Fourier coefficient of the body acceleration against the road's sin(omega t)
-        coefficient = 2 * np.mean(a * np.exp(-1j * omega * t)) / (-1j)
-        out[k] = coefficient / (-(omega**2) * amplitude)
+        out[k] = transmissibility_at(times[-n_measure:], accel[-n_measure:], f, amplitude)
         env.close()
     return out
+
+
+def sine_schedule(
+    frequency: float,
+    dt: float,
+    settle_periods: int = 6,
+    measure_periods: int = 6,
+    settle_time: float = 3.0,
+) -> tuple[int, int]:
+    """Control periods of a sine run at ``frequency`` [Hz]: (all, the measured last ones).
+    The run settles for at least ``settle_time`` s and ``settle_periods`` periods, then
+    measures ``measure_periods`` whole periods."""
+    settle = max(settle_time, settle_periods / frequency)
+    n_measure = round(measure_periods / (frequency * dt))
+    return math.ceil(settle / dt) + n_measure, n_measure
+
+
+def transmissibility_at(
+    times: FloatArray, accel: FloatArray, frequency: float, amplitude: float
+) -> complex | FloatArray:
+    """a_s / (-(2 pi f)^2 z_r) from body accelerations sampled at ``times`` over whole periods
+    of the road z_r = amplitude sin(2 pi f t): the Fourier coefficient of the acceleration at f.
+    ``accel`` may have a trailing axis of cars (one value each)."""
+    omega = 2 * math.pi * frequency
+    phase = np.exp(-1j * omega * np.asarray(times))
+    coefficient = 2 * np.tensordot(phase, accel, axes=(0, 0)) / len(phase) / (-1j)
+    return coefficient / (-(omega**2) * amplitude)
 
 
 class BodyModeFit(NamedTuple):

@@ -147,15 +147,23 @@ def kernels(module_name: str) -> ModuleType:
     return module
 
 
+#: Kernels known to be compiled in this process (checking numba's signatures costs ~50 us).
+_READY: set = set()
+
+
 def compile_announced(kernel, *args):
     """Call ``kernel(*args)``; if numba has to compile it (no cached version for these argument
     types), say so on stderr first and how long it took after."""
+    if kernel in _READY:
+        return kernel(*args)
     if _cached(kernel):
+        _READY.add(kernel)
         return kernel(*args)
     name = kernel.py_func.__name__
     print(f"mr_suspension_env: compiling the simulation core ({name}, once) ...", file=sys.stderr)
     start = time.perf_counter()
     result = kernel(*args)
+    _READY.add(kernel)
     print(f"mr_suspension_env: compiled in {time.perf_counter() - start:.0f} s", file=sys.stderr)
     return result
 

@@ -67,6 +67,14 @@ class CompiledForce:
 _CACHE: dict[int, CompiledForce] = {}
 
 
+def compiled_force(damper: DamperModel) -> CompiledForce:
+    """The damper's :class:`CompiledForce`, built once per damper."""
+    forces = _CACHE.get(id(damper))
+    if forces is None or forces.damper is not damper:
+        forces = _CACHE[id(damper)] = CompiledForce(damper)
+    return forces
+
+
 def current_for_force(
     damper: DamperModel,
     force: ArrayLike,
@@ -94,9 +102,7 @@ def current_for_force(
             raise ValueError(
                 f"state must have shape {(*shape, damper.state_size)}; got {np.shape(state)}"
             )
-    forces = _CACHE.get(id(damper))
-    if forces is None or forces.damper is not damper:
-        forces = _CACHE[id(damper)] = CompiledForce(damper)
+    forces = compiled_force(damper)
 
     lo, hi = damper.current_range
     currents = np.linspace(lo, hi, int(grid))

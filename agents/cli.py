@@ -1,0 +1,244 @@
+"""The ``mr-suspension`` command: ``compare`` (the benchmark), ``fit-anfis`` (train a damper
+model).
+
+    mr-suspension compare [--quick] [--scenarios C@20,B@30,D@10,bump@10] [--seeds 16] ...
+
+It lives here, at the top of the dependency order (``agents`` may use ``controllers`` and the
+library; the library uses neither), because ``compare`` runs controllers and trained agents.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from mr_suspension_env.cli import add_fit_anfis
+
+#: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.
+LOWEST, HIGHEST = 0.5, 20.0
+
+COMPARE_HELP = """\
+Run the benchmark: the passive frontier (constant currents), every classical controller on the
+Kalman estimate from noisy sensors, LQR on the true state as a reference ("[privileged]") and
+any trained agent, on the same evaluation road seeds (from 1,000,000 up; tuning and training
+use lower seeds), through the native vector environment. Writes results.csv, results.md,
+results.json and the figures frontier.png, bars.png, transmissibility.png and bump.png into
+--out, and prints the tables. Means carry a 95 % interval over the seeds; changes are paired
+against 0 A on the same roads.
+"""
+
+
+def _names(text: str) -> list[str]:
+    return [part.strip() for part in text.split(",") if part.strip()]
+
+
+def _currents(text: str) -> list[float]:
+    try:
+        values = sorted({round(float(part), 6) for part in _names(text)})
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--currents takes comma-separated currents in A, e.g. 0,0.4,0.8; got {text!r}"
+        ) from None
+    if len(values) < 2 or values[0] != 0.0 or not all(0 <= v <= 0.8 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"--currents needs 0 A (the reference) and at least one more current in [0, 0.8] A; "
+            f"got {text!r}"
+        )
+    return values
+
+
+def _count(name: str, low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = low - 1
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{name} takes an integer >= {low}; got {text!r}")
+        return value
+
+    return parse
+
+
+def _positive(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"{name} takes a number > 0; got {text!r}")
+        return value
+
+    return parse
+
+
+def add_compare(commands: argparse._SubParsersAction) -> None:
+    from controllers.compare import CONTROLLERS, EVALUATION_SEEDS_FROM, SCENARIOS
+
+    cmp = commands.add_parser(
+        "compare",
+        help="the benchmark: controllers against passive",
+        description=COMPARE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cmp.add_argument(
+        "--scenarios",
+        default=",".join(SCENARIOS),
+        help="comma-separated ROAD@SPEED [m/s]: an ISO 8608 class A-H, or bump or "
+        "pothole; the first is the headline of the frontier "
+        f"(default {','.join(SCENARIOS)})",
+    )
+    cmp.add_argument(
+        "--seeds",
+        type=_count("--seeds", 2),
+        default=16,
+        help="road seeds per scenario (default 16)",
+    )
+    cmp.add_argument(
+        "--first-seed",
+        type=_count("--first-seed", EVALUATION_SEEDS_FROM),
+        default=EVALUATION_SEEDS_FROM,
+        help=f"first evaluation seed, >= {EVALUATION_SEEDS_FROM}",
+    )
+    cmp.add_argument(
+        "--episode-length",
+        type=_positive("--episode-length"),
+        default=20.0,
+        help="seconds per random-road episode (default 20; a bump runs 4 s)",
+    )
+    cmp.add_argument(
+        "--damper", default="anfis", help="anfis, lugre, linear or a parameter file (default anfis)"
+    )
+    cmp.add_argument("--vehicle", default="suv", help="suv or compact (default suv)")
+    cmp.add_argument(
+        "--controllers",
+        default="all",
+        help=f"comma-separated from {','.join(CONTROLLERS)}, or all or none",
+    )
+    cmp.add_argument("--no-reference", action="store_true", help="leave out LQR on the true state")
+    cmp.add_argument(
+        "--currents",
+        type=_currents,
+        default=None,
+        help="constant currents of the passive frontier [A] (default 0,0.1,...,0.8)",
+    )
+    cmp.add_argument(
+        "--agent",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a trained agent's run folder or model file (repeatable)",
+    )
+    cmp.add_argument(
+        "--frequencies",
+        type=_count("--frequencies", 0),
+        default=10,
+        help=f"sine frequencies of the transmissibility, log-spaced {LOWEST:g}-"
+        f"{HIGHEST:g} Hz (default 10; 0 leaves it out)",
+    )
+    cmp.add_argument(
+        "--amplitude",
+        type=_positive("--amplitude"),
+        default=0.002,
+        help="sine road amplitude [m] of the transmissibility (default 0.002)",
+    )
+    cmp.add_argument(
+        "--out", default="compare-results", help="output folder (default ./compare-results)"
+    )
+    cmp.add_argument(
+        "--quick",
+        action="store_true",
+        help="a first look in about 20 s: 4 seeds, 4 s episodes, no transmissibility",
+    )
+    cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cmp.set_defaults(run=compare)
+
+
+def compare(args: argparse.Namespace) -> int:
+    from controllers import compare as bench
+
+    try:
+        if args.quick:
+            args.seeds, args.episode_length, args.frequencies = 4, 4.0, 0
+        scenarios = [bench.parse_scenario(s, args.episode_length) for s in _names(args.scenarios)]
+        if not scenarios:
+            raise ValueError("--scenarios needs at least one ROAD@SPEED")
+        currents = args.currents or list(bench.PASSIVE_CURRENTS)
+        chosen = {"all": list(bench.CONTROLLERS), "none": []}.get(
+            args.controllers, _names(args.controllers)
+        )
+        policies = bench.passive_policies(currents)
+        policies += bench.controller_policies(chosen, reference=not args.no_reference)
+        for path in args.agent:
+            from agents.policy import agent_policy
+
+            policies.append(agent_policy(path))
+        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
+        # the environments check the damper and vehicle names: fail before the work starts
+        from mr_suspension_env.envs.spec import make_config
+
+        make_config(**env_kwargs)
+    except (ValueError, TypeError, FileNotFoundError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    frequencies = list(np.geomspace(LOWEST, HIGHEST, args.frequencies)) if args.frequencies else []
+    if len(frequencies) == 1:
+        frequencies = [LOWEST]
+    steps = bench.work(scenarios, policies, seeds, frequencies)
+    start = time.perf_counter()
+    from tqdm import tqdm
+
+    with tqdm(
+        total=steps,
+        unit=" car-steps",
+        unit_scale=True,
+        desc="compare",
+        disable=args.no_progress,
+        file=sys.stderr,
+    ) as bar:
+        result = bench.compare(
+            scenarios,
+            policies,
+            seeds,
+            frequencies,
+            progress=bar,
+            amplitude=args.amplitude,
+            **env_kwargs,
+        )
+    result.settings = {
+        "command": "mr-suspension compare " + " ".join(sys.argv[2:])
+        if sys.argv[1:2] == ["compare"]
+        else "mr-suspension compare",
+        "damper": args.damper,
+        "vehicle": args.vehicle,
+        "episode_length_s": args.episode_length,
+        **result.settings,
+        "seconds": round(time.perf_counter() - start, 1),
+    }
+    paths = bench.write(result, Path(args.out))
+    print(bench.text(result))
+    print(
+        f"took {result.settings['seconds']:.0f} s; wrote "
+        + ", ".join(str(p) for p in paths.values())
+    )
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
+    commands = parser.add_subparsers(dest="command", required=True)
+    add_compare(commands)
+    add_fit_anfis(commands)
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

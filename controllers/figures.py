@@ -1,0 +1,210 @@
+"""The benchmark's figures: the passive frontier, bars of the paired changes, the
+transmissibility and the bump's time series (PNG files, drawn with matplotlib's Agg backend so
+no display is needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from controllers.compare import Result
+
+#: Marker of each kind of policy.
+MARKERS = {"controller": "o", "reference": "s", "agent": "*"}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _relative(result: Result, policy: str, metric: str) -> tuple[float, float]:
+    """The paired change of ``metric`` against 0 A on the headline's roads, in % of 0 A's
+    mean, and its 95 % half-width."""
+    from controllers.compare import paired_change
+
+    table = result.metrics[result.headline.name]
+    base = table[result.reference][metric]
+    change, half = paired_change(table[policy][metric], base)
+    return 100 * change / float(np.mean(base)), 100 * half / float(np.mean(base))
+
+
+def _colours(result: Result) -> dict[str, tuple]:
+    """One distinct colour per policy that is not passive."""
+    plt = _pyplot()
+    others = [p.name for p in result.policies if p.kind != "passive"]
+    cmap = plt.get_cmap("tab10" if len(others) <= 10 else "tab20")
+    return {name: cmap(k % cmap.N) for k, name in enumerate(others)}
+
+
+def frontier(result: Result, path: Path) -> Path:
+    """Comfort against deflection and against tyre load on the headline scenario, each as the
+    paired change against 0 A on the same roads [%]: the constant currents as the passive
+    frontier (a labelled curve), every other policy as a point with its 95 % intervals. The
+    change is an affine map of the means, so the frontier's shape and the gains are those of
+    the means; the intervals are the paired ones, which is what separates the policies."""
+    from controllers.compare import COMFORT, DEFLECTION, TYRE
+
+    plt = _pyplot()
+    colours = _colours(result)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+    passive = [p for p in result.policies if p.kind == "passive"]
+    for ax, (metric, label) in zip(
+        axes,
+        ((DEFLECTION, "RMS suspension deflection"), (TYRE, "RMS dynamic tyre load")),
+        strict=True,
+    ):
+        cx = [_relative(result, p.name, COMFORT)[0] for p in passive]
+        cy = [_relative(result, p.name, metric)[0] for p in passive]
+        ax.plot(cx, cy, "-", color="0.5", marker=".", label="passive frontier (constant current)")
+        for p, x, y in zip(passive, cx, cy, strict=True):
+            ax.annotate(
+                p.name, (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7, color="0.35"
+            )
+        for p in result.policies:
+            if p.kind == "passive":
+                continue
+            (x, hx), (y, hy) = _relative(result, p.name, COMFORT), _relative(result, p.name, metric)
+            ax.errorbar(
+                x,
+                y,
+                xerr=hx,
+                yerr=hy,
+                fmt=MARKERS.get(p.kind, "o"),
+                ms=6,
+                capsize=2,
+                color=colours[p.name],
+                label=p.name,
+            )
+        ax.axhline(0, color="k", lw=0.5)
+        ax.axvline(0, color="k", lw=0.5)
+        ax.set_xlabel("Wk-weighted RMS body acceleration: change against 0 A [%]")
+        ax.set_ylabel(f"{label}: change against 0 A [%]")
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="center right", fontsize=8)
+    fig.suptitle(
+        f"Passive frontier and controllers on {result.headline.label}: paired changes "
+        f"against 0 A over {len(result.seeds)} roads (95 % intervals; lower is better)",
+        fontsize=10,
+    )
+    fig.tight_layout(rect=(0, 0, 0.82, 1))
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def bars(result: Result, path: Path) -> Path:
+    """The paired change against 0 A [%] of comfort, VDV, deflection and tyre load on the
+    headline scenario, with 95 % intervals, for every policy that is not a constant current
+    (those are in the frontier figure)."""
+    from controllers.compare import METRICS
+
+    plt = _pyplot()
+    shown = ["weighted_rms", "vdv", "deflection_rms", "dynamic_tyre_load_rms"]
+    others = [p for p in result.policies if p.kind != "passive"]
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.8 * len(others) + 2), 4.4))
+    width = 0.8 / len(shown)
+    x = np.arange(len(others))
+    for j, metric in enumerate(shown):
+        changes = [_relative(result, p.name, metric) for p in others]
+        ax.bar(
+            x + (j - (len(shown) - 1) / 2) * width,
+            [c for c, _ in changes],
+            width,
+            yerr=[h for _, h in changes],
+            capsize=2,
+            label=METRICS[metric][0],
+        )
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(x, [p.name for p in others], rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel("paired change against 0 A [%] (lower is better)")
+    ax.set_title(f"{result.headline.label}: change against 0 A on the same roads (95 % intervals)")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def transmissibility(result: Result, path: Path) -> Path:
+    """|a_s / a_r| against frequency for every policy (passive ends and controllers)."""
+    plt = _pyplot()
+    colours = _colours(result)
+    fig, ax = plt.subplots(figsize=(8.5, 4.8))
+    for p in _ends_and_others(result):
+        passive = p.kind == "passive"
+        ax.loglog(
+            result.frequencies,
+            result.transmissibility[p.name],
+            "--" if passive else "-",
+            marker=".",
+            color="0.6" if passive else colours[p.name],
+            lw=2 if passive else 1,
+            label=p.name,
+        )
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("body acceleration / road acceleration [-]")
+    amplitude = result.settings.get("amplitude_m", float("nan"))
+    ax.set_title(f"Transmissibility on sine roads of {1e3 * amplitude:g} mm")
+    ax.grid(which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def bump(result: Result, path: Path) -> Path:
+    """The body acceleration of every policy over the bump (first seed)."""
+    plt = _pyplot()
+    times, series = result.bump
+    colours = _colours(result)
+    fig, ax = plt.subplots(figsize=(8.5, 4.4))
+    for p in _ends_and_others(result):
+        passive = p.kind == "passive"
+        ax.plot(
+            times,
+            series[p.name],
+            "--" if passive else "-",
+            lw=1.5 if passive else 1,
+            color=("0.3" if p.name == result.reference else "0.6") if passive else colours[p.name],
+            label=p.name,
+        )
+    scenario = next(s for s in result.scenarios if not s.random)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("body acceleration [m/s²]")
+    ax.set_title(f"Body acceleration over {scenario.label}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def _ends_and_others(result: Result) -> list:
+    """The softest and hardest constant currents and every policy that is not passive."""
+    passive = [p for p in result.policies if p.kind == "passive"]
+    ends = [passive[0], passive[-1]] if len(passive) > 1 else passive
+    return ends + [p for p in result.policies if p.kind != "passive"]
+
+
+def draw_all(result: Result, folder: Path) -> dict[str, Path]:
+    """Every figure the result has data for, by name."""
+    out = {"bars": bars(result, folder / "bars.png")}
+    if any(p.kind == "passive" for p in result.policies):
+        out["frontier"] = frontier(result, folder / "frontier.png")
+    if result.transmissibility:
+        out["transmissibility"] = transmissibility(result, folder / "transmissibility.png")
+    if result.bump is not None:
+        out["bump"] = bump(result, folder / "bump.png")
+    return out

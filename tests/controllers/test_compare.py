@@ -1,0 +1,186 @@
+"""The benchmark: frontier gains against hand-worked numbers, paired statistics against scipy,
+the pairing itself (same seed, same road and noise), the sine bank and the bump metrics
+against the single environment, and a tiny end-to-end run of ``mr-suspension compare``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from agents.cli import main
+from controllers import compare as bench
+from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
+from mr_suspension_env.frequency import sine_response
+
+SEEDS = [bench.EVALUATION_SEEDS_FROM, bench.EVALUATION_SEEDS_FROM + 1]
+
+
+def test_frontier_gains_against_hand_worked_numbers():
+    passive = [(1.0, 10.0, 20.0), (2.0, 6.0, 18.0)]  # (comfort, deflection, tyre load)
+    gains = bench.frontier_gains(passive, (1.5, 7.0, 18.0))
+    # D_f(1.5) = 8, T_f(1.5) = 19; C_f(7) = 2 - (7 - 6) / (10 - 6) * (2 - 1) = 1.75
+    assert gains["deflection_gain"] == pytest.approx(1 - 7 / 8)
+    assert gains["tyre_load_gain"] == pytest.approx(1 - 18 / 19)
+    assert gains["comfort_gain"] == pytest.approx(1 - 1.5 / 1.75)
+    assert gains["outside"] == []
+    # better comfort than every passive point: compared with the nearest end, and said so
+    beyond = bench.frontier_gains(passive, (0.9, 9.0, 20.0))
+    assert beyond["deflection_gain"] == pytest.approx(1 - 9 / 10)
+    assert beyond["outside"] == ["comfort"]
+
+
+def test_a_constant_current_has_frontier_gain_zero():
+    passive = [(1.0, 10.0, 20.0), (1.3, 8.0, 17.0), (2.0, 6.0, 18.0)]
+    for point in passive:
+        gains = bench.frontier_gains(passive, point)
+        for key in ("deflection_gain", "tyre_load_gain", "comfort_gain"):
+            assert gains[key] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_interval_is_student_t_of_scipy():
+    x = np.array([1.0, 1.4, 0.7, 1.9, 1.1])
+    mean, half = bench.interval(x)
+    lo, hi = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
+    assert mean == pytest.approx(x.mean())
+    assert half == pytest.approx((hi - lo) / 2)
+
+
+def test_scenarios_parse_and_refuse():
+    assert bench.parse_scenario("c@20").name == "C@20"
+    assert bench.parse_scenario("bump@10").episode_length == 4.0
+    for bad, words in (("C", "ROAD@SPEED"), ("C@fast", "ROAD@SPEED"), ("Z@10", "unknown road")):
+        with pytest.raises(ValueError, match=words):
+            bench.parse_scenario(bad)
+
+
+@pytest.fixture(scope="module")
+def twin_run():
+    """Skyhook twice and two constants on the same seeds of a short class C ride."""
+    policies = bench.passive_policies([0.0, 0.8]) + bench.controller_policies(["skyhook"], False)
+    twin = bench.Policy("skyhook again", policies[-1].make)
+    scenario = bench.parse_scenario("C@20", 1.0)
+    metrics, _ = bench.ride(scenario, [*policies, twin], SEEDS)
+    return metrics
+
+
+def test_same_seed_same_road_and_noise_so_the_paired_change_against_itself_is_zero(twin_run):
+    for metric in bench.NUMERIC:
+        change, half = bench.paired_change(
+            twin_run["skyhook again"][metric], twin_run["skyhook"][metric]
+        )
+        assert change == 0.0 and (half == 0.0 or np.isnan(half))
+    # and different seeds are different roads
+    assert twin_run["0.0 A"]["weighted_rms"][0] != twin_run["0.0 A"]["weighted_rms"][1]
+
+
+def test_the_vector_run_equals_single_environments_on_the_same_seed(twin_run):
+    for current, name in ((0.0, "0.0 A"), (0.8, "0.8 A")):
+        env = MRQuarterCarEnv(episode_length=1.0, action_mode="physical")
+        env.reset(seed=SEEDS[1])
+        while True:
+            *_, truncated, info = env.step(np.array([current], dtype=np.float32))
+            if truncated:
+                break
+        assert twin_run[name]["weighted_rms"][1] == pytest.approx(
+            info["episode_metrics"]["weighted_rms"], rel=1e-9
+        )
+
+
+def test_sine_bank_transmissibility_equals_the_single_env_sine_response():
+    frequencies = [1.2, 6.0]
+    policies = bench.passive_policies([0.0, 0.8])
+    gains = bench.transmissibility(policies, frequencies, amplitude=0.002)
+    for current, name in ((0.0, "0.0 A"), (0.8, "0.8 A")):
+        single = np.abs(sine_response(frequencies, current, amplitude=0.002))
+        np.testing.assert_allclose(gains[name], single, rtol=0.01)
+
+
+def test_bump_peak_and_settling_against_a_single_environment():
+    scenario = bench.parse_scenario("bump@10")
+    metrics, (_, series) = bench.ride(scenario, bench.passive_policies([0.0]), SEEDS[:1])
+    env = MRQuarterCarEnv(road="bump", speed=10.0, episode_length=4.0, action_mode="physical")
+    env.reset(seed=SEEDS[0])
+    accel = []
+    while True:
+        *_, truncated, info = env.step(np.array([0.0], dtype=np.float32))
+        accel.append(info["body_acceleration"])
+        if truncated:
+            break
+    accel = np.abs(accel)
+    peak = accel.max()
+    # the wheel reaches the bump (5 m ahead) at 0.5 s; settled once |a_s| stays within 5 %
+    last = 0.01 * (1 + np.flatnonzero(accel > 0.05 * peak)[-1])
+    assert metrics["0.0 A"]["peak_body_acceleration"][0] == pytest.approx(peak)
+    assert metrics["0.0 A"]["settling_time"][0] == pytest.approx(last - 0.5)
+    np.testing.assert_allclose(np.abs(series["0.0 A"]), accel)
+
+
+def _tiny(out, *extra):
+    return main(
+        [
+            "compare",
+            "--scenarios",
+            "C@20,bump@10",
+            "--seeds",
+            "2",
+            "--episode-length",
+            "0.5",
+            "--controllers",
+            "skyhook,add",
+            "--currents",
+            "0,0.8",
+            "--frequencies",
+            "2",
+            "--no-progress",
+            "--out",
+            str(out),
+            *extra,
+        ]
+    )
+
+
+def test_a_tiny_compare_writes_tables_and_figures_and_is_deterministic(tmp_path, capsys):
+    assert _tiny(tmp_path / "a") == 0
+    printed = capsys.readouterr().out
+    assert "Beyond passive" in printed and "skyhook" in printed
+    assert _tiny(tmp_path / "b") == 0
+    for name in (
+        "results.csv",
+        "results.md",
+        "results.json",
+        "frontier.png",
+        "bars.png",
+        "transmissibility.png",
+        "bump.png",
+    ):
+        assert (tmp_path / "a" / name).stat().st_size > 0
+    first = json.loads((tmp_path / "a" / "results.json").read_text())
+    second = json.loads((tmp_path / "b" / "results.json").read_text())
+    assert first["rows"] == second["rows"]
+    assert first["seeds"] == SEEDS
+    names = [p["name"] for p in first["policies"]]
+    assert names == ["0.0 A", "0.8 A", "skyhook", "add", "lqr [privileged]"]
+    gains = first["frontier_gains"]
+    assert gains["0.8 A"]["deflection_gain"] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--scenarios", "Q@10"], "unknown road"),
+        (["--controllers", "skyhok"], "unknown controller"),
+        (["--damper", "nonsense"], "damper"),
+    ],
+)
+def test_compare_refuses_bad_options_before_running(args, words, capsys):
+    assert main(["compare", "--no-progress", *args]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_compare_refuses_tuning_seeds(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "--first-seed", "5"])
+    assert "1000000" in capsys.readouterr().err
