@@ -68,10 +68,12 @@ def frontier(result: Result, path: Path) -> Path:
             ax.annotate(
                 p.name, (x, y), textcoords="offset points", xytext=(4, 3), fontsize=7, color="0.35"
             )
+        shown = [(0.0, 0.0)]  # what the axes must hold: 0 A, the policies, the next passive
         for p in result.policies:
             if p.kind == "passive":
                 continue
             (x, hx), (y, hy) = _relative(result, p.name, COMFORT), _relative(result, p.name, metric)
+            shown += [(x - hx, y - hy), (x + hx, y + hy)]
             ax.errorbar(
                 x,
                 y,
@@ -83,6 +85,7 @@ def frontier(result: Result, path: Path) -> Path:
                 color=colours[p.name],
                 label=p.name,
             )
+        _zoom(ax, shown, list(zip(cx, cy, strict=True)))
         ax.axhline(0, color="k", lw=0.5)
         ax.axvline(0, color="k", lw=0.5)
         ax.set_xlabel("Wk-weighted RMS body acceleration: change against 0 A [%]")
@@ -92,13 +95,27 @@ def frontier(result: Result, path: Path) -> Path:
     fig.legend(handles, labels, loc="center right", fontsize=8)
     fig.suptitle(
         f"Passive frontier and controllers on {result.headline.label}: paired changes "
-        f"against 0 A over {len(result.seeds)} roads (95 % intervals; lower is better)",
+        f"against 0 A over {len(result.seeds)} roads\n(95 % intervals; lower is better; the "
+        f"frontier may continue to {passive[-1].name} off the axes)",
         fontsize=10,
     )
     fig.tight_layout(rect=(0, 0, 0.82, 1))
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def _zoom(ax, points: list[tuple[float, float]], passive: list[tuple[float, float]]) -> None:
+    """Limit the axes to ``points`` and the passive points up to the first one beyond them in
+    comfort, so that the policies near 0 A are not lost at the scale of the whole frontier
+    (which continues off the axes)."""
+    right = max(x for x, _ in points)
+    beyond = [pt for pt in passive if pt[0] > right]
+    keep = [*points, *(pt for pt in passive if pt[0] <= right), *beyond[:1]]
+    xs, ys = [x for x, _ in keep], [y for _, y in keep]
+    pad_x, pad_y = 0.08 * (max(xs) - min(xs)) + 0.2, 0.08 * (max(ys) - min(ys)) + 0.2
+    ax.set_xlim(min(xs) - pad_x, max(xs) + pad_x)
+    ax.set_ylim(min(ys) - pad_y, max(ys) + pad_y)
 
 
 def bars(result: Result, path: Path) -> Path:
