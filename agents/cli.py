@@ -1,5 +1,5 @@
-"""The ``mr-suspension`` command: ``compare`` (the benchmark), ``fit-anfis`` (train a damper
-model).
+"""The ``mr-suspension`` command: ``compare`` (the benchmark), ``train`` (an agent),
+``fit-anfis`` (a damper model).
 
     mr-suspension compare [--quick] [--scenarios C@20,B@30,D@10,bump@10] [--seeds 16] ...
 
@@ -175,11 +175,19 @@ def compare(args: argparse.Namespace) -> int:
         )
         policies = bench.passive_policies(currents)
         policies += bench.controller_policies(chosen, reference=not args.no_reference)
+        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
         for path in args.agent:
             from agents.policy import agent_policy
 
-            policies.append(agent_policy(path))
-        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
+            agent = agent_policy(path)
+            trained = agent.parameters["env_kwargs"]
+            for key in ("damper", "vehicle"):
+                if trained.get(key, env_kwargs[key]) != env_kwargs[key]:
+                    raise ValueError(
+                        f"{path} was trained with {key}={trained[key]!r}; "
+                        f"compare runs {key}={env_kwargs[key]!r}"
+                    )
+            policies.append(agent)
         # the environments check the damper and vehicle names: fail before the work starts
         from mr_suspension_env.envs.spec import make_config
 
@@ -231,10 +239,106 @@ def compare(args: argparse.Namespace) -> int:
     return 0
 
 
+TRAIN_HELP = """\
+Train a Stable-Baselines3 agent on the MR quarter car with the hyper-parameters of
+agents/hyperparams/<algo>.yml (rl-zoo3's format), collecting through the native vector
+environment; evaluates on validation road seeds (from 900,000) during training, writes
+checkpoints, TensorBoard logs and a run folder <out>/<algo>-seed<seed>/ (config.yaml,
+model.zip, vecnormalize.pkl, evaluations.csv, learning_curve.png). --resume <run folder>
+continues a run with its step count and normalisation statistics.
+"""
+
+
+def add_train(commands: argparse._SubParsersAction) -> None:
+    from agents.train import ALGOS
+
+    run = commands.add_parser(
+        "train",
+        help="train a Stable-Baselines3 agent",
+        description=TRAIN_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run.add_argument("--algo", choices=ALGOS, default="ppo")
+    run.add_argument(
+        "--timesteps",
+        type=_count("--timesteps", 1),
+        default=None,
+        help="environment steps in all (default: n_timesteps of the file)",
+    )
+    run.add_argument(
+        "--seed",
+        type=_count("--seed", 0),
+        default=0,
+        help="training seed: cars seed .. seed + n_envs - 1 (default 0)",
+    )
+    run.add_argument(
+        "--env-kwargs",
+        default="{}",
+        help='environment arguments as JSON, e.g. \'{"observation": "kalman"}\'',
+    )
+    run.add_argument("--hyperparams", default=None, help="an rl-zoo3 YAML file (default ours)")
+    run.add_argument("--out", default="runs", help="folder of the run folders (default ./runs)")
+    run.add_argument("--resume", default=None, metavar="RUN", help="continue this run folder")
+    run.add_argument(
+        "--eval-freq",
+        type=_count("--eval-freq", 1),
+        default=20_000,
+        help="environment steps between evaluations (default 20000)",
+    )
+    run.add_argument(
+        "--eval-cars",
+        type=_count("--eval-cars", 1),
+        default=16,
+        help="validation roads per evaluation (default 16)",
+    )
+    run.add_argument("--checkpoint-freq", type=_count("--checkpoint-freq", 1), default=100_000)
+    run.add_argument(
+        "--save-replay-buffer",
+        action="store_true",
+        help="keep SAC/TD3 replay buffers with the checkpoints",
+    )
+    run.add_argument("--no-progress", action="store_true")
+    run.set_defaults(run=train_command)
+
+
+def train_command(args: argparse.Namespace) -> int:
+    try:
+        from agents.train import parse_env_kwargs, train
+    except ImportError as error:
+        print(f"train needs Stable-Baselines3: pip install -e '.[rl]' ({error})", file=sys.stderr)
+        return 2
+    try:
+        env_kwargs = parse_env_kwargs(args.env_kwargs)
+        from mr_suspension_env.envs.spec import make_config
+
+        make_config(**env_kwargs)  # a bad argument fails now, not after the set-up
+        run = train(
+            args.algo,
+            args.timesteps,
+            args.seed,
+            env_kwargs,
+            args.hyperparams,
+            args.out,
+            args.resume,
+            args.eval_freq,
+            args.eval_cars,
+            args.checkpoint_freq,
+            not args.no_progress,
+            args.save_replay_buffer,
+            command="mr-suspension " + " ".join(sys.argv[1:]),
+        )
+    except (ValueError, TypeError, FileNotFoundError, FileExistsError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(f"wrote {run}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
     commands = parser.add_subparsers(dest="command", required=True)
     add_compare(commands)
+    add_train(commands)
     add_fit_anfis(commands)
     args = parser.parse_args(argv)
     return args.run(args)

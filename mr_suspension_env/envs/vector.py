@@ -62,6 +62,20 @@ class MRQuarterCarVectorEnv(VectorEnv):
         self._autoreset[:] = False
         return self.batch.observation_at_rest(every), {}
 
+    def reset_cars(self, cars: Any) -> FloatArray:
+        """Start a new episode for the cars ``cars`` (indices) now, each continuing its own
+        random stream, and return their observations (for adapters with same-step autoreset,
+        such as :class:`agents.vec_env.NativeVecEnv`)."""
+        cars = np.asarray(cars, dtype=np.int64).reshape(-1)
+        if cars.size and (cars.min() < 0 or cars.max() >= self.num_envs):
+            raise ValueError(f"car indices must lie in [0, {self.num_envs}); got {cars}")
+        if not self._rngs:
+            raise RuntimeError("call reset() before reset_cars()")
+        self.batch.reset(cars, [self._rngs[i] for i in cars])
+        self._steps[cars] = 0
+        self._autoreset[cars] = False
+        return self.batch.observation_at_rest(cars)
+
     def episode_metrics(self, car: int) -> dict[str, Any]:
         """Car ``car``'s episode metrics so far (see MRQuarterCarEnv.episode_metrics)."""
         return self.batch.metrics.result(car)

@@ -1,0 +1,84 @@
+"""A trained agent as a benchmark policy (``mr-suspension compare --agent PATH``).
+
+PATH is a run folder of ``mr-suspension train`` (its ``model.zip``, ``vecnormalize.pkl`` and
+``config.yaml``) or a model file inside one. The agent observes what it was trained on (the
+observation mode in its config), with the observation normalisation of its training frozen,
+and acts deterministically.
+"""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from controllers.compare import Policy
+
+
+class AgentPredictor:
+    """``predict`` on a batch of raw observations: normalised as in training, then the SB3
+    model's deterministic action."""
+
+    def __init__(self, model: Any, normalizer: Any | None) -> None:
+        self.model, self.normalizer = model, normalizer
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.normalizer is not None:
+            obs = self.normalizer.normalize_obs(obs)
+        return self.model.predict(obs, state, episode_start, deterministic)
+
+
+def _run_folder(path: Path) -> tuple[Path, Path]:
+    if path.is_dir():
+        return path, path / "model.zip"
+    return path.parent, path
+
+
+def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
+    """The predictor of a trained agent and its run's configuration."""
+    from agents.train import _algorithm
+
+    run, model_file = _run_folder(Path(path))
+    config_file = run / "config.yaml"
+    if not model_file.exists() or not config_file.exists():
+        raise FileNotFoundError(
+            f"{path} is not a run of mr-suspension train: need {model_file} and {config_file}"
+        )
+    config = yaml.safe_load(config_file.read_text())
+    model = _algorithm(config["algo"]).load(model_file, device="cpu")
+    normalizer = None
+    stats = run / "vecnormalize.pkl"
+    if stats.exists():
+        with stats.open("rb") as handle:
+            normalizer = pickle.load(handle)  # a VecNormalize without its venv: statistics only
+        normalizer.training = False
+    return AgentPredictor(model, normalizer), config
+
+
+def agent_policy(path: str | Path, name: str | None = None) -> Policy:
+    """The benchmark policy of a trained agent, named ``agent:<run folder>`` by default."""
+    predictor, config = load(path)
+    run, _ = _run_folder(Path(path))
+    observation = config.get("env_kwargs", {}).get("observation", "sensors")
+    return Policy(
+        name or f"agent:{run.name}",
+        lambda env: predictor,
+        observation=observation,
+        kind="agent",
+        parameters={
+            "algo": config["algo"],
+            "run": str(run),
+            "timesteps": config["timesteps"],
+            "env_kwargs": config.get("env_kwargs", {}),
+        },
+    )
