@@ -172,6 +172,11 @@ def _benchmark_eval_callback():
                 for key in ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms"):
                     row[key] = float(np.mean([float(e[key]) for e in self._episodes]))
                     self.logger.record(f"eval/{key}", row[key])
+                print(
+                    f"evaluation at {self.num_timesteps} steps: reward {self.last_mean_reward:.1f}, "
+                    f"a_w {row['weighted_rms']:.3f} m/s^2",
+                    file=sys.stderr,
+                )
                 new = not self.csv_path.exists()
                 with self.csv_path.open("a", newline="") as handle:
                     writer = csv.DictWriter(handle, fieldnames=list(row))
@@ -295,6 +300,7 @@ def train(
         best_model_save_path=str(run),
         log_path=str(run),
         deterministic=True,
+        verbose=0,
         csv_path=run / "evaluations.csv",
     )
     checkpoints = CheckpointCallback(
@@ -375,7 +381,7 @@ def _versions() -> dict[str, str]:
     return {
         "python": platform.python_version(),
         "stable_baselines3": stable_baselines3.__version__,
-        "torch": torch.__version__,
+        "torch": str(torch.__version__),
         "gymnasium": gymnasium.__version__,
         "numpy": np.__version__,
     }

@@ -199,6 +199,18 @@ class EpisodeMetrics:
 
 
 @jit
+def wk_output(sos, first, sections, data, car, col, acc):
+    """The Wk-weighted value [m/s^2] that :func:`add_sample` would give the body acceleration
+    ``acc`` now, from the filter states of car ``car``, without advancing them (the same
+    cascade of sections)."""
+    value = acc
+    for s in range(sections):
+        q = first + 6 * s
+        value = sos[q] * value + data[car, col + FILTER + 2 * s]
+    return value
+
+
+@jit
 def add_sample(sos, first, sections, data, car, col, acc, defl, tyre_load, static_load, bump, power,
                out):  # fmt: skip
     """Add one sample of car ``car`` to its running figures in data[car, col:col+METRIC_SIZE].

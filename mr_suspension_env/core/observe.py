@@ -15,6 +15,7 @@ import numpy as np
 
 from mr_suspension_env.core.jit import jit
 from mr_suspension_env.core.layout import K_READINGS, K_SENSOR, P, S, offsets
+from mr_suspension_env.metrics import wk_output
 from mr_suspension_env.roads.iso8608 import normal_pair
 
 #: name -> unit
@@ -37,6 +38,9 @@ QUANTITIES: dict[str, str] = {
     "domain_excess": "1",  # distance from the damper model's fitted domain
     "action_clipped": "1",  # 1 if the action was outside the action space
     "time": "s",
+    # ISO 2631-1 Wk-weighted body acceleration: the output of the episode metrics' running Wk
+    # filter at this instant (the comfort reward's quantity; 0 at rest)
+    "weighted_body_acceleration": "m/s^2",
     # what the sensors read at the end of a control period (mr_suspension_env.sensors); only
     # there: use them for observations, not for reward terms sampled inside the period
     "measured_body_acceleration": "m/s^2",
@@ -48,10 +52,12 @@ Q, Q_SIZE = offsets("Quantities", *((name, 1) for name in QUANTITIES))
 
 
 @jit
-def quantities(row, q, p, z_s, v_s, z_u, v_u, forces, road_z, current, command, clipped, time):
-    """Write every quantity into row[q:] from the car state, the evaluation's ``forces``
-    (a_s, a_u, damper force, bump stop, tyre load, outside, excess), the road elevation, the
-    coil current and command [A], the clip flag and the time [s]."""
+def quantities(row, q, p, state, n, z_s, v_s, z_u, v_u, forces, road_z, current, command,
+               clipped, time):  # fmt: skip
+    """Write every quantity of car n into row[q:] from its state (the car's ``z_s, v_s, z_u,
+    v_u`` and, in ``state``, its metrics' Wk filter), the evaluation's ``forces`` (a_s, a_u,
+    damper force, bump stop, tyre load, outside, excess), the road elevation, the coil current
+    and command [A], the clip flag and the time [s]."""
     body, wheel, damper, bump, load, outside, excess = forces
     static = p[P.static_load]
     row[q + Q.body_acceleration] = body
@@ -72,6 +78,9 @@ def quantities(row, q, p, z_s, v_s, z_u, v_u, forces, road_z, current, command, 
     row[q + Q.domain_excess] = excess
     row[q + Q.action_clipped] = 1.0 if clipped else 0.0
     row[q + Q.time] = time
+    row[q + Q.weighted_body_acceleration] = wk_output(
+        p, P.sos, int(p[P.sos_count]), state, n, S.metrics, body
+    )
 
 
 @jit

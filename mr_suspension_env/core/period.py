@@ -160,7 +160,8 @@ def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, o
             forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
             a1, b1 = forces[0], forces[1]
             if r == 0:  # metrics and reward terms sample at the nominal step rate
-                quantities(row, q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
+                quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, cmd,
+                           clipped, ts)  # fmt: skip
                 add_sample(p, P.sos, int(p[P.sos_count]), state, n, S.metrics,
                            a1, x0 - x2, forces[4], p[P.static_load], forces[3] != 0.0,
                            p[P.coil_resistance] * i * i, 1.0 if forces[5] else 0.0)  # fmt: skip
@@ -205,7 +206,8 @@ def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, o
     state[n, S.time] = t + p[P.period]
     forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
     sane = sane and abs(forces[0]) < BOUNDS[2] and abs(forces[1]) < BOUNDS[2]
-    quantities(row, q, p, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, t + p[P.period])
+    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped,
+               t + p[P.period])  # fmt: skip
     measure(row, q, p, state, keys, n, False)
     write_outputs(p, row, q, sums, steps, out, n)
     return 0 if sane else 1
@@ -235,7 +237,7 @@ def look(prepare, force, p, state, keys, road_in, out, work, n):
     prepare(p, row, i)
     forces = evaluate(force, p, row, x0, x1, x2, x3, z, z + k, road_z, road_v)
     q = int(p[P.work_quantities])
-    quantities(row, q, p, x0, x1, x2, x3, forces, road_z, i, i, False, t)
+    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, i, False, t)
     measure(row, q, p, state, keys, n, True)
     write_outputs(p, row, q, 0, 0, out, n)
 

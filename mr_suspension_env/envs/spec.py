@@ -99,11 +99,18 @@ def _largest_coil_power(config: EnvConfig) -> float:
     return config.vehicle.coil_resistance * config.damper.current_range[1] ** 2
 
 
-#: The reward terms by name, with their default weights.
+#: The reward terms by name, with their default weights. Comfort is the benchmark's headline
+#: metric, the Wk-weighted body acceleration (its mean square over an episode is a_w^2); the
+#: unweighted form is there with weight 0 (``reward_weights={"comfort": 0,
+#: "comfort_unweighted": 1}`` swaps them). The weights rank the passive frontier as the
+#: benchmark does: on the default ride every constant current's episode reward falls as the
+#: current, and with it a_w, rises (experiments/reward_weights.py), while deflection and tyre
+#: load still count, so that a policy with less of them at the same comfort earns more.
 REWARD_TERMS: dict[str, RewardTerm] = {
-    "comfort": RewardTerm(1.0, "body_acceleration", 2.0),  # 2 m/s^2
-    "rattle": RewardTerm(0.5, "suspension_deflection", 0.02),  # 20 mm
-    "road_holding": RewardTerm(0.5, "dynamic_tyre_load", 0.3),  # 30 % of the static load
+    "comfort": RewardTerm(1.0, "weighted_body_acceleration", 1.0),  # 1 m/s^2
+    "comfort_unweighted": RewardTerm(0.0, "body_acceleration", 1.0),  # 1 m/s^2
+    "rattle": RewardTerm(0.3, "suspension_deflection", 0.02),  # 20 mm
+    "road_holding": RewardTerm(0.3, "dynamic_tyre_load", 0.3),  # 30 % of the static load
     "energy": RewardTerm(0.0, "coil_power", _largest_coil_power, squared=False),  # P / P_max
 }
 

@@ -82,15 +82,26 @@ def run(kwargs: dict, n: int = 3, steps: int = 150) -> tuple[QuarterCarBatch, np
     return batch, np.array([batch.step(a).copy() for a in actions])
 
 
+#: The reward table the reference was recorded with (comfort was the unweighted body
+#: acceleration then; the default is now its Wk-weighted form).
+REFERENCE_REWARDS = {
+    "comfort": spec.RewardTerm(1.0, "body_acceleration", 2.0),
+    "rattle": spec.RewardTerm(0.5, "suspension_deflection", 0.02),
+    "road_holding": spec.RewardTerm(0.5, "dynamic_tyre_load", 0.3),
+    "energy": spec.REWARD_TERMS["energy"],
+}
+
+
 @pytest.mark.parametrize("case", list(CASES))
-def test_the_core_reproduces_the_numpy_reference_period(case: str) -> None:
+def test_the_core_reproduces_the_numpy_reference_period(case: str, monkeypatch) -> None:
     """Every observation, reward, reward term, info value and episode metric to 1e-9 (the
-    LuGre cases to 1 %, see close).
+    LuGre cases to 1 %, see close), with the reward table of the reference.
 
     The LuGre cases were recorded one car per batch (the reference refined a period's steps
     for the whole batch when any car needed it; the core refines each car's own): the vector
     environment now equals single environments for every damper.
     """
+    monkeypatch.setattr(spec, "REWARD_TERMS", REFERENCE_REWARDS)
     batch, out = run(CASES[case])
     layout = batch.layout
     expect = {
@@ -133,6 +144,28 @@ def test_the_core_reproduces_the_numpy_reference_period(case: str) -> None:
             check(f"metrics/{key}", np.array([r[key] for r in results]))
 
 
+def test_the_comfort_reward_is_the_wk_weighted_acceleration_of_the_metrics() -> None:
+    """The comfort term samples the Wk filter's output through its own path (the quantity
+    ``weighted_body_acceleration``); over an episode its mean equals the square of the
+    episode metrics' Wk-weighted RMS (ISO 2631-1 a_w), the unweighted term's the square of
+    the plain RMS."""
+    config = make_config(sensor_noise=False, episode_length=2.0,
+                         reward_weights={"comfort_unweighted": 1.0})  # fmt: skip
+    batch = QuarterCarBatch(config, 2)
+    for i in range(2):
+        batch.reset(i, seeding.np_random(10 + i)[0])
+    actions = np.random.default_rng(1).uniform(-1, 1, (config.max_steps, 2))
+    out = np.array([batch.step(a).copy() for a in actions])
+    terms = out[..., batch.layout.terms]
+    names = batch.layout.term_names
+    weighted = -terms[..., names.index("comfort")].mean(axis=0)
+    plain = -terms[..., names.index("comfort_unweighted")].mean(axis=0)
+    for car in range(2):
+        metrics = batch.metrics.result(car)
+        assert weighted[car] == pytest.approx(metrics["weighted_rms"] ** 2, rel=1e-9)
+        assert plain[car] == pytest.approx(metrics["body_acceleration_rms"] ** 2, rel=1e-9)
+
+
 def test_a_reward_term_and_an_observation_mode_added_at_run_time(monkeypatch) -> None:
     """The tables of envs.spec drive the compiled step: a new observation mode and a new
     reward term, added to the tables only, are reported by the same kernel."""
@@ -161,7 +194,7 @@ def test_a_reward_term_and_an_observation_mode_added_at_run_time(monkeypatch) ->
             strict=True,
         )
     )
-    assert set(terms) == {"comfort", "rattle", "road_holding", "energy", "hop"}
+    assert set(terms) == {*spec.REWARD_TERMS, "hop"}
     # the hop term is -0.5 mean((a_u / 10)^2) over the sub-steps: at least the end-of-period
     # sample's order, negative, and the reward is the sum of the terms
     assert np.all(terms["hop"] < 0)

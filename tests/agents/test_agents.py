@@ -1,0 +1,158 @@
+"""Stable-Baselines3 agents: the VecEnv adapter against DummyVecEnv, tiny training runs of each
+algorithm (save, load, deterministic predictions), resume, rl-zoo3 on our hyper-parameter
+file, and a trained agent in the benchmark."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan  # noqa: E402
+
+import mr_suspension_env  # noqa: E402, F401
+from agents import policy as agent_policy  # noqa: E402
+from agents.cli import main  # noqa: E402
+from agents.train import load_hyperparams, train  # noqa: E402
+from agents.vec_env import NativeVecEnv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+SHORT = {"episode_length": 0.05}  # 5 steps: episodes end inside the tests
+TINY = {
+    "ppo": {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 2},
+    "sac": {"n_envs": 2, "learning_starts": 32, "buffer_size": 1000, "batch_size": 32},
+    "td3": {"n_envs": 2, "learning_starts": 32, "buffer_size": 1000, "batch_size": 32},
+}
+
+
+def _rollout(venv, steps: int, seed: int = 7):
+    rng = np.random.default_rng(0)
+    venv.seed(seed)
+    obs = [venv.reset()]
+    rewards, dones, terminal = [], [], []
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, size=(venv.num_envs, 1)).astype(np.float32)
+        o, r, d, infos = venv.step(action)
+        obs.append(o)
+        rewards.append(r)
+        dones.append(d)
+        terminal.append([info.get("terminal_observation") for info in infos])
+    return np.array(obs), np.array(rewards), np.array(dones), terminal
+
+
+def test_native_vec_env_gives_the_transitions_of_dummy_vec_env():
+    native = _rollout(NativeVecEnv(3, **SHORT), 12)
+    dummy = _rollout(DummyVecEnv([lambda: gym.make("MRQuarterCar-v0", **SHORT)] * 3), 12)
+    np.testing.assert_allclose(native[0], dummy[0], rtol=1e-6, atol=1e-7)  # observations
+    np.testing.assert_allclose(native[1], dummy[1], rtol=1e-5, atol=1e-7)  # rewards
+    np.testing.assert_array_equal(native[2], dummy[2])  # dones: at steps 5 and 10
+    assert native[2][4].all() and native[2][9].all() and not native[2][5].any()
+    for step in (4, 9):
+        for car in range(3):
+            np.testing.assert_allclose(native[3][step][car], dummy[3][step][car], rtol=1e-6)
+
+
+def test_native_vec_env_runs_under_sb3_checks():
+    venv = VecCheckNan(NativeVecEnv(2, **SHORT), raise_exception=True, check_inf=True)
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, seed=0,
+                policy_kwargs={"net_arch": [8]}, device="cpu")  # fmt: skip
+    model.learn(64)
+    assert model.num_timesteps == 64
+    _, _, _, infos = venv.step(np.zeros((2, 1), dtype=np.float32))
+    assert isinstance(infos, list) and len(infos) == 2
+
+
+def test_fixed_seeds_repeat_the_same_roads():
+    venv = NativeVecEnv(2, fixed_seeds=[900_000, 900_001], **SHORT)
+    first = venv.reset()
+    for _ in range(5):
+        obs, _, done, _ = venv.step(np.zeros((2, 1), dtype=np.float32))
+    assert done.all()
+    np.testing.assert_array_equal(obs, first)
+
+
+def test_hyperparameter_files_read_in_rl_zoo3_format():
+    for algo in ("ppo", "sac", "td3"):
+        params = load_hyperparams(algo)
+        assert params["n_envs"] == 16 and params["policy"] == "MlpPolicy"
+        assert params["policy_kwargs"]["net_arch"] == [64, 64]
+    with pytest.raises(ValueError, match="MRQuarterCar-v0"):
+        load_hyperparams("ppo", ROOT / "pyproject.toml")
+
+
+def _tiny_run(algo: str, out: Path, timesteps: int = 128):
+    return train(algo, timesteps, 0, {"episode_length": 0.3}, out=out, eval_freq=64, n_eval=2,
+                 checkpoint_freq=64, progress_bar=False,
+                 overrides={**TINY[algo], "policy_kwargs": {"net_arch": [8]}})  # fmt: skip
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_each_algorithm_trains_saves_loads_and_predicts_deterministically(algo, tmp_path):
+    run = _tiny_run(algo, tmp_path)
+    for name in ("config.yaml", "model.zip", "vecnormalize.pkl", "evaluations.csv"):
+        assert (run / name).exists()
+    first, _ = agent_policy.load(run)
+    second, _ = agent_policy.load(run / "model.zip")
+    obs = NativeVecEnv(4).reset()
+    a1, _ = first.predict(obs)
+    a2, _ = second.predict(obs)
+    np.testing.assert_array_equal(a1, a2)
+    np.testing.assert_array_equal(a1, first.predict(obs)[0])
+    assert a1.shape == (4, 1) and np.all(np.abs(a1) <= 1)
+
+
+def test_resume_continues_the_step_count_and_the_normalisation(tmp_path):
+    import pickle
+
+    run = _tiny_run("ppo", tmp_path, timesteps=128)
+    with (run / "vecnormalize.pkl").open("rb") as handle:
+        before = pickle.load(handle).obs_rms.count
+    train("ppo", 256, resume=run, eval_freq=64, n_eval=2, checkpoint_freq=64, progress_bar=False)
+    assert PPO.load(run / "model.zip").num_timesteps == 256
+    with (run / "vecnormalize.pkl").open("rb") as handle:
+        after = pickle.load(handle).obs_rms.count
+    assert after == pytest.approx(before + 128)  # 128 more observations, 2 cars x 64 steps
+    with pytest.raises(FileExistsError):
+        _tiny_run("ppo", tmp_path)
+
+
+def test_a_trained_agent_enters_the_benchmark_table(tmp_path, capsys):
+    run = _tiny_run("ppo", tmp_path / "runs")
+    out = tmp_path / "compare"
+    code = main(["compare", "--scenarios", "C@20", "--seeds", "2", "--episode-length", "0.3",
+                 "--controllers", "none", "--no-reference", "--currents", "0,0.8",
+                 "--frequencies", "0", "--no-progress", "--out", str(out), "--agent", str(run)])  # fmt: skip
+    assert code == 0
+    document = json.loads((out / "results.json").read_text())
+    names = [p["name"] for p in document["policies"]]
+    assert names == ["0.0 A", "0.8 A", "agent:ppo-seed0"]
+    assert "agent:ppo-seed0" in document["frontier_gains"]
+
+
+def test_train_refuses_bad_input_before_training(tmp_path, capsys):
+    assert main(["train", "--env-kwargs", "{not json", "--out", str(tmp_path)]) == 2
+    assert "JSON" in capsys.readouterr().err
+    assert main(["train", "--env-kwargs", '{"speed": "fast"}', "--out", str(tmp_path)]) == 2
+    assert "speed" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+def test_rl_zoo3_trains_with_our_hyperparameter_file(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo",
+               "--env", "mr_suspension_env:MRQuarterCar-v0",
+               "--conf-file", str(ROOT / "agents/hyperparams/ppo.yml"), "-n", "256",
+               "--eval-freq", "-1", "-f", str(tmp_path), "--seed", "0",
+               "--hyperparams", "n_envs:2", "n_steps:64", "batch_size:64",
+               "policy_kwargs:dict(net_arch=[8])"]  # fmt: skip
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert list(tmp_path.rglob("*.zip"))
