@@ -1,10 +1,10 @@
 # PPO on MRQuarterCar-v0 (rl-zoo3's hyper-parameter format: one entry per environment id).
 # `mr-suspension train --algo ppo` reads this file; so does
-# `python -m rl_zoo3.train --algo ppo --env mr_suspension_env:MRQuarterCar-v0 --conf-file agents/hyperparams/ppo.yml`.
+# `python -m rl_zoo3.train --algo ppo --env MRQuarterCar-v0 --gym-packages mr_suspension_env --conf-file agents/hyperparams/ppo.yml`.
 # 16 cars, 256 steps each per rollout (4096 transitions, two 20 s episodes of a car every
 # 4.9 rollouts); observation and reward normalisation (the observations are already scaled to
 # about unit size, the reward's scale drifts with the road).
-MRQuarterCar-v0: &hyperparams
+MRQuarterCar-v0:
   n_envs: 16
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
@@ -19,5 +19,3 @@ MRQuarterCar-v0: &hyperparams
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
 
-# rl-zoo3 looks the entry up by the --env text as given
-"mr_suspension_env:MRQuarterCar-v0": *hyperparams

@@ -1,7 +1,7 @@
 # SAC on MRQuarterCar-v0 (rl-zoo3's hyper-parameter format).
 # `mr-suspension train --algo sac`; or
-# `python -m rl_zoo3.train --algo sac --env mr_suspension_env:MRQuarterCar-v0 --conf-file agents/hyperparams/sac.yml`.
-MRQuarterCar-v0: &hyperparams
+# `python -m rl_zoo3.train --algo sac --env MRQuarterCar-v0 --gym-packages mr_suspension_env --conf-file agents/hyperparams/sac.yml`.
+MRQuarterCar-v0:
   n_envs: 16
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
@@ -16,5 +16,3 @@ MRQuarterCar-v0: &hyperparams
   gradient_steps: 2
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-# rl-zoo3 looks the entry up by the --env text as given
-"mr_suspension_env:MRQuarterCar-v0": *hyperparams

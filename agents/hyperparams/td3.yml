@@ -1,7 +1,7 @@
 # TD3 on MRQuarterCar-v0 (rl-zoo3's hyper-parameter format).
 # `mr-suspension train --algo td3`; or
-# `python -m rl_zoo3.train --algo td3 --env mr_suspension_env:MRQuarterCar-v0 --conf-file agents/hyperparams/td3.yml`.
-MRQuarterCar-v0: &hyperparams
+# `python -m rl_zoo3.train --algo td3 --env MRQuarterCar-v0 --gym-packages mr_suspension_env --conf-file agents/hyperparams/td3.yml`.
+MRQuarterCar-v0:
   n_envs: 16
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
@@ -17,5 +17,3 @@ MRQuarterCar-v0: &hyperparams
   noise_std: 0.1
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-# rl-zoo3 looks the entry up by the --env text as given
-"mr_suspension_env:MRQuarterCar-v0": *hyperparams

@@ -79,12 +79,16 @@ def test_fixed_seeds_repeat_the_same_roads():
     np.testing.assert_array_equal(obs, first)
 
 
-def test_hyperparameter_files_read_in_rl_zoo3_format():
+def test_hyperparameter_files_read_in_rl_zoo3_format(tmp_path):
     for algo in ("ppo", "sac", "td3"):
         params = load_hyperparams(algo)
         assert params["n_envs"] == 16 and params["policy"] == "MlpPolicy"
         assert params["policy_kwargs"]["net_arch"] == [64, 64]
-    with pytest.raises(ValueError, match="MRQuarterCar-v0"):
+    other = tmp_path / "other.yml"
+    other.write_text("Pendulum-v1:\n  n_envs: 1\n")
+    with pytest.raises(ValueError, match="no entry 'MRQuarterCar-v0'"):
+        load_hyperparams("ppo", other)
+    with pytest.raises(ValueError, match="cannot read the hyper-parameter file"):
         load_hyperparams("ppo", ROOT / "pyproject.toml")
 
 
@@ -119,7 +123,9 @@ def test_resume_continues_the_step_count_and_the_normalisation(tmp_path):
     assert PPO.load(run / "model.zip").num_timesteps == 256
     with (run / "vecnormalize.pkl").open("rb") as handle:
         after = pickle.load(handle).obs_rms.count
-    assert after == pytest.approx(before + 128)  # 128 more observations, 2 cars x 64 steps
+    # continued, not restarted: 2 cars x 64 more steps and the 2 observations of the reset
+    # that starts learning again
+    assert after == pytest.approx(before + 128 + 2)
     with pytest.raises(FileExistsError):
         _tiny_run("ppo", tmp_path)
 
@@ -148,7 +154,7 @@ def test_train_refuses_bad_input_before_training(tmp_path, capsys):
 def test_rl_zoo3_trains_with_our_hyperparameter_file(tmp_path):
     pytest.importorskip("rl_zoo3")
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo",
-               "--env", "mr_suspension_env:MRQuarterCar-v0",
+               "--env", "MRQuarterCar-v0", "--gym-packages", "mr_suspension_env",
                "--conf-file", str(ROOT / "agents/hyperparams/ppo.yml"), "-n", "256",
                "--eval-freq", "-1", "-f", str(tmp_path), "--seed", "0",
                "--hyperparams", "n_envs:2", "n_steps:64", "batch_size:64",
