@@ -172,9 +172,10 @@ def _benchmark_eval_callback():
                 for key in ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms"):
                     row[key] = float(np.mean([float(e[key]) for e in self._episodes]))
                     self.logger.record(f"eval/{key}", row[key])
+                reward, a_w = self.last_mean_reward, row["weighted_rms"]
                 print(
-                    f"evaluation at {self.num_timesteps} steps: reward {self.last_mean_reward:.1f}, "
-                    f"a_w {row['weighted_rms']:.3f} m/s^2",
+                    f"evaluation at {self.num_timesteps} steps: reward {reward:.1f}, "
+                    f"a_w {a_w:.3f} m/s^2",
                     file=sys.stderr,
                 )
                 new = not self.csv_path.exists()

@@ -15,14 +15,14 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan  # noqa: E402
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan
 
-import mr_suspension_env  # noqa: E402, F401
-from agents import policy as agent_policy  # noqa: E402
-from agents.cli import main  # noqa: E402
-from agents.train import load_hyperparams, train  # noqa: E402
-from agents.vec_env import NativeVecEnv  # noqa: E402
+import mr_suspension_env  # noqa: F401
+from agents import policy as agent_policy
+from agents.cli import main
+from agents.train import load_hyperparams, train
+from agents.vec_env import NativeVecEnv
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = {"episode_length": 0.05}  # 5 steps: episodes end inside the tests
@@ -62,8 +62,16 @@ def test_native_vec_env_gives_the_transitions_of_dummy_vec_env():
 
 def test_native_vec_env_runs_under_sb3_checks():
     venv = VecCheckNan(NativeVecEnv(2, **SHORT), raise_exception=True, check_inf=True)
-    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, seed=0,
-                policy_kwargs={"net_arch": [8]}, device="cpu")  # fmt: skip
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=16,
+        batch_size=16,
+        n_epochs=1,
+        seed=0,
+        policy_kwargs={"net_arch": [8]},
+        device="cpu",
+    )
     model.learn(64)
     assert model.num_timesteps == 64
     _, _, _, infos = venv.step(np.zeros((2, 1), dtype=np.float32))
@@ -93,9 +101,18 @@ def test_hyperparameter_files_read_in_rl_zoo3_format(tmp_path):
 
 
 def _tiny_run(algo: str, out: Path, timesteps: int = 128):
-    return train(algo, timesteps, 0, {"episode_length": 0.3}, out=out, eval_freq=64, n_eval=2,
-                 checkpoint_freq=64, progress_bar=False,
-                 overrides={**TINY[algo], "policy_kwargs": {"net_arch": [8]}})  # fmt: skip
+    return train(
+        algo,
+        timesteps,
+        0,
+        {"episode_length": 0.3},
+        out=out,
+        eval_freq=64,
+        n_eval=2,
+        checkpoint_freq=64,
+        progress_bar=False,
+        overrides={**TINY[algo], "policy_kwargs": {"net_arch": [8]}},
+    )
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
@@ -133,9 +150,29 @@ def test_resume_continues_the_step_count_and_the_normalisation(tmp_path):
 def test_a_trained_agent_enters_the_benchmark_table(tmp_path, capsys):
     run = _tiny_run("ppo", tmp_path / "runs")
     out = tmp_path / "compare"
-    code = main(["compare", "--scenarios", "C@20", "--seeds", "2", "--episode-length", "0.3",
-                 "--controllers", "none", "--no-reference", "--currents", "0,0.8",
-                 "--frequencies", "0", "--no-progress", "--out", str(out), "--agent", str(run)])  # fmt: skip
+    code = main(
+        [
+            "compare",
+            "--scenarios",
+            "C@20",
+            "--seeds",
+            "2",
+            "--episode-length",
+            "0.3",
+            "--controllers",
+            "none",
+            "--no-reference",
+            "--currents",
+            "0,0.8",
+            "--frequencies",
+            "0",
+            "--no-progress",
+            "--out",
+            str(out),
+            "--agent",
+            str(run),
+        ]
+    )
     assert code == 0
     document = json.loads((out / "results.json").read_text())
     names = [p["name"] for p in document["policies"]]
@@ -153,12 +190,32 @@ def test_train_refuses_bad_input_before_training(tmp_path, capsys):
 
 def test_rl_zoo3_trains_with_our_hyperparameter_file(tmp_path):
     pytest.importorskip("rl_zoo3")
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo",
-               "--env", "MRQuarterCar-v0", "--gym-packages", "mr_suspension_env",
-               "--conf-file", str(ROOT / "agents/hyperparams/ppo.yml"), "-n", "256",
-               "--eval-freq", "-1", "-f", str(tmp_path), "--seed", "0",
-               "--hyperparams", "n_envs:2", "n_steps:64", "batch_size:64",
-               "policy_kwargs:dict(net_arch=[8])"]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--algo",
+        "ppo",
+        "--env",
+        "MRQuarterCar-v0",
+        "--gym-packages",
+        "mr_suspension_env",
+        "--conf-file",
+        str(ROOT / "agents/hyperparams/ppo.yml"),
+        "-n",
+        "256",
+        "--eval-freq",
+        "-1",
+        "-f",
+        str(tmp_path),
+        "--seed",
+        "0",
+        "--hyperparams",
+        "n_envs:2",
+        "n_steps:64",
+        "batch_size:64",
+        "policy_kwargs:dict(net_arch=[8])",
+    ]
     done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     assert list(tmp_path.rglob("*.zip"))
