@@ -133,8 +133,10 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="PATH",
-        help="a trained agent's run folder or model file (repeatable)",
+        help="a trained agent's run folder or model file (repeatable); the agents shipped in "
+        "agents/shipped/ are in the table unless --no-shipped",
     )
+    cmp.add_argument("--no-shipped", action="store_true", help="leave out the shipped agents")
     cmp.add_argument(
         "--frequencies",
         type=_count("--frequencies", 0),
@@ -160,6 +162,20 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.set_defaults(run=compare)
 
 
+#: Trained agents that ship with the package, one run folder each.
+SHIPPED = Path(__file__).with_name("shipped")
+
+
+def shipped_agents() -> list[Path]:
+    """The shipped agents' run folders, if Stable-Baselines3 is installed to run them."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        print("note: the shipped agents need Stable-Baselines3 (the rl extra)", file=sys.stderr)
+        return []
+    return sorted(model.parent for model in SHIPPED.glob("*/model.zip"))
+
+
 def compare(args: argparse.Namespace) -> int:
     from controllers import compare as bench
 
@@ -176,7 +192,7 @@ def compare(args: argparse.Namespace) -> int:
         policies = bench.passive_policies(currents)
         policies += bench.controller_policies(chosen, reference=not args.no_reference)
         env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
-        for path in args.agent:
+        for path in [*args.agent, *([] if args.no_shipped else shipped_agents())]:
             from agents.policy import agent_policy
 
             agent = agent_policy(path)

@@ -167,6 +167,7 @@ def test_a_trained_agent_enters_the_benchmark_table(tmp_path, capsys):
             "--frequencies",
             "0",
             "--no-progress",
+            "--no-shipped",
             "--out",
             str(out),
             "--agent",

@@ -135,6 +135,7 @@ def _tiny(out, *extra):
             "--frequencies",
             "2",
             "--no-progress",
+            "--no-shipped",
             "--out",
             str(out),
             *extra,
