@@ -25,6 +25,14 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path: Path, rect: tuple[float, ...] | None = None) -> Path:
+    """Lay the figure out, write it as PNG and close it."""
+    fig.tight_layout(rect=rect)
+    fig.savefig(path, dpi=130)
+    _pyplot().close(fig)
+    return path
+
+
 def _relative(result: Result, policy: str, metric: str) -> tuple[float, float]:
     """The paired change of ``metric`` against 0 A on the headline's roads, in % of 0 A's
     mean, and its 95 % half-width."""
@@ -99,10 +107,7 @@ def frontier(result: Result, path: Path) -> Path:
         f"frontier may continue to {passive[-1].name} off the axes)",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0, 0.82, 1))
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path, rect=(0, 0, 0.82, 1))
 
 
 def _zoom(ax, points: list[tuple[float, float]], passive: list[tuple[float, float]]) -> None:
@@ -146,10 +151,7 @@ def bars(result: Result, path: Path) -> Path:
     ax.set_title(f"{result.headline.label}: change against 0 A on the same roads (95 % intervals)")
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def transmissibility(result: Result, path: Path) -> Path:
@@ -174,10 +176,7 @@ def transmissibility(result: Result, path: Path) -> Path:
     ax.set_title(f"Transmissibility on sine roads of {1e3 * amplitude:g} mm")
     ax.grid(which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def bump(result: Result, path: Path) -> Path:
@@ -202,10 +201,7 @@ def bump(result: Result, path: Path) -> Path:
     ax.set_title(f"Body acceleration over {scenario.label}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _ends_and_others(result: Result) -> list:
