@@ -220,3 +220,27 @@ def test_rl_zoo3_trains_with_our_hyperparameter_file(tmp_path):
     done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     assert list(tmp_path.rglob("*.zip"))
+
+
+def test_the_shipped_agent_loads_and_drives_one_episode():
+    run = ROOT / "agents" / "shipped" / "ppo-kalman"
+    predictor, config = agent_policy.load(run)
+    assert config["env_kwargs"] == {"observation": "kalman"} and config["timesteps"] == 2_500_000
+    env = gym.make("MRQuarterCar-v0", **config["env_kwargs"])
+    obs, _ = env.reset(seed=1_000_000)
+    steps = 0
+    while True:
+        action, _ = predictor.predict(obs[None])
+        assert action.shape == (1, 1) and abs(float(action[0, 0])) <= 1.0
+        obs, _, terminated, truncated, info = env.step(action[0])
+        steps += 1
+        if terminated or truncated:
+            break
+    assert steps == 2000
+    metrics = info["episode_metrics"]
+    # the recorded benchmark drove the same road (the first evaluation seed) in the vector
+    # environment, whose filter applies the steady-state gain (one car runs filterpy's from
+    # its initial covariance): the two agree once the filter has converged
+    recorded = json.loads((ROOT / "experiments/results/compare/results.json").read_text())
+    figure = recorded["per_seed"]["C@20"]["agent:ppo-kalman"]["weighted_rms"][0]
+    assert metrics["weighted_rms"] == pytest.approx(figure, rel=0.02)
