@@ -668,6 +668,17 @@ def _beats_reference(result: Result, name: str) -> list[str]:
     return out
 
 
+def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
+    """A policy's parameters as run: a controller's own (its tuned gains), built once for the
+    configuration of the run."""
+    from mr_suspension_env.envs.spec import make_config
+
+    env = {key: settings[key] for key in ("damper", "vehicle") if key in settings}
+    built = policy.make(make_config(observation=policy.observation, **env))
+    own = built.parameters() if hasattr(built, "parameters") else {}
+    return {**policy.parameters, **own}
+
+
 def write(result: Result, folder: str | Path) -> dict[str, Path]:
     """Write results.csv, results.md, results.json and the figures into ``folder``; return
     the paths by name."""
@@ -696,7 +707,7 @@ def write(result: Result, folder: str | Path) -> dict[str, Path]:
                 "name": p.name,
                 "kind": p.kind,
                 "observation": p.observation,
-                "parameters": p.parameters,
+                "parameters": _parameters(p, result.settings),
             }
             for p in result.policies
         ],

@@ -160,7 +160,12 @@ def compile_announced(kernel, *args):
         _READY.add(kernel)
         return kernel(*args)
     name = kernel.py_func.__name__
-    print(f"mr_suspension_env: compiling the simulation core ({name}, once) ...", file=sys.stderr)
+    print(
+        f"mr_suspension_env: compiling the simulation core ({name}; once per install or edit "
+        "of the core, the kernels of a damper model take about 2-4 minutes in all on a "
+        "two-core machine) ...",
+        file=sys.stderr,
+    )
     start = time.perf_counter()
     result = kernel(*args)
     _READY.add(kernel)

@@ -9,7 +9,7 @@ same compiled force the simulation runs:
    default) at every point;
 2. where the desired force lies between the forces of two neighbouring grid currents, the
    current is refined inside the lowest such interval by regula falsi (Illinois variant) to
-   a force error below 1e-3 of the desired force. Where the force is not monotone in
+   a force error below 1 % of the desired force. Where the force is not monotone in
    current several currents may give the same force: the lowest is returned, the one that
    costs the least coil power;
 3. where no current reaches the desired force, the current whose force is nearest, from the
@@ -32,7 +32,7 @@ from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, b
 
 #: Regula falsi iterations after the grid at most, and the force error [relative] they stop at.
 ITERATIONS = 20
-TOLERANCE = 1e-3
+TOLERANCE = 1e-2
 
 
 class CompiledForce:
