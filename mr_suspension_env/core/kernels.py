@@ -162,8 +162,7 @@ def compile_announced(kernel, *args):
     name = kernel.py_func.__name__
     print(
         f"mr_suspension_env: compiling the simulation core ({name}; once per install or edit "
-        "of the core, the kernels of a damper model take about 2-4 minutes in all on a "
-        "two-core machine) ...",
+        "of the core: up to about 80 s a kernel on a two-core machine) ...",
         file=sys.stderr,
     )
     start = time.perf_counter()
