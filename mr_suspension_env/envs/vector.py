@@ -56,16 +56,13 @@ class MRQuarterCarVectorEnv(VectorEnv):
                 raise ValueError(f"need {self.num_envs} seeds; got {len(seeds)}")
         if seed is not None or not self._rngs:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        every = np.arange(self.num_envs)
-        self.batch.reset(every, self._rngs)
-        self._steps[:] = 0
-        self._autoreset[:] = False
-        return self.batch.observation_at_rest(every), {}
+        return self.reset_cars(np.arange(self.num_envs)), {}
 
     def reset_cars(self, cars: Any) -> FloatArray:
         """Start a new episode for the cars ``cars`` (indices) now, each continuing its own
-        random stream, and return their observations (for adapters with same-step autoreset,
-        such as :class:`agents.vec_env.NativeVecEnv`)."""
+        random stream, and return their observations: what ``reset`` and the next-step
+        autoreset do, and what adapters with same-step autoreset call (such as
+        :class:`agents.vec_env.NativeVecEnv`)."""
         cars = np.asarray(cars, dtype=np.int64).reshape(-1)
         if cars.size and (cars.min() < 0 or cars.max() >= self.num_envs):
             raise ValueError(f"car indices must lie in [0, {self.num_envs}); got {cars}")
@@ -103,9 +100,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
         # Next-step autoreset: cars whose episode ended on the previous step start again now.
         if restart.any():
             again = np.flatnonzero(restart)
-            self.batch.reset(again, [self._rngs[i] for i in again])
-            self._steps[again] = 0
-            observations[again] = self.batch.observation_at_rest(again)
+            observations[again] = self.reset_cars(again)
             reward[again] = 0.0
         truncated &= ~restart
         self._autoreset = truncated.copy()
