@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from controllers.evaluate import NUMERIC
+from controllers.evaluate import Policy, run_policies
 from controllers.lqr import LQR
 from controllers.semi_active import (
     ADD,
@@ -60,7 +60,6 @@ from controllers.semi_active import (
     Skyhook,
     SkyhookOnOff,
 )
-from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 from mr_suspension_env.frequency import sine_schedule, transmissibility_at
 from mr_suspension_env.roads import Road, make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
@@ -157,19 +156,6 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
 SCENARIOS = ("C@20", "B@30", "D@10", "bump@10")
 
 
-@dataclass(frozen=True)
-class Policy:
-    """A named policy: ``make(env)`` builds it for an environment with ``observation``;
-    ``kind`` is ``passive``, ``controller``, ``reference`` (reads privileged state) or
-    ``agent``."""
-
-    name: str
-    make: Callable[[Any], Any]
-    observation: str = "kalman"
-    kind: str = "controller"
-    parameters: dict[str, Any] = field(default_factory=dict)
-
-
 def passive_policies(currents: Iterable[float] = PASSIVE_CURRENTS) -> list[Policy]:
     return [
         Policy(
@@ -223,56 +209,6 @@ def controller_policies(names: Iterable[str], reference: bool = True) -> list[Po
 
 
 # ---------------------------------------------------------------------- running the policies
-def _run(
-    policies: Sequence[Policy],
-    seeds: Sequence[int],
-    record: bool,
-    progress: Callable[[int], None],
-    **env_kwargs: Any,
-) -> tuple[dict[str, dict[str, np.ndarray]], np.ndarray, dict[str, np.ndarray]]:
-    """Drive each policy on one car per seed to the end of the episode; policies that share an
-    observation mode share one vector environment (car k * len(seeds) + i is policy k on seed
-    i). Returns the episode metrics {policy: {metric: (seeds,)}} and, if ``record``, the times
-    [s] and each policy's body acceleration {policy: (steps, seeds)}."""
-    n = len(seeds)
-    metrics: dict[str, dict[str, np.ndarray]] = {}
-    series: dict[str, np.ndarray] = {}
-    times = np.empty(0)
-    for mode in dict.fromkeys(p.observation for p in policies):
-        group = [p for p in policies if p.observation == mode]
-        env = MRQuarterCarVectorEnv(n * len(group), observation=mode, **env_kwargs)
-        built = [p.make(env) for p in group]
-        for policy in built:
-            getattr(policy, "reset", lambda: None)()
-        obs, _ = env.reset(seed=[int(s) for s in seeds] * len(group))
-        history, clock = [], []
-        while True:
-            action = np.concatenate(
-                [_predict(policy, obs[k * n : (k + 1) * n]) for k, policy in enumerate(built)]
-            )
-            obs, _, _, truncated, info = env.step(action)
-            progress(env.num_envs)
-            if record:
-                history.append(info["body_acceleration"])
-                clock.append(info["time"][0])
-            if truncated.all():
-                break
-        env.close()
-        times = np.array(clock)
-        for k, policy in enumerate(group):
-            cars = slice(k * n, (k + 1) * n)
-            episode = info["episode_metrics"]
-            metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in NUMERIC}
-            if record:
-                series[policy.name] = np.array(history)[:, cars]
-    return metrics, times, series
-
-
-def _predict(policy: Any, obs: np.ndarray) -> np.ndarray:
-    action, _ = policy.predict(obs, deterministic=True)
-    return np.asarray(action, dtype=np.float32).reshape(len(obs), 1)
-
-
 def ride(
     scenario: Scenario,
     policies: Sequence[Policy],
@@ -285,7 +221,7 @@ def ride(
     settling time and the time series of the first seed (times, {policy: body acceleration})
     (None on a random road). ``progress(car_steps)`` is called after each step."""
     event = not scenario.random
-    metrics, times, series = _run(
+    metrics, times, series = run_policies(
         policies, seeds, event, progress, **scenario.env_kwargs(), **env_kwargs
     )
     if not event:
@@ -342,7 +278,7 @@ def transmissibility(
     schedules = [sine_schedule(f, dt, *SINE_SCHEDULE) for f in frequencies]
     n_total = max(total for total, _ in schedules)
     road = SineBank(amplitude, frequencies)  # car k * len(frequencies) + j: frequency j
-    _, times, series = _run(
+    _, times, series = run_policies(
         policies,
         [seed] * len(frequencies),
         True,
@@ -431,6 +367,14 @@ class Result:
         extra = [] if scenario.random else list(BUMP_METRICS)
         return [*METRICS, *extra]
 
+    def change(self, scenario: str, policy: str, metric: str) -> tuple[float, float, float]:
+        """The paired change of ``metric`` of ``policy`` against 0 A on the roads of
+        ``scenario``, its 95 % half-width, and 0 A's mean (to express them in %)."""
+        table = self.metrics[scenario]
+        base = table[self.reference][metric]
+        change, half = paired_change(table[policy][metric], base)
+        return change, half, float(np.mean(base))
+
     def rows(self) -> list[dict[str, Any]]:
         """One row per (scenario, policy, metric): mean, its interval, the paired change
         against 0 A, its interval and the change in % of 0 A's mean (all in SI units)."""
@@ -451,8 +395,7 @@ class Result:
                         "ci95": half,
                     }
                     if base is not None:
-                        change, change_half = paired_change(values, base[metric])
-                        ref = float(np.mean(base[metric]))
+                        change, change_half, ref = self.change(scenario.name, policy.name, metric)
                         row |= {
                             "change": change,
                             "change_ci95": change_half,
@@ -658,11 +601,9 @@ def _beats_reference(result: Result, name: str) -> list[str]:
     0 A with 95 % confidence (the paired interval lies below zero)."""
     if name == result.reference:
         return []
-    table = result.metrics[result.headline.name]
-    base = table[result.reference]
     out = []
     for metric, label in ((COMFORT, "comfort"), (DEFLECTION, "deflection"), (TYRE, "tyre load")):
-        change, half = paired_change(table[name][metric], base[metric])
+        change, half, _ = result.change(result.headline.name, name, metric)
         if change + half < 0:
             out.append(label)
     return out

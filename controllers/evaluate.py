@@ -1,13 +1,14 @@
-"""Drive a controller over a set of road seeds in the native vector environment.
+"""Drive policies over a set of road seeds in the native vector environment.
 
-One car per seed, all stepped together; the controller predicts on the whole batch at every
-step. Two policies run on the same seeds see the same road realisations, which is what makes
-their comparison paired.
+One car per seed, all stepped together; each policy predicts on its whole batch at every
+step. Policies run on the same seeds see the same road realisations and sensor noise, which
+is what makes their comparison paired (:mod:`controllers.compare` runs the benchmark so).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -31,19 +32,76 @@ NUMERIC = (
 )
 
 
+@dataclass(frozen=True)
+class Policy:
+    """A named policy: ``make(env)`` builds it for an environment with ``observation``;
+    ``kind`` is ``passive``, ``controller``, ``reference`` (reads privileged state) or
+    ``agent``."""
+
+    name: str
+    make: Callable[[Any], Any]
+    observation: str | None = "kalman"
+    kind: str = "controller"
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+
+def run_policies(
+    policies: Sequence[Policy],
+    seeds: Sequence[int],
+    record: bool = False,
+    progress: Callable[[int], None] = lambda car_steps: None,
+    **env_kwargs: Any,
+) -> tuple[dict[str, dict[str, np.ndarray]], np.ndarray, dict[str, np.ndarray]]:
+    """Drive each policy on one car per seed to the end of the episode; policies that share an
+    observation mode share one vector environment (car k * len(seeds) + i is policy k on seed
+    i), so that every policy drives the same roads. Returns the episode metrics {policy:
+    {metric: (seeds,)}} and, if ``record``, the times [s] and each policy's body acceleration
+    {policy: (steps, seeds)}. ``progress(car_steps)`` is called after every step; a policy's
+    observation None is the environment's default mode."""
+    n = len(seeds)
+    metrics: dict[str, dict[str, np.ndarray]] = {}
+    series: dict[str, np.ndarray] = {}
+    times = np.empty(0)
+    for mode in dict.fromkeys(p.observation for p in policies):
+        group = [p for p in policies if p.observation == mode]
+        observation = {} if mode is None else {"observation": mode}
+        env = MRQuarterCarVectorEnv(n * len(group), **observation, **env_kwargs)
+        built = [p.make(env) for p in group]
+        for policy in built:
+            getattr(policy, "reset", lambda: None)()
+        obs, _ = env.reset(seed=[int(s) for s in seeds] * len(group))
+        history, clock = [], []
+        while True:
+            action = np.concatenate(
+                [_predict(policy, obs[k * n : (k + 1) * n]) for k, policy in enumerate(built)]
+            )
+            obs, _, _, truncated, info = env.step(action)
+            progress(env.num_envs)
+            if record:
+                history.append(info["body_acceleration"])
+                clock.append(info["time"][0])
+            if truncated.all():
+                break
+        env.close()
+        times = np.array(clock)
+        for k, policy in enumerate(group):
+            cars = slice(k * n, (k + 1) * n)
+            episode = info["episode_metrics"]
+            metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in NUMERIC}
+            if record:
+                series[policy.name] = np.array(history)[:, cars]
+    return metrics, times, series
+
+
+def _predict(policy: Any, obs: np.ndarray) -> np.ndarray:
+    action, _ = policy.predict(obs, deterministic=True)
+    return np.asarray(action, dtype=np.float32).reshape(len(obs), 1)
+
+
 def rollout(
     make: Callable[[Any], Controller], seeds: Sequence[int], **env_kwargs: Any
 ) -> dict[str, np.ndarray]:
     """Episode metrics (arrays over ``seeds``) of the controller ``make(env)`` driving one car
     per road seed of an ``MRQuarterCarVectorEnv(**env_kwargs)``."""
-    seeds = [int(s) for s in seeds]
-    env = MRQuarterCarVectorEnv(len(seeds), **env_kwargs)
-    controller = make(env)
-    obs, _ = env.reset(seed=seeds)
-    controller.reset()
-    while True:
-        action, _ = controller.predict(obs)
-        obs, _, _, truncated, info = env.step(action)
-        if truncated.all():
-            metrics = info["episode_metrics"]
-            return {key: np.asarray(metrics[key], dtype=float) for key in NUMERIC}
+    policy = Policy("policy", make, observation=env_kwargs.pop("observation", None))
+    return run_policies([policy], seeds, **env_kwargs)[0]["policy"]

@@ -36,12 +36,8 @@ def _save(fig, path: Path, rect: tuple[float, ...] | None = None) -> Path:
 def _relative(result: Result, policy: str, metric: str) -> tuple[float, float]:
     """The paired change of ``metric`` against 0 A on the headline's roads, in % of 0 A's
     mean, and its 95 % half-width."""
-    from controllers.compare import paired_change
-
-    table = result.metrics[result.headline.name]
-    base = table[result.reference][metric]
-    change, half = paired_change(table[policy][metric], base)
-    return 100 * change / float(np.mean(base)), 100 * half / float(np.mean(base))
+    change, half, ref = result.change(result.headline.name, policy, metric)
+    return 100 * change / ref, 100 * half / ref
 
 
 def _colours(result: Result) -> dict[str, tuple]:

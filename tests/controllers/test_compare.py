@@ -12,6 +12,7 @@ from scipy import stats
 
 from agents.cli import main
 from controllers import compare as bench
+from controllers.evaluate import NUMERIC
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.frequency import sine_response
 
@@ -67,7 +68,7 @@ def twin_run():
 
 
 def test_same_seed_same_road_and_noise_so_the_paired_change_against_itself_is_zero(twin_run):
-    for metric in bench.NUMERIC:
+    for metric in NUMERIC:
         change, half = bench.paired_change(
             twin_run["skyhook again"][metric], twin_run["skyhook"][metric]
         )
