@@ -313,6 +313,12 @@ def add_train(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="keep SAC/TD3 replay buffers with the checkpoints",
     )
+    run.add_argument(
+        "--threads",
+        type=_count("--threads", 1),
+        default=1,
+        help="torch threads (default 1: faster than two on a two-core machine)",
+    )
     run.add_argument("--no-progress", action="store_true")
     run.set_defaults(run=train_command)
 
@@ -342,6 +348,7 @@ def train_command(args: argparse.Namespace) -> int:
             not args.no_progress,
             args.save_replay_buffer,
             command="mr-suspension " + " ".join(sys.argv[1:]),
+            threads=args.threads,
         )
     except (ValueError, TypeError, FileNotFoundError, FileExistsError) as error:
         print(f"error: {error}", file=sys.stderr)

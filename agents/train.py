@@ -72,9 +72,33 @@ def _expression(name: str, text: Any) -> Any:
         raise ValueError(f"hyper-parameter {name}: cannot read {text!r} ({error})") from None
 
 
+def linear_schedule(initial: float):
+    """rl-zoo3's ``lin_<value>``: the value falls linearly from ``initial`` to 0 over the run
+    (SB3 calls a schedule with the remaining share of the run, 1 at the start)."""
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def _schedules(params: dict[str, Any]) -> dict[str, Any]:
+    """``learning_rate`` and ``clip_range`` written ``lin_<value>`` as linear schedules."""
+    out = dict(params)
+    for key in ("learning_rate", "clip_range"):
+        value = out.get(key)
+        if isinstance(value, str) and value.startswith("lin_"):
+            try:
+                out[key] = linear_schedule(float(value[4:]))
+            except ValueError:
+                raise ValueError(f"hyper-parameter {key}: cannot read {value!r}") from None
+    return out
+
+
 def load_hyperparams(algo: str, path: str | Path | None = None) -> dict[str, Any]:
     """The hyper-parameters of ``algo`` for :data:`ENV_ID` from an rl-zoo3 YAML file (default
-    ``agents/hyperparams/<algo>.yml``), with ``normalize`` and ``policy_kwargs`` read."""
+    ``agents/hyperparams/<algo>.yml``), with ``normalize`` and ``policy_kwargs`` read
+    (``lin_<value>`` schedules stay text here; :func:`train` turns them into functions)."""
     path = Path(path) if path is not None else HYPERPARAMS / f"{algo}.yml"
     try:
         document = yaml.safe_load(path.read_text())
@@ -222,11 +246,19 @@ def train(
     save_replay_buffer: bool = False,
     overrides: Mapping[str, Any] | None = None,
     command: str = "",
+    threads: int | None = 1,
 ) -> Path:
     """Train (or, with ``resume``, continue) an agent and return its run folder.
     ``eval_freq`` and ``checkpoint_freq`` count environment steps (all cars);
-    ``overrides`` replace hyper-parameters of the file (e.g. a tiny ``policy_kwargs``)."""
+    ``overrides`` replace hyper-parameters of the file (e.g. a tiny ``policy_kwargs``).
+    ``threads`` is torch's thread count (rl-zoo3's ``--num-threads``; None leaves torch's
+    default): one thread, the default, trains PPO's 64x64 networks faster on a two-core
+    machine than two, whose threads compete with the compiled vector environment's."""
+    import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+
+    if threads is not None:
+        torch.set_num_threads(threads)
 
     cls = _algorithm(algo)
     if resume is not None:
@@ -290,7 +322,7 @@ def train(
             verbose=0,
             tensorboard_log=tensorboard,
             device="cpu",
-            **params,
+            **_schedules(params),
         )
         (run / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
     steps_per_call = train_env.num_envs  # callbacks count vector steps: n_envs cars each
@@ -404,6 +436,7 @@ __all__ = [
     "ENV_ID",
     "VALIDATION_SEEDS_FROM",
     "learning_curve",
+    "linear_schedule",
     "load_hyperparams",
     "make_envs",
     "parse_env_kwargs",

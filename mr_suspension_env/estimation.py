@@ -23,10 +23,12 @@ states:
   acceleration depend on the force directly (z = H x + D F + noise); filterpy's update has no
   feed-through term, so the filter passes z - D F.
 
-:class:`KalmanEstimator` runs filterpy's ``KalmanFilter`` (one car, time-varying gain).
-:class:`SteadyStateEstimator` applies the steady-state gain (the filter's own Riccati
-equation solved once) to any number of cars at once, which is what the vector environment
-uses; after the filter's transient (well under a second) the two agree (tested).
+:class:`KalmanEstimator` runs filterpy's ``KalmanFilter`` for one car (the wrapper
+:class:`~mr_suspension_env.wrappers.KalmanObservation` uses it). :class:`BatchEstimator`,
+which the environments use, runs the same filter for any number of cars at once: the gains
+of a linear filter do not depend on the readings, so the cars share one table of filterpy's
+gains indexed by each car's updates since its reset (:class:`GainSchedule`); the two agree at
+every step (tested).
 
 Why linear: the only nonlinearity the filter sees is the damper force, and it enters as a
 known input; the bump stops and tyre lift-off, which the linear model leaves out, are rare on
@@ -67,9 +69,13 @@ STATES = (
 FORCE_NOISE = 1000.0
 FORCE_TIME = 0.1
 #: The offsets are modelled as random walks that wander by their own standard deviation in
-#: this time [s]: constant offsets need a gain that does not decay to zero, or the
-#: steady-state filter would never learn them.
-OFFSET_TIME = 20.0
+#: this time [s] (a slow drift; in the environment they are constant over an episode). A
+#: finite time lets the gains converge (in about 500 s), so the gain table of
+#: :class:`GainSchedule` ends; the filter still learns the offsets within an episode because
+#: its gains start large after a reset and shrink as it learns them. (20 s, the time a
+#: steady-state gain would need to learn them at all, estimates the body velocity worse:
+#: 0.47 of the naive error instead of 0.38, ``tests/test_estimation.py`` on 16 cars.)
+OFFSET_TIME = 1000.0
 
 
 def reference_damping(damper) -> float:
@@ -206,20 +212,76 @@ def steady_state_gain(model: KalmanModel) -> tuple[FloatArray, FloatArray]:
     return prior @ model.h.T @ np.linalg.inv(s), s
 
 
-class SteadyStateEstimator:
-    """The steady-state filter for N cars at once (arrays (N, ...))."""
+class GainSchedule:
+    """The gains of filterpy's filter at its k-th update after a reset, k = 0, 1, ...
+
+    For a linear model the covariance, and so the gain, does not depend on the readings: N
+    cars can share one table, each indexed by its updates since its own reset. The table is
+    filterpy's own iteration (``predict`` and ``update``), grown in blocks as cars age, and it
+    ends where the gain is within :data:`CONVERGED` of the steady-state gain
+    (:func:`steady_state_gain`), which then serves every later update (after about 500 s with
+    the default model; an episode of 20 s uses its first 2,000 entries).
+    """
+
+    CONVERGED = 1e-6  # relative to the largest gain entry
+    BLOCK = 500
+
+    def __init__(self, model: KalmanModel) -> None:
+        from filterpy.kalman import KalmanFilter
+
+        self.steady, self.steady_covariance = steady_state_gain(model)
+        self._kf = KalmanFilter(dim_x=len(STATES), dim_z=3)
+        self._kf.F, self._kf.H, self._kf.Q, self._kf.R = model.f, model.h, model.q, model.r
+        self._kf.P = model.p0.copy()
+        self.gains = np.zeros((0, len(STATES), 3))
+        self.covariances = np.zeros((0, 3, 3))  # innovation covariance S at each update
+        self.complete = False
+
+    def _grow(self) -> None:
+        kf, zero = self._kf, np.zeros((3, 1))
+        scale = np.abs(self.steady).max()
+        gains, covariances = [], []
+        for _ in range(self.BLOCK):
+            kf.predict()
+            kf.update(zero)
+            gains.append(kf.K.copy())
+            covariances.append(kf.S.copy())
+            if np.abs(kf.K - self.steady).max() <= self.CONVERGED * scale:
+                gains.append(self.steady)
+                covariances.append(self.steady_covariance)
+                self.complete = True
+                break
+        self.gains = np.concatenate([self.gains, gains])
+        self.covariances = np.concatenate([self.covariances, covariances])
+
+    def __call__(self, updates: np.ndarray) -> tuple[FloatArray, FloatArray]:
+        """The gains (N, 8, 3) and innovation covariances (N, 3, 3) of cars at their
+        ``updates``-th update since a reset (0 for the first)."""
+        while not self.complete and len(self.gains) <= updates.max():
+            self._grow()
+        index = np.minimum(updates, len(self.gains) - 1)
+        return self.gains[index], self.covariances[index]
+
+
+class BatchEstimator:
+    """filterpy's filter for N cars at once (arrays (N, ...)): the same model, force input and
+    gains (:class:`GainSchedule`), so each car's estimate equals a :class:`KalmanEstimator`
+    reset with it (tested)."""
 
     def __init__(self, config, n: int, force_noise: float = FORCE_NOISE) -> None:
         self.model = discrete_model(config, force_noise)
-        self.gain, self.innovation_covariance = steady_state_gain(self.model)
+        self.schedule = GainSchedule(self.model)
         self.force = _ForceInput(config)
         self.x = np.zeros((n, len(STATES)))
         self.innovation = np.zeros((n, 3))  # of the last update
+        self.innovation_covariance = np.zeros((n, 3, 3))  # S of the last update
+        self._updates = np.zeros(n, dtype=np.int64)  # since each car's reset
         self._current = np.zeros(n)
 
     def reset(self, cars: np.ndarray | slice = slice(None)) -> None:
         self.x[cars] = 0.0
         self._current[cars] = 0.0
+        self._updates[cars] = 0
 
     def update(self, readings: FloatArray, current: FloatArray) -> FloatArray:
         m = self.model
@@ -227,9 +289,11 @@ class SteadyStateEstimator:
         self.x = self.x @ m.f.T + held[:, None] * m.b[:, 0]
         now = self.force(self.x, current)
         innovation = readings - now[:, None] * m.d[:, 0] - self.x @ m.h.T
+        gain, self.innovation_covariance = self.schedule(self._updates)
         self.innovation = innovation
-        self.x = self.x + innovation @ self.gain.T
+        self.x = self.x + np.einsum("nij,nj->ni", gain, innovation)
         self._current = np.asarray(current, dtype=float).copy()
+        self._updates += 1
         return self.x
 
 

@@ -12,10 +12,11 @@ import mr_suspension_env  # noqa: F401
 from mr_suspension_env.dampers import LinearDamper
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.estimation import (
+    BatchEstimator,
+    GainSchedule,
     KalmanEstimator,
-    SteadyStateEstimator,
+    discrete_model,
     reference_damping,
-    steady_state_gain,
 )
 
 CARS, STEPS, SETTLE = 4, 2000, 300  # 20 s episodes; errors and NIS from 3 s on
@@ -32,15 +33,14 @@ def drive(**kwargs):
     for env in (kalman, truth, sensors):
         env.reset(seed=1_000_000)
     estimator = kalman.unwrapped.batch.estimator
-    inverse_s = np.linalg.inv(estimator.innovation_covariance)
     estimates, states, readings, nis = [], [], [], []
     action = np.full((CARS, 1), -1.0, np.float32)
     for _ in range(STEPS):
         estimates.append(kalman.step(action)[0][:, :4] * TRUE_SCALES)
         states.append(truth.step(action)[0][:, :4] * TRUE_SCALES)
         readings.append(sensors.step(action)[0][:, :3] * np.array([5.0, 50.0, 0.05]))
-        y = estimator.innovation
-        nis.append(np.einsum("ni,ij,nj->n", y, inverse_s, y))
+        y, s = estimator.innovation, estimator.innovation_covariance
+        nis.append(np.einsum("ni,ni->n", y, np.linalg.solve(s, y[..., None])[..., 0]))
     return np.array(estimates), np.array(states), np.array(readings), np.array(nis)
 
 
@@ -83,9 +83,7 @@ def test_the_filter_beats_the_best_naive_velocity_estimates(default_ride) -> Non
     kalman_body = rms(estimates[..., 1] - states[..., 1])
     kalman_wheel = rms(estimates[..., 3] - states[..., 3])
     assert kalman_wheel <= 0.5 * naive_wheel  # issue 13: at least 50 % below
-    # issue 13 asks 50 % for the body velocity too; the consistent filter reaches 46 % here
-    # (missed; see the README): the damper model's force at the estimate errs by about 1 kN
-    assert kalman_body <= 0.6 * naive_body
+    assert kalman_body <= 0.5 * naive_body
 
 
 def test_the_innovations_are_consistent_with_the_filters_covariance(default_ride) -> None:
@@ -98,17 +96,43 @@ def test_the_innovations_are_consistent_with_the_filters_covariance(default_ride
     assert inside.sum() >= 3, (nis.mean(axis=0), low, high)
 
 
-def test_the_batched_filter_equals_filterpys_once_converged() -> None:
+def test_the_batched_filter_equals_filterpys_at_every_step() -> None:
+    """Two cars in one batch, the second reset 300 updates after the first, each against its
+    own filterpy filter reset at the same time."""
     config = make_config()
-    single, batch = KalmanEstimator(config), SteadyStateEstimator(config, 1)
+    batch = BatchEstimator(config, 2)
+    singles = [KalmanEstimator(config), KalmanEstimator(config)]
     rng = np.random.default_rng(0)
-    for k in range(30000):  # 300 s of readings: the offsets' variances settle slowly
-        reading = rng.normal(0.0, [1.0, 10.0, 0.01])
-        current = 0.4 + 0.3 * np.sin(0.01 * k)
-        x_single = single.update(reading, current)
-        x_batch = batch.update(reading[None], np.array([current]))[0]
-    np.testing.assert_allclose(single.kf.K, steady_state_gain(single.model)[0], atol=1e-9)
-    np.testing.assert_allclose(x_single, x_batch, rtol=1e-4, atol=1e-7)
+    for k in range(1200):
+        if k == 300:
+            batch.reset(np.array([1]))
+            singles[1].reset()
+        reading = rng.normal(0.0, [1.0, 10.0, 0.01], size=(2, 3))
+        current = 0.4 + 0.3 * np.sin(0.01 * k + np.array([0.0, 1.0]))
+        x_batch = batch.update(reading, current)
+        for car, single in enumerate(singles):
+            np.testing.assert_allclose(
+                x_batch[car], single.update(reading[car], current[car]), rtol=1e-9, atol=1e-9
+            )
+            np.testing.assert_allclose(batch.innovation_covariance[car], single.kf.S, rtol=1e-12)
+
+
+def test_the_gain_schedule_ends_at_python_controls_steady_state_gain() -> None:
+    """control.dlqe solves the filter's Riccati equation independently: its prior covariance
+    P gives the steady gain P H' (H P H' + R)^-1 that the schedule's last entry holds, and
+    filterpy's gain at the schedule's end is within the schedule's tolerance of it."""
+    import control
+
+    model = discrete_model(make_config())
+    q = 0.5 * (model.q + model.q.T)  # Van Loan's Q, symmetric to rounding
+    _, prior, _ = control.dlqe(model.f, np.eye(len(model.f)), model.h, q, model.r)
+    steady = prior @ model.h.T @ np.linalg.inv(model.h @ prior @ model.h.T + model.r)
+    schedule = GainSchedule(model)
+    gains, _ = schedule(np.array([10**6]))
+    assert schedule.complete
+    np.testing.assert_allclose(gains[0], steady, rtol=1e-6, atol=1e-9 * np.abs(steady).max())
+    before_end = schedule.gains[-2]
+    assert np.abs(before_end - steady).max() <= 2 * GainSchedule.CONVERGED * np.abs(steady).max()
 
 
 def test_with_exact_sensors_and_an_exact_model_the_positions_are_exact() -> None:

@@ -25,13 +25,7 @@ from mr_suspension_env.core.period import BOUNDS
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
-from mr_suspension_env.estimation import (
-    STATES,
-    KalmanEstimator,
-    SteadyStateEstimator,
-    kalman_observation,
-    readings,
-)
+from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
 from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
 from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
 from mr_suspension_env.roads import kernel as road_kernel
@@ -83,18 +77,6 @@ class RoadBatch:
         return np.ascontiguousarray(np.stack([z, v], axis=1), dtype=float)
 
 
-class SingleCarEstimator(KalmanEstimator):
-    """filterpy's filter behind the batch interface of SteadyStateEstimator, for one car."""
-
-    def reset(self, cars=None) -> None:
-        super().reset()
-        self.x = np.zeros((1, len(STATES)))
-
-    def update(self, reading: FloatArray, current: FloatArray) -> FloatArray:  # type: ignore[override]
-        self.x = super().update(reading[0], float(current[0]))[None]
-        return self.x
-
-
 class QuarterCarBatch:
     """N quarter cars of one environment configuration, stepped together as arrays."""
 
@@ -121,9 +103,7 @@ class QuarterCarBatch:
         self._no_road = np.zeros((self.n, 2, 0))
         self.estimator = None
         if config.observation in ESTIMATED_OBSERVATIONS:
-            self.estimator = (
-                SingleCarEstimator(config) if self.n == 1 else SteadyStateEstimator(config, self.n)
-            )
+            self.estimator = BatchEstimator(config, self.n)
         self._bind_kernels()
 
     def _bind_kernels(self) -> None:

@@ -59,17 +59,19 @@ class MRQuarterCarEnv(gym.Env):
     | 4 | actual coil current | A | 0.8 |
 
     ``observation="kalman"`` (7 entries), the Kalman filter's estimate of the state from the
-    sensors (:mod:`mr_suspension_env.estimation`; filterpy's filter for one car, its
-    steady-state gain in the vector environment): the four entries of "full" estimated, then
-    the measured body (scale 5 m/s^2) and wheel (50 m/s^2) accelerations and the current
-    (0.8 A). ``observation="privileged"`` has the same layout with the true values.
+    sensors (:mod:`mr_suspension_env.estimation`, filterpy's filter restarted at every reset):
+    the four entries of "full" estimated, then the measured body (scale 5 m/s^2) and wheel
+    (50 m/s^2) accelerations and the current (0.8 A). ``observation="privileged"`` has the same
+    layout with the true values.
 
     ## Rewards
-    The sum of named, weighted terms (``info["reward_terms"]``), each the mean over the
-    control period's sub-steps of -(quantity / reference)^2: ``comfort`` (body acceleration,
-    2 m/s^2, weight 1), ``rattle`` (deflection, 20 mm, weight 0.5), ``road_holding`` (dynamic
-    tyre load over static load, 30 %, weight 0.5) and ``energy`` (coil power over its maximum,
-    not squared, weight 0). A passive car on the default road collects about -1 per step.
+    The sum of named, weighted terms (``info["reward_terms"]``, the table ``spec.REWARD_TERMS``),
+    each the mean over the control period's sub-steps of -(quantity / reference)^2:
+    ``comfort`` (the ISO 2631 Wk-weighted body acceleration, 1 m/s^2, weight 1),
+    ``comfort_unweighted`` (the body acceleration, 1 m/s^2, weight 0), ``rattle`` (deflection,
+    20 mm, weight 0.3), ``road_holding`` (dynamic tyre load over static load, 30 %, weight 0.3)
+    and ``energy`` (coil power over its maximum, not squared, weight 0). A passive car at 0 A on
+    the default road collects about -1.25 per step.
     Change weights with ``reward_weights={"energy": 0.1}``.
 
     ## Starting State

@@ -1,9 +1,7 @@
 """The native vector environment: N quarter cars stepped together as arrays.
 
 ``gym.make_vec("MRQuarterCar-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
-Results equal N single environments seeded ``seed, seed + 1, ...`` (tested), but for
-``observation="kalman"``: N > 1 cars share the filter's steady-state gain, one car runs
-filterpy's filter from its initial covariance; the two agree once the filter has converged.
+Results equal N single environments seeded ``seed, seed + 1, ...`` (tested).
 Episodes end together only if they start together; each car autoresets on the step after its episode
 ended (Gymnasium's next-step autoreset: that step returns the reset observation with reward 0
 and ignores the action).
