@@ -72,9 +72,9 @@ FORCE_TIME = 0.1
 #: this time [s] (a slow drift; in the environment they are constant over an episode). A
 #: finite time lets the gains converge (in about 500 s), so the gain table of
 #: :class:`GainSchedule` ends; the filter still learns the offsets within an episode because
-#: its gains start large after a reset and shrink as it learns them. (20 s, the time a
-#: steady-state gain would need to learn them at all, estimates the body velocity worse:
-#: 0.47 of the naive error instead of 0.38, ``tests/test_estimation.py`` on 16 cars.)
+#: its gains start large after a reset and shrink as it learns them. (A steady-state gain
+#: alone learns the offsets only if they drift within about 20 s, and then estimates the body
+#: velocity worse: 0.54 of the naive error instead of 0.42 in ``tests/test_estimation.py``.)
 OFFSET_TIME = 1000.0
 
 

@@ -135,16 +135,20 @@ def test_the_gain_schedule_ends_at_python_controls_steady_state_gain() -> None:
     assert np.abs(before_end - steady).max() <= 2 * GainSchedule.CONVERGED * np.abs(steady).max()
 
 
-def test_with_exact_sensors_and_an_exact_model_the_positions_are_exact() -> None:
+def test_with_exact_sensors_and_an_exact_model_the_estimate_is_as_good_as_the_readings() -> None:
     """A linear damper at the filter's reference damping: the model is exact but for the
     road, whose velocity the filter cannot see. Deflection and tyre deflection then follow
-    the truth exactly. The velocities do not: no sensor measures a velocity, and the filter
-    integrates sampled accelerations (about 2 cm/s RMS here, not asserted)."""
+    the truth exactly. No sensor measures a velocity, so the body velocity can be no better
+    than the exact body acceleration read at 100 Hz allows; its trapezoid integral (which
+    starts, like the car, at rest) errs by about 0.6 cm/s here, and the filter by as little."""
     damper = LinearDamper(10e3, None)
     assert reference_damping(damper) == pytest.approx(10e3)
-    estimates, states, _, _ = drive(damper=damper, sensor_noise=False)
+    estimates, states, readings, _ = drive(damper=damper, sensor_noise=False)
     for k in (0, 2):
         assert rms(estimates[..., k] - states[..., k]) < 1e-6 * rms(states[..., k]) + 1e-9
+    integral = leaky_integral(readings[..., 0], 1e-9)
+    body = rms(estimates[..., 1] - states[..., 1])
+    assert body <= 1.25 * rms(integral - states[..., 1])
 
 
 def test_the_wrapper_over_sensors_equals_the_kalman_mode() -> None:
