@@ -44,7 +44,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy import linalg, signal
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_CLASSES, ISO8608_N0
@@ -118,6 +117,7 @@ def road_velocity_intensity(road) -> float:
 def discrete_model(config, force_noise: float = FORCE_NOISE) -> KalmanModel:
     """The filter's model for an environment configuration (``EnvConfig``)."""
     from filterpy.common import van_loan_discretization
+    from scipy import signal
 
     vehicle, dt, spec = config.vehicle, config.control_period, config.sensors
     a4, b4, *_ = linear_state_space(vehicle, reference_damping(config.damper))
@@ -207,6 +207,8 @@ def _held_force(model, force, x, before, after) -> FloatArray:
 def steady_state_gain(model: KalmanModel) -> tuple[FloatArray, FloatArray]:
     """The Kalman gain (8, 3) the filter converges to (its discrete Riccati equation) and the
     innovation covariance S (3, 3) there."""
+    from scipy import linalg
+
     prior = linalg.solve_discrete_are(model.f.T, model.h.T, model.q, model.r)
     s = model.h @ prior @ model.h.T + model.r
     return prior @ model.h.T @ np.linalg.inv(s), s

@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import signal
 
 from mr_suspension_env.core.jit import jit
 
@@ -49,9 +48,9 @@ COMFORT_LABELS = (
 )
 
 
-def wk_analog(low_pass: bool = True) -> tuple[FloatArray, FloatArray]:
-    """Numerator and denominator (in s) of the analogue Wk weighting; ``low_pass=False``
-    leaves out the 100 Hz band limit (for a controller running far below it)."""
+def _wk_sections(low_pass: bool = True) -> list[tuple[list[float], list[float]]]:
+    """The analogue Wk weighting as sections (numerator, denominator in descending powers of
+    s); ``low_pass=False`` leaves out the 100 Hz band limit."""
     w = {k: 2 * math.pi * v for k, v in WK.items() if k.startswith("f")}
     q12 = 1 / math.sqrt(2)
     parts = [
@@ -62,8 +61,14 @@ def wk_analog(low_pass: bool = True) -> tuple[FloatArray, FloatArray]:
     ]
     if not low_pass:
         del parts[1]
+    return parts
+
+
+def wk_analog(low_pass: bool = True) -> tuple[FloatArray, FloatArray]:
+    """Numerator and denominator (in s) of the analogue Wk weighting; ``low_pass=False``
+    leaves out the 100 Hz band limit (for a controller running far below it)."""
     num, den = np.array([1.0]), np.array([1.0])
-    for b, a in parts:
+    for b, a in _wk_sections(low_pass):
         num, den = np.polymul(num, b), np.polymul(den, a)
     return num, den
 
@@ -75,13 +80,26 @@ def wk_magnitude(frequency: ArrayLike) -> FloatArray:
     return np.abs(np.polyval(num, s) / np.polyval(den, s))
 
 
+def _bilinear(b: list[float], a: list[float], k: float) -> FloatArray:
+    """The analogue section b(s) / a(s) (at most second order) as a digital second-order
+    section (b0, b1, b2, 1, a1, a2) under s = k (z - 1) / (z + 1)."""
+
+    def digital(c: list[float]) -> FloatArray:
+        c2, c1, c0 = [0.0] * (3 - len(c)) + list(c)
+        return np.array([c2 * k * k + c1 * k + c0, 2 * (c0 - c2 * k * k), c2 * k * k - c1 * k + c0])
+
+    num, den = digital(b), digital(a)
+    return np.r_[num, den] / den[0]
+
+
 def wk_filter(sample_rate: float) -> FloatArray:
-    """Second-order sections of the digital Wk filter at ``sample_rate`` [Hz] (bilinear)."""
+    """Second-order sections of the digital Wk filter at ``sample_rate`` [Hz]: each analogue
+    section under the bilinear transform (scipy.signal's ``bilinear_zpk`` and ``zpk2sos`` give
+    the same filter, tested; done here without them because importing scipy.signal takes
+    longer than the rest of the environment's start-up)."""
     if not sample_rate > 2 * WK["f6"] * 4:
         raise ValueError(f"sample_rate must exceed {8 * WK['f6']:.1f} Hz for Wk; got {sample_rate}")
-    num, den = wk_analog()
-    z, p, k = signal.bilinear_zpk(*signal.tf2zpk(num, den), fs=sample_rate)
-    return signal.zpk2sos(z, p, k)
+    return np.array([_bilinear(b, a, 2.0 * sample_rate) for b, a in _wk_sections()])
 
 
 def _signal(name: str, values: ArrayLike) -> FloatArray:
@@ -93,6 +111,8 @@ def _signal(name: str, values: ArrayLike) -> FloatArray:
 
 def weighted_acceleration(acceleration: ArrayLike, dt: float, weighting: str = "Wk") -> FloatArray:
     """Frequency-weighted acceleration (time on the last axis), filter starting at rest."""
+    from scipy import signal
+
     if weighting != "Wk":
         raise ValueError(f"unknown weighting {weighting!r}; only 'Wk' (ISO 2631-1 vertical) exists")
     return signal.sosfilt(wk_filter(1.0 / dt), _signal("acceleration", acceleration), axis=-1)

@@ -14,6 +14,7 @@ from mr_suspension_env.metrics import (
     vdv,
     weighted_acceleration,
     weighted_rms,
+    wk_analog,
     wk_filter,
     wk_magnitude,
 )
@@ -32,6 +33,16 @@ def test_digital_wk_filter_matches_the_standard(fs: float) -> None:
     f = np.array(list(WK_TABLE))
     _, h = signal.sosfreqz(wk_filter(fs), worN=f, fs=fs)
     assert np.abs(h) == pytest.approx(list(WK_TABLE.values()), rel=0.02)
+
+
+@pytest.mark.parametrize("fs", [100.0, 1000.0])
+def test_digital_wk_filter_equals_scipys_bilinear_transform(fs: float) -> None:
+    """The sections are each analogue section under the bilinear transform; scipy's
+    bilinear_zpk of the whole analogue filter, paired by zpk2sos, is the same filter."""
+    z, p, k = signal.bilinear_zpk(*signal.tf2zpk(*wk_analog()), fs=fs)
+    noise = np.random.default_rng(0).standard_normal(20_000)
+    expected = signal.sosfilt(signal.zpk2sos(z, p, k), noise)
+    np.testing.assert_allclose(signal.sosfilt(wk_filter(fs), noise), expected, atol=1e-10)
 
 
 def test_weighted_rms_and_vdv_of_a_sine() -> None:

@@ -22,7 +22,6 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.signal import lfilter
 
 from mr_suspension_env.core.jit import jit
 from mr_suspension_env.core.layout import P, S
@@ -227,6 +226,8 @@ def filter_nodes(
     transition @ node k + noise @ pair k + 1. Both rows are first-order recursions (the
     transition is lower triangular), run by ``scipy.signal.lfilter``.
     """
+    from scipy.signal import lfilter
+
     n1, n2 = normal_pairs(key, np.arange(count, dtype=np.int64))
     y0 = stationary[0, 0] * n1[0]
     z0 = stationary[1, 0] * n1[0] + stationary[1, 1] * n2[0]
