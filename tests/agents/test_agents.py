@@ -240,7 +240,7 @@ def test_rl_zoo3_trains_with_our_hyperparameter_file(tmp_path):
 def test_the_shipped_agent_loads_and_drives_one_episode():
     run = ROOT / "agents" / "shipped" / "ppo-kalman"
     predictor, config = agent_policy.load(run)
-    assert config["env_kwargs"] == {"observation": "kalman"} and config["timesteps"] == 2_500_000
+    assert config["env_kwargs"]["observation"] == "kalman" and config["timesteps"] == 4_000_000
     env = gym.make("MRQuarterCar-v0", **config["env_kwargs"])
     obs, _ = env.reset(seed=1_000_000)
     steps = 0
@@ -254,8 +254,7 @@ def test_the_shipped_agent_loads_and_drives_one_episode():
     assert steps == 2000
     metrics = info["episode_metrics"]
     # the recorded benchmark drove the same road (the first evaluation seed) in the vector
-    # environment, whose filter applies the steady-state gain (one car runs filterpy's from
-    # its initial covariance): the two agree once the filter has converged
+    # environment, the policy on a batch of observations (float32 rounding may differ)
     recorded = json.loads((ROOT / "experiments/results/compare/results.json").read_text())
     figure = recorded["per_seed"]["C@20"]["agent:ppo-kalman"]["weighted_rms"][0]
-    assert metrics["weighted_rms"] == pytest.approx(figure, rel=0.02)
+    assert metrics["weighted_rms"] == pytest.approx(figure, rel=1e-4)

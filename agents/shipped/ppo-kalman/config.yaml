@@ -1,15 +1,17 @@
 algo: ppo
-timesteps: 2500000
+timesteps: 4000000
 seed: 0
 env_kwargs:
   observation: kalman
+  reward_weights:
+    rattle: 0.45
 hyperparams:
-  n_steps: 256
-  batch_size: 512
+  n_steps: 512
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: 0.0003
+  learning_rate: lin_3e-4
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: '{''net_arch'': [64, 64], ''log_std_init'': -1.0}'
@@ -31,6 +33,6 @@ versions:
   torch: 2.13.0+cpu
   gymnasium: 1.4.0
   numpy: 2.4.6
-command: 'mr-suspension train --algo ppo --timesteps 2500000 --seed 0 --env-kwargs
-  {"observation": "kalman"} --eval-freq 100000 --checkpoint-freq 500000 --out runs
-  --no-progress'
+command: 'mr-suspension train --algo ppo --timesteps 4000000 --seed 0 --env-kwargs
+  {"observation": "kalman", "reward_weights": {"rattle": 0.45}} --eval-freq 200000
+  --checkpoint-freq 1000000 --out runs/new-b --no-progress'
