@@ -221,8 +221,10 @@ def make_config(
 
 
 def check_action(action: Any, shapes: tuple[tuple[int, ...], ...]) -> np.ndarray:
-    """``action`` as a float64 array if it is numbers of one of ``shapes``, else TypeError or
+    """``action`` as a float array if it is numbers of one of ``shapes``, else TypeError or
     ValueError naming what is expected (float32 actions of the first shape)."""
+    if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape in shapes:
+        return action  # the usual action, checked without building the messages
     expected = f"shape {shapes[0]}, dtype float32 (numbers)"
     if action is None or isinstance(action, str | bytes | bool | np.bool_):
         raise TypeError(f"an action must be numbers of {expected}; got {action!r}")
