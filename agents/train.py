@@ -82,7 +82,7 @@ def linear_schedule(initial: float):
     return schedule
 
 
-def _schedules(params: dict[str, Any]) -> dict[str, Any]:
+def read_schedules(params: dict[str, Any]) -> dict[str, Any]:
     """``learning_rate`` and ``clip_range`` written ``lin_<value>`` as linear schedules."""
     out = dict(params)
     for key in ("learning_rate", "clip_range"):
@@ -98,7 +98,7 @@ def _schedules(params: dict[str, Any]) -> dict[str, Any]:
 def load_hyperparams(algo: str, path: str | Path | None = None) -> dict[str, Any]:
     """The hyper-parameters of ``algo`` for :data:`ENV_ID` from an rl-zoo3 YAML file (default
     ``agents/hyperparams/<algo>.yml``), with ``normalize`` and ``policy_kwargs`` read
-    (``lin_<value>`` schedules stay text here; :func:`train` turns them into functions)."""
+    (``lin_<value>`` schedules stay text here; :func:`read_schedules` makes them functions)."""
     path = Path(path) if path is not None else HYPERPARAMS / f"{algo}.yml"
     try:
         document = yaml.safe_load(path.read_text())
@@ -322,7 +322,7 @@ def train(
             verbose=0,
             tensorboard_log=tensorboard,
             device="cpu",
-            **_schedules(params),
+            **read_schedules(params),
         )
         (run / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
     steps_per_call = train_env.num_envs  # callbacks count vector steps: n_envs cars each
@@ -440,5 +440,6 @@ __all__ = [
     "load_hyperparams",
     "make_envs",
     "parse_env_kwargs",
+    "read_schedules",
     "train",
 ]

@@ -32,7 +32,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 import mr_suspension_env  # noqa: F401
-from agents.train import load_hyperparams
+from agents.train import load_hyperparams, read_schedules
 from agents.vec_env import NativeVecEnv
 
 
@@ -78,9 +78,8 @@ def measure(kind: str, cars: int, timesteps: int) -> dict[str, float]:
     params = load_hyperparams("ppo")
     for key in ("n_envs", "n_timesteps", "policy", "normalize"):
         params.pop(key)
-    params["learning_rate"] = 3e-4  # the file's schedule does not change the speed
     env = VecNormalize(VecMonitor(_vec_env(kind, cars)), gamma=0.99)
-    model = PPO("MlpPolicy", env, seed=0, device="cpu", **params)
+    model = PPO("MlpPolicy", env, seed=0, device="cpu", **read_schedules(params))
     timer = CollectionTimer()
     start = time.perf_counter()
     model.learn(timesteps, callback=timer)

@@ -104,15 +104,15 @@ def test_linear_schedules_follow_rl_zoo3():
     """``lin_<value>`` means what rl-zoo3's own linear_schedule makes of it."""
     from rl_zoo3.utils import linear_schedule as zoo_schedule
 
-    from agents.train import _schedules
+    from agents.train import read_schedules
 
-    ours = _schedules({"learning_rate": "lin_3e-4", "clip_range": "lin_0.2", "gamma": 0.99})
+    ours = read_schedules({"learning_rate": "lin_3e-4", "clip_range": "lin_0.2", "gamma": 0.99})
     for progress in (1.0, 0.7, 0.0):
         assert ours["learning_rate"](progress) == zoo_schedule(3e-4)(progress)
         assert ours["clip_range"](progress) == zoo_schedule(0.2)(progress)
     assert ours["gamma"] == 0.99
     with pytest.raises(ValueError, match="learning_rate: cannot read 'lin_fast'"):
-        _schedules({"learning_rate": "lin_fast"})
+        read_schedules({"learning_rate": "lin_fast"})
 
 
 def _tiny_run(algo: str, out: Path, timesteps: int = 128):
