@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
-from controllers.compare import paired_change
+from controllers.compare import paired_change, parse_scenario
 
 METRICS = {"weighted_rms": "a_w", "deflection_rms": "deflection", "dynamic_tyre_load_rms": "tyre"}
 
@@ -28,9 +29,9 @@ def main() -> None:
     parser.add_argument("reference", help="the policy to compare against")
     parser.add_argument("policies", nargs="+")
     args = parser.parse_args()
-    per_seed = json.loads(open(args.results).read())["per_seed"]
+    per_seed = json.loads(Path(args.results).read_text())["per_seed"]
     for scenario, table in per_seed.items():
-        if not scenario.startswith(tuple("ABCDEFGH")):  # the bump has its own metrics
+        if not parse_scenario(scenario).random:  # the bump has its own metrics
             continue
         for name in (args.reference, *args.policies):
             if name not in table:

@@ -236,7 +236,7 @@ def add_sample(sos, first, sections, data, car, col, acc, defl, tyre_load, stati
     """Add one sample of car ``car`` to its running figures in data[car, col:col+METRIC_SIZE].
 
     The Wk filter is direct form II transposed, as scipy.signal.sosfilt, for sections
-    normalised to a0 = 1 (as scipy's zpk2sos makes them), in ``sos`` from ``first`` on as the
+    normalised to a0 = 1 (as :func:`wk_filter` makes them), in ``sos`` from ``first`` on as the
     (sections, 6) array flattened. Lift-offs (tyre load <= 0) and bump-stop contacts count
     entries (False -> True). Compiled into the simulation core's kernels;
     :meth:`EpisodeMetrics.update` runs it over blocks of samples.
