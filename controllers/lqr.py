@@ -35,19 +35,12 @@ import numpy as np
 from controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.inverse import compiled_force
-from mr_suspension_env.metrics import wk_analog
+from mr_suspension_env.estimation import WkStates, wk_state_space
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 
 STATE = ("suspension_deflection", "body_velocity", "tyre_deflection", "wheel_velocity")
 #: The references of the cost's terms: comfort [m/s^2], deflection [m], tyre load [N_0], F [N].
 REFERENCES = {"comfort": 1.0, "deflection": 0.02, "tyre_load": 0.3, "force": 1e3}
-
-
-def wk_weighting() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """State space (A, B, C, D) of Wk's high pass and weighting stages (no 100 Hz low pass)."""
-    from scipy import signal
-
-    return signal.tf2ss(*wk_analog(low_pass=False))
 
 
 class Design(NamedTuple):
@@ -73,7 +66,7 @@ def design(
     a_u, b_u = a, b[:, :1]
     c_acc, d_acc = c[:1], d[:1, :1]
     if shaped:
-        aw, bw, cw, dw = wk_weighting()
+        aw, bw, cw, dw = wk_state_space()
         nw = aw.shape[0]
         a_u = np.block([[a, np.zeros((4, nw))], [bw @ c_acc, aw]])
         b_u = np.vstack([b[:, :1], bw @ d_acc])
@@ -134,16 +127,7 @@ class LQR(Controller):
         super().__init__(env)
         self.design = design(self.vehicle, shaped=self.shaped, **self.weights)
         self.gain = self.design.gain[0]
-        if self.shaped:
-            from scipy import signal
-
-            aw, bw, _, _ = wk_weighting()
-            ad, bd, *_ = signal.cont2discrete(
-                (aw, bw, np.eye(aw.shape[0]), np.zeros((aw.shape[0], 1))),
-                self.config.control_period, method="zoh",
-            )  # fmt: skip
-            self._ad, self._bd = ad, bd[:, 0]
-        self._filter: FloatArray | None = None
+        self._wk: WkStates | None = None
 
     @property
     def needs(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -151,21 +135,20 @@ class LQR(Controller):
         return (*STATE, "suspension_velocity", "current", *extra)
 
     def reset(self) -> None:
-        self._filter = None
+        self._wk = None
 
     def _restart(self, cars: np.ndarray) -> None:
-        if self._filter is not None and cars.shape[0] == self._filter.shape[0]:
-            self._filter[cars] = 0.0
+        if self._wk is not None and cars.shape[0] == self._wk.x.shape[0]:
+            self._wk.reset(cars)
 
     def desired_force(self, x: Readings) -> FloatArray:
         """F* = -K x [N, damper axis] for each car (advances the Wk filter states)."""
         state = np.stack([x[name] for name in STATE], axis=1)
         if self.shaped:
             accel = x["body_acceleration"]
-            if self._filter is None or self._filter.shape[0] != accel.shape[0]:
-                self._filter = np.zeros((accel.shape[0], self._ad.shape[0]))
-            self._filter = self._filter @ self._ad.T + accel[:, None] * self._bd
-            state = np.hstack([state, self._filter])
+            if self._wk is None or self._wk.x.shape[0] != accel.shape[0]:
+                self._wk = WkStates(self.config.control_period, accel.shape[0])
+            state = np.hstack([state, self._wk.update(accel)])
         return -(state @ self.gain)
 
     def current(self, x: Readings) -> FloatArray:

@@ -46,6 +46,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.metrics import wk_analog
 from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_CLASSES, ISO8608_N0
 from mr_suspension_env.vehicle import linear_state_space
 
@@ -299,6 +300,41 @@ class BatchEstimator:
         return self.x
 
 
+def wk_state_space() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """State space (A, B, C, D) of ISO 2631-1 Wk's high pass and weighting stages, without the
+    100 Hz band limit (it lies above the control rate's Nyquist frequency): scipy's
+    controllable canonical form of :func:`mr_suspension_env.metrics.wk_analog`."""
+    from scipy import signal
+
+    return signal.tf2ss(*wk_analog(low_pass=False))
+
+
+class WkStates:
+    """The states of :func:`wk_state_space` run on the measured body acceleration of N cars,
+    discretised exactly over the control period with the reading held (zero-order hold):
+    a weighting a car can compute on board. The shaped LQR controller feeds back these states
+    and the "kalman-wk" observation carries them (both after the reading of the same step)."""
+
+    def __init__(self, period: float, n: int) -> None:
+        from scipy import signal
+
+        a, b, _, _ = wk_state_space()
+        size = a.shape[0]
+        ad, bd, *_ = signal.cont2discrete(
+            (a, b, np.eye(size), np.zeros((size, 1))), period, method="zoh"
+        )
+        self.a, self.b = ad, bd[:, 0]
+        self.x = np.zeros((n, size))
+
+    def reset(self, cars: np.ndarray | slice = slice(None)) -> None:
+        self.x[cars] = 0.0
+
+    def update(self, acceleration: FloatArray) -> FloatArray:
+        """Advance by one period with the body accelerations [m/s^2] (N,) just read."""
+        self.x = self.x @ self.a.T + np.asarray(acceleration, dtype=float)[:, None] * self.b
+        return self.x
+
+
 @functools.cache
 def _scales(mode: str) -> FloatArray:
     """The observation scales of ``mode`` (imported late: the environments import this)."""
@@ -307,13 +343,18 @@ def _scales(mode: str) -> FloatArray:
     return np.array([scale for _, _, scale in observation_table(mode)])
 
 
-def kalman_observation(x: FloatArray, sensors: FloatArray) -> FloatArray:
+def kalman_observation(
+    x: FloatArray, sensors: FloatArray, wk: FloatArray | None = None
+) -> FloatArray:
     """The "kalman" observations (N, 7) (spec.ESTIMATED_OBSERVATIONS) from estimates ``x``
     (N, 8) and "sensors" observations (N, 5): the estimated state, then the measured
-    accelerations and the current."""
+    accelerations and the current; with the Wk states ``wk`` (N, 6) of :class:`WkStates`
+    after them, the "kalman-wk" observations (N, 13)."""
     raw = sensors * _scales("sensors")
-    values = np.column_stack([x[:, :4], raw[:, 0], raw[:, 1], raw[:, 4]])
-    return values / _scales("kalman")
+    values = [x[:, :4], raw[:, 0], raw[:, 1], raw[:, 4]]
+    if wk is None:
+        return np.column_stack(values) / _scales("kalman")
+    return np.column_stack([*values, wk]) / _scales("kalman-wk")
 
 
 def readings(sensors: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -163,3 +163,44 @@ def test_the_wrapper_over_sensors_equals_the_kalman_mode() -> None:
         np.testing.assert_allclose(native.step(action)[0], wrapped.step(action)[0], rtol=1e-12)
     with pytest.raises(ValueError, match="observation='sensors'; got 'full'"):
         KalmanObservation(gym.make("MRQuarterCar-v0", observation="full"))
+
+
+def test_the_kalman_wk_observation_carries_wk_of_the_measured_acceleration() -> None:
+    """The "kalman-wk" observation is the "kalman" one followed by states whose output is the
+    Wk-weighted measured body acceleration: checked against python-control's own
+    discretisation (zero-order hold) of the Wk transfer function, driven by the readings,
+    across an autoreset (the states start from zero with each episode)."""
+    import control
+
+    from mr_suspension_env.envs.spec import observation_table
+    from mr_suspension_env.estimation import wk_state_space
+    from mr_suspension_env.metrics import wk_analog
+
+    make = dict(num_envs=2, vectorization_mode="vector_entry_point", episode_length=3.0)
+    wk_env = gym.make_vec("MRQuarterCar-v0", observation="kalman-wk", **make)
+    kalman = gym.make_vec("MRQuarterCar-v0", observation="kalman", **make)
+    scales = np.array([scale for _, _, scale in observation_table("kalman-wk")])
+    wk_env.reset(seed=7)
+    kalman.reset(seed=7)
+    actions = np.random.default_rng(7).uniform(-1, 1, (450, 2, 1)).astype(np.float32)
+    observed = []
+    for action in actions:
+        with_wk, plain = wk_env.step(action)[0], kalman.step(action)[0]
+        np.testing.assert_array_equal(with_wk[:, :7], plain)
+        observed.append(with_wk * scales)
+    observed = np.array(observed)  # (steps, cars, 13)
+    _, _, c, d = wk_state_space()
+    assert np.all(d == 0.0)  # Wk has no feed-through without its low pass
+    weighted = observed[..., 7:] @ c[0]
+    reference = control.c2d(control.tf(*wk_analog(low_pass=False)), 0.01, method="zoh")
+    # python-control's y[k + 1] = C x[k + 1] with x[k + 1] = A x[k] + B u[k]: the state after
+    # the reading u[k]. Episode 1 is steps 0-299; step 300 is the autoreset, whose observation
+    # is the new episode's at rest (states zero, as at a reset); episode 2 goes on from 301.
+    np.testing.assert_array_equal(observed[300, :, 7:], 0.0)
+    for start, stop in ((0, 300), (301, 450)):
+        reading = observed[start:stop, :, 4]
+        for car in range(2):
+            response = control.forced_response(reference, U=np.r_[reading[:, car], 0.0])
+            np.testing.assert_allclose(
+                weighted[start:stop, car], response.outputs[1:], rtol=1e-7, atol=1e-9
+            )

@@ -25,7 +25,7 @@ from mr_suspension_env.core.period import BOUNDS
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
-from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
+from mr_suspension_env.estimation import BatchEstimator, WkStates, kalman_observation, readings
 from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
 from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
 from mr_suspension_env.roads import kernel as road_kernel
@@ -101,9 +101,11 @@ class QuarterCarBatch:
         self.filter_road = mode == road_kernel.FILTER
         self.roads = RoadBatch(config.road, self.n) if mode == road_kernel.FROM_NUMPY else None
         self._no_road = np.zeros((self.n, 2, 0))
-        self.estimator = None
+        self.estimator = self.wk = None
         if config.observation in ESTIMATED_OBSERVATIONS:
             self.estimator = BatchEstimator(config, self.n)
+        if config.observation == "kalman-wk":
+            self.wk = WkStates(config.control_period, self.n)
         self._bind_kernels()
 
     def _bind_kernels(self) -> None:
@@ -172,6 +174,8 @@ class QuarterCarBatch:
             self.state[i, S.sensor_bias : S.sensor_bias + 3] = offsets
         if self.estimator is not None:
             self.estimator.reset(indices)
+        if self.wk is not None:
+            self.wk.reset(indices)
 
     def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
         """Observations of cars ``index`` at their present state (after :meth:`reset`: at rest
@@ -188,11 +192,12 @@ class QuarterCarBatch:
 
     def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
         """The observations (k, m) of ``cars`` from the last output rows (a copy); for an
-        estimated mode ("kalman") from the estimator's present estimate."""
+        estimated mode ("kalman", "kalman-wk") from the estimator's present estimate."""
         core = self.out[cars, self.layout.observation]
         if self.estimator is None:
             return core.copy()
-        return kalman_observation(self.estimator.x[cars], core)
+        wk = None if self.wk is None else self.wk.x[cars]
+        return kalman_observation(self.estimator.x[cars], core, wk)
 
     # ------------------------------------------------------------------ stepping
     def step(self, action) -> FloatArray:
@@ -223,7 +228,10 @@ class QuarterCarBatch:
         if status:
             self._fail(status, actions)
         if self.estimator is not None:
-            self.estimator.update(*readings(self.out[:, self.layout.observation]))
+            reading, current = readings(self.out[:, self.layout.observation])
+            self.estimator.update(reading, current)
+            if self.wk is not None:
+                self.wk.update(reading[:, 0])
         return self.out
 
     def refinement(self) -> int:

@@ -62,7 +62,10 @@ class MRQuarterCarEnv(gym.Env):
     sensors (:mod:`mr_suspension_env.estimation`, filterpy's filter restarted at every reset):
     the four entries of "full" estimated, then the measured body (scale 5 m/s^2) and wheel
     (50 m/s^2) accelerations and the current (0.8 A). ``observation="privileged"`` has the same
-    layout with the true values.
+    layout with the true values. ``observation="kalman-wk"`` (13 entries): the seven of
+    "kalman", then the six states of the Wk weighting run on the measured body acceleration
+    (:class:`mr_suspension_env.estimation.WkStates`; zero at a reset), which the comfort
+    reward's weighting remembers.
 
     ## Rewards
     The sum of named, weighted terms (``info["reward_terms"]``, the table ``spec.REWARD_TERMS``),

@@ -68,6 +68,22 @@ ESTIMATED_OBSERVATIONS: dict[str, tuple[tuple[tuple[str, str, float], ...], str]
         "sensors",
     ),
 }
+#: "kalman-wk": the "kalman" entries, then the six states of the Wk weighting run on the
+#: measured body acceleration (mr_suspension_env.estimation.WkStates, in scipy's controllable
+#: canonical form; state j has the unit of m/s^2 times s^j). The comfort reward weighs the
+#: body acceleration by Wk, so the reward depends on the filter's memory; this mode gives an
+#: agent what the shaped LQR controller feeds back. Scales: powers of ten near each state's
+#: RMS at 0 A on the default road.
+ESTIMATED_OBSERVATIONS["kalman-wk"] = (
+    (
+        *ESTIMATED_OBSERVATIONS["kalman"][0],
+        *(
+            (f"wk_state_{j}", f"m s^{j - 2}", scale)
+            for j, scale in enumerate((1e-2, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8), start=1)
+        ),
+    ),
+    "sensors",
+)
 ACTION_MODES = ("normalized", "physical")
 
 

@@ -166,9 +166,9 @@ def test_a_shaped_lqr_batch_agrees_with_one_controller_per_car() -> None:
 
 def test_a_controller_refuses_an_observation_mode_without_its_quantities() -> None:
     with pytest.raises(ValueError, match=r"Skyhook needs .*'sensors' lacks \['body_velocity'\]"
-                       r".*\['full', 'privileged', 'kalman'\]"):  # fmt: skip
+                       r".*\['full', 'privileged', 'kalman', 'kalman-wk'\]"):  # fmt: skip
         c.Skyhook(make_env("sensors"))
-    with pytest.raises(ValueError, match=r"SHADD .* \['privileged', 'kalman'\]"):
+    with pytest.raises(ValueError, match=r"SHADD .* \['privileged', 'kalman', 'kalman-wk'\]"):
         c.SHADD(make_env("full"))
     c.ADD(make_env("sensors"))  # what a car measures is enough for ADD
     c.SHADD(make_env("kalman"))  # and the Kalman estimate for everything
