@@ -44,29 +44,42 @@ from {module} import force, prepare, stiffness
 _OPTIONS = {{"cache": True, "error_model": "numpy"}}
 
 
-# without reference counting, as core.jit.called: nothing in a period allocates; numba's
-# parallel loops need the counting, so step_many keeps it
+# One period of the cars first, ..., last - 1, compiled once and called by both stepping
+# kernels (inlined into each, and into numba's parallel loop, it took several times as long to
+# compile). Without reference counting, as core.jit.called: nothing in a period allocates.
 @numba.njit(_nrt=False, **_OPTIONS)
+def periods(p, state, keys, road_in, action, refine, out, work, first, last):
+    bad = 0
+    for n in range(first, last):
+        bad += _period.period(
+            prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, n
+        )
+    return bad
+
+
+@numba.njit(**_OPTIONS)
 def step_one(p, state, keys, road_in, action, refine, out, work):
     """One period of the single car of the arrays; -1 if the action is not finite."""
     if not _period.finite_actions(action):
         return -1
-    return _period.period(
-        prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, 0
-    )
+    # int64 bounds, not literals: the same compiled periods as step_many's
+    return periods(p, state, keys, road_in, action, refine, out, work, numba.int64(0),
+                   numba.int64(1))  # fmt: skip
 
 
 @numba.njit(parallel=True, **_OPTIONS)
 def step_many(p, state, keys, road_in, action, refine, out, work):
-    """One period of every car, in parallel; -1 if an action is not finite, else the number
-    of cars whose state became non-finite."""
+    """One period of every car, in parallel (up to 64 blocks of cars, shared out among the
+    threads); -1 if an action is not finite, else the number of cars whose state became
+    non-finite."""
     if not _period.finite_actions(action):
         return -1
+    cars = state.shape[0]
+    blocks = min(cars, 64)
     bad = 0
-    for n in numba.prange(state.shape[0]):
-        bad += _period.period(
-            prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, n
-        )
+    for b in numba.prange(blocks):  # b is unsigned: periods compiles for int64 bounds
+        first, last = numba.int64(b * cars // blocks), numba.int64((b + 1) * cars // blocks)
+        bad += periods(p, state, keys, road_in, action, refine, out, work, first, last)
     return bad
 
 
