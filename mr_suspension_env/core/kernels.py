@@ -175,7 +175,7 @@ def compile_announced(kernel, *args):
     name = kernel.py_func.__name__
     print(
         f"mr_suspension_env: compiling the simulation core ({name}; once per install or edit "
-        "of the core: up to about 80 s a kernel on a two-core machine) ...",
+        "of the core: up to about 30 s a kernel on a two-core machine) ...",
         file=sys.stderr,
     )
     start = time.perf_counter()
