@@ -13,8 +13,8 @@ states of Wk's weighting stages (high pass, acceleration-velocity transition, up
 the 100 Hz band limit lies above the control rate's Nyquist frequency and is left out).
 The body acceleration depends on F directly (a_s = C x + D F), so the cost has the cross term
 N; :func:`design` hands Q, R and N to ``control.lqr``. The controller runs the Wk stages
-itself on the measured body acceleration (exactly discretised, zero-order hold at the
-control period), one filter state per car.
+on the measured body acceleration itself (:class:`mr_suspension_env.estimation.WkStates`:
+exactly discretised, zero-order hold at the control period), one filter state per car.
 
 The desired force F* = -K x reaches the damper in one of two ways:
 
