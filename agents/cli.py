@@ -156,7 +156,7 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.add_argument(
         "--quick",
         action="store_true",
-        help="a first look in about 20 s: 4 seeds, 4 s episodes, no transmissibility",
+        help="a first look in about 30 s: 4 seeds, 4 s episodes, no transmissibility",
     )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
