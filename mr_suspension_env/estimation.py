@@ -309,6 +309,23 @@ def wk_state_space() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     return signal.tf2ss(*wk_analog(low_pass=False))
 
 
+@functools.cache
+def _wk_discrete(period: float) -> tuple[FloatArray, FloatArray]:
+    """(A, b) of :func:`wk_state_space` over ``period`` [s], zero-order hold: computed once per
+    period (the shaped LQR makes new states at every reset), read-only as they are shared."""
+    from scipy import signal
+
+    a, b, _, _ = wk_state_space()
+    size = a.shape[0]
+    ad, bd, *_ = signal.cont2discrete(
+        (a, b, np.eye(size), np.zeros((size, 1))), period, method="zoh"
+    )
+    bd = bd[:, 0].copy()
+    ad.setflags(write=False)
+    bd.setflags(write=False)
+    return ad, bd
+
+
 class WkStates:
     """The states of :func:`wk_state_space` run on the measured body acceleration of N cars,
     discretised exactly over the control period with the reading held (zero-order hold):
@@ -316,15 +333,8 @@ class WkStates:
     and the "kalman-wk" observation carries them (both after the reading of the same step)."""
 
     def __init__(self, period: float, n: int) -> None:
-        from scipy import signal
-
-        a, b, _, _ = wk_state_space()
-        size = a.shape[0]
-        ad, bd, *_ = signal.cont2discrete(
-            (a, b, np.eye(size), np.zeros((size, 1))), period, method="zoh"
-        )
-        self.a, self.b = ad, bd[:, 0]
-        self.x = np.zeros((n, size))
+        self.a, self.b = _wk_discrete(period)
+        self.x = np.zeros((n, self.a.shape[0]))
 
     def reset(self, cars: np.ndarray | slice = slice(None)) -> None:
         self.x[cars] = 0.0
