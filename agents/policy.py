@@ -14,8 +14,7 @@ from typing import Any
 
 import numpy as np
 import yaml
-
-from controllers.compare import Policy
+from mr_suspension_env.controllers.evaluate import Policy
 
 
 class AgentPredictor:
@@ -46,7 +45,7 @@ def _run_folder(path: Path) -> tuple[Path, Path]:
 
 def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
     """The predictor of a trained agent and its run's configuration."""
-    from agents.train import _algorithm
+    from mr_suspension_env.agents.train import _algorithm
 
     run, model_file = _run_folder(Path(path))
     config_file = run / "config.yaml"

@@ -17,7 +17,7 @@ environment), normalises observations (and, where the file says so, rewards) wit
         learning_curve.png    the evaluation reward and a_w against steps
         tb/                   TensorBoard logs (``tensorboard --logdir <run>/tb``)
 
-Seeds (see :mod:`controllers.compare`): the training cars are seeded ``seed .. seed + n_envs
+Seeds (see :mod:`mr_suspension_env.benchmark.protocol`): the training cars are seeded ``seed .. seed + n_envs
 - 1`` and continue their own random streams from episode to episode; evaluation during
 training uses the validation seeds from :data:`VALIDATION_SEEDS_FROM` (900,000); the
 benchmark's evaluation seeds start at 1,000,000. Training seeds must lie below the validation
@@ -41,13 +41,13 @@ from typing import Any
 
 import numpy as np
 import yaml
+from mr_suspension_env.agents import ALGOS
 
 #: The environment id that the hyper-parameter files are keyed on.
 ENV_ID = "MRQuarterCar-v0"
 #: Validation seeds (evaluation during training) start here; training seeds lie below them.
 VALIDATION_SEEDS_FROM = 900_000
 HYPERPARAMS = Path(__file__).with_name("hyperparams")
-ALGOS = ("ppo", "sac", "td3")
 
 
 def _algorithm(algo: str):
@@ -144,9 +144,8 @@ def make_envs(
 ):
     """The training and the evaluation environment: VecMonitor over NativeVecEnv, and
     VecNormalize if ``normalize`` (loaded from ``stats`` when resuming)."""
+    from mr_suspension_env.agents.vec_env import NativeVecEnv
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
-
-    from agents.vec_env import NativeVecEnv
 
     if not (0 <= seed and seed + n_envs <= VALIDATION_SEEDS_FROM):
         raise ValueError(

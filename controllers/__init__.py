@@ -11,9 +11,9 @@ which quantities it needs (:attr:`Controller.needs`); built for an observation m
 lacks them, it raises and names the modes that have them.
 """
 
-from controllers.base import Controller, Readings, env_config
-from controllers.lqr import LQR
-from controllers.semi_active import (
+from mr_suspension_env.controllers.base import Controller, Readings, env_config
+from mr_suspension_env.controllers.lqr import LQR
+from mr_suspension_env.controllers.semi_active import (
     ADD,
     SHADD,
     Constant,

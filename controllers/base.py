@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.engine.inverse import current_for_force
 from mr_suspension_env.envs.spec import (
     ESTIMATED_OBSERVATIONS,
     OBSERVATIONS,
@@ -112,7 +113,7 @@ class Readings(Mapping[str, FloatArray]):
 class Controller:
     """Base class: subclasses set :attr:`needs` and implement :meth:`current`."""
 
-    #: Quantities (names of mr_suspension_env.core.observe.QUANTITIES) the law reads.
+    #: Quantities (names of mr_suspension_env.engine.observe.QUANTITIES) the law reads.
     needs: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, env: Any) -> None:
@@ -188,7 +189,7 @@ class Controller:
         passive = force * v > 0
         out = np.full(force.shape, self.lo)
         if passive.any():
-            out[passive] = self.damper.current_for_force(force[passive], d[passive], v[passive])
+            out[passive] = current_for_force(self.damper, force[passive], d[passive], v[passive])
         return out
 
     def on_off(self, switch_on: np.ndarray, on_current: float | None = None) -> FloatArray:

@@ -2,7 +2,7 @@
 
 One car per seed, all stepped together; each policy predicts on its whole batch at every
 step. Policies run on the same seeds see the same road realisations and sensor noise, which
-is what makes their comparison paired (:mod:`controllers.compare` runs the benchmark so).
+is what makes their comparison paired (:mod:`mr_suspension_env.benchmark` runs it so).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from mr_suspension_env.controllers.base import Controller
 
-from controllers.base import Controller
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
 #: The episode metrics that are numbers (the comfort label is text).

@@ -31,10 +31,10 @@ import math
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
+from mr_suspension_env.controllers.base import Controller, Readings
 
-from controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.dampers.inverse import compiled_force
+from mr_suspension_env.engine.inverse import compiled_force
 from mr_suspension_env.estimation import WkStates, wk_state_space
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 

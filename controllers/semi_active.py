@@ -4,7 +4,7 @@ Each law is written as published, on the package's signs (see :mod:`controllers.
 v_s body velocity, v_u wheel velocity, v_rel = v_s - v_u the suspension velocity, a_s the
 body acceleration, r the motion ratio. The continuous laws ask for a force on the body or the
 wheel, divide it by r to get the damper's force and reach it through the inverse damper
-model (:meth:`~mr_suspension_env.dampers.base.DamperModel.current_for_force`); where that
+model (:func:`~mr_suspension_env.engine.inverse.current_for_force`); where that
 force would have to push rather than resist, they set the least current.
 
 Default gains are those of ``experiments/tune_controllers.py`` for the default vehicle (see
@@ -17,8 +17,8 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
+from mr_suspension_env.controllers.base import Controller, Readings
 
-from controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
 
 

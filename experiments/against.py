@@ -2,7 +2,7 @@
 
 Reads the per-seed results of ``mr-suspension compare`` and prints, per random-road scenario,
 each named policy's change against the reference on the same roads, in % of the reference's
-mean, with its 95 % interval (:func:`controllers.compare.paired_change`):
+mean, with its 95 % interval (:func:`mr_suspension_env.benchmark.stats.paired_change`):
 
     python experiments/against.py experiments/results/compare/results.json \\
         lqr-continuous agent:ppo-kalman skyhook
@@ -17,8 +17,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from controllers.compare import paired_change, parse_scenario
+from mr_suspension_env.benchmark.protocol import parse_scenario
+from mr_suspension_env.benchmark.stats import paired_change
 
 METRICS = {"weighted_rms": "a_w", "deflection_rms": "deflection", "dynamic_tyre_load_rms": "tyre"}
 

@@ -22,13 +22,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from paper_table4 import FREQUENCIES, PAPER_ANFIS, PAPER_LUGRE, TABLE_CURRENTS, markdown_rows
 
-from mr_suspension_env.dampers import (
-    AnfisDamper,
-    DamperModel,
-    LuGreDamper,
-    relative_error,
-    steady_loop,
-)
+from mr_suspension_env.dampers import AnfisDamper, DamperModel, LuGreDamper, relative_error
+from mr_suspension_env.engine.rig import steady_loop
 
 RESULTS = Path(__file__).resolve().parent / "results"
 X = 0.025  # m

@@ -11,9 +11,9 @@ from mr_suspension_env.dampers import (
     DamperModel,
     LinearDamper,
     LuGreDamper,
-    drive,
     make_damper,
 )
+from mr_suspension_env.engine.rig import drive
 from mr_suspension_env.roads import ISO8608Road, make_road
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 

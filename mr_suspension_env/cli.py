@@ -1,5 +1,6 @@
-"""The library's part of the ``mr-suspension`` command line (the whole command is
-:mod:`agents.cli`, which adds ``compare`` and ``train``).
+"""The ``mr-suspension`` command: ``compare`` (the benchmark,
+:mod:`mr_suspension_env.benchmark.cli`), ``train`` (a Stable-Baselines3 agent,
+:mod:`mr_suspension_env.agents.cli`) and ``fit-anfis`` (a damper model, here).
 
     mr-suspension fit-anfis data.csv --out model.json [--mfs 5,6,3] [--epochs 3500]
 
@@ -15,6 +16,9 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+
+from mr_suspension_env.agents.cli import add_train
+from mr_suspension_env.benchmark.cli import add_compare
 
 
 def _mf_counts(text: str) -> tuple[int, ...]:
@@ -49,10 +53,12 @@ def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The library's own commands (``fit-anfis``); the installed ``mr-suspension`` command
-    (:mod:`agents.cli`) adds ``compare`` and ``train``."""
+    """Run the ``mr-suspension`` command with ``argv`` (default: the process's arguments)."""
     parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
-    add_fit_anfis(parser.add_subparsers(dest="command", required=True))
+    commands = parser.add_subparsers(dest="command", required=True)
+    add_compare(commands)
+    add_train(commands)
+    add_fit_anfis(commands)
     args = parser.parse_args(argv)
     return args.run(args)
 

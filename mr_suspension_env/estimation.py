@@ -14,7 +14,7 @@ states:
   true force, and its error is correlated in time: ``force_error``, first-order Markov). The
   discrete covariance is Van Loan's (filterpy's ``van_loan_discretization``);
 * the force input: the damper model at the estimated motion and the measured coil current
-  (through the damper's compiled force, :class:`~mr_suspension_env.dampers.inverse.CompiledForce`),
+  (through the damper's compiled force, :class:`~mr_suspension_env.engine.inverse.CompiledForce`),
   less the reference damper's force. Why the split: the input is held over a period, and
   the whole damper force held for 10 ms is an explicit step of a stiff damper (about 40 kN s/m
   at 0.8 A on a 50 kg wheel), which diverges; with the damper's secant at mid-range in the
@@ -46,6 +46,8 @@ from typing import NamedTuple
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.engine.inverse import CompiledForce
+from mr_suspension_env.engine.outputs import observation_table
 from mr_suspension_env.metrics import wk_analog
 from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_CLASSES, ISO8608_N0
 from mr_suspension_env.vehicle import linear_state_space
@@ -151,8 +153,6 @@ class _ForceInput:
     current, less the reference damping the model's dynamics already carry."""
 
     def __init__(self, config) -> None:
-        from mr_suspension_env.dampers.inverse import CompiledForce
-
         self.ratio = config.vehicle.motion_ratio
         self.lo, self.hi = config.damper.current_range
         self.force = CompiledForce(config.damper)
@@ -347,9 +347,7 @@ class WkStates:
 
 @functools.cache
 def _scales(mode: str) -> FloatArray:
-    """The observation scales of ``mode`` (imported late: the environments import this)."""
-    from mr_suspension_env.envs.spec import observation_table
-
+    """The observation scales of ``mode``."""
     return np.array([scale for _, _, scale in observation_table(mode)])
 
 

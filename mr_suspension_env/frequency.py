@@ -27,6 +27,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 
 #: A policy maps an observation (shape (k,)) to an action (shape (1,)).
@@ -49,8 +50,6 @@ def sine_response(
     sets ``action_mode="physical"``). Each frequency runs for at least ``settle_time`` s and
     ``settle_periods`` periods before ``measure_periods`` whole periods are measured.
     """
-    from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
-
     if not amplitude > 0:
         raise ValueError(f"amplitude must be > 0 m; got {amplitude}")
     if callable(policy):

@@ -21,7 +21,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mr_suspension_env.core.jit import jit
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import (
+    AIRBORNE,
+    CLIPS,
+    CONTACTS,
+    FILTER,
+    IN_BUMP,
+    LIFT_OFFS,
+    MAX_DEFLECTION,
+    MAX_SECTIONS,
+    METRIC_SIZE,
+    SAMPLES,
+    SUMS,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -137,15 +150,6 @@ def comfort_label(weighted_rms_acceleration: float) -> str:
     if not (math.isfinite(value) and value >= 0):
         raise ValueError(f"weighted RMS acceleration must be finite and >= 0; got {value}")
     return next(label for bound, label in COMFORT_LABELS if value >= bound)
-
-
-#: Running sums per car, the first columns of :attr:`EpisodeMetrics.data`.
-SUMS = ("acc2", "aw2", "aw4", "d2", "tyre2", "power", "outside")
-#: Further columns: largest |deflection|, lift-offs, bump-stop contacts, clipped actions,
-#: airborne and in-bump-stop flags (to count entries), samples, then the Wk filter states.
-MAX_DEFLECTION, LIFT_OFFS, CONTACTS, CLIPS, AIRBORNE, IN_BUMP, SAMPLES, FILTER = range(7, 15)
-MAX_SECTIONS = 8  # Wk sections the layout holds (the bilinear Wk has 4)
-METRIC_SIZE = FILTER + 2 * MAX_SECTIONS
 
 
 class EpisodeMetrics:

@@ -5,7 +5,7 @@ mounting) plus white noise drawn at every reading. The sensors are read once per
 period, at its end (the observation's time), so the sample rate is the control rate (100 Hz by
 default); the height sensor's rate is its difference over the period, what a controller
 without a velocity sensor gets. The compiled core adds the noise
-(:func:`mr_suspension_env.core.observe.measure`); the noise and the offsets come from the
+(:func:`mr_suspension_env.engine.observe.measure`); the noise and the offsets come from the
 environment's ``np_random``, so a seed fixes them as it fixes the road.
 
 Default values and where they come from (standard deviations; white noise over the 50 Hz
@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from mr_suspension_env.core.layout import P
+from mr_suspension_env.base.records import P
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""MR damper force models behind one interface (SI units), and a test rig to drive them."""
+"""MR damper force models behind one interface (SI units); :mod:`mr_suspension_env.engine.rig`
+drives them along a motion with the compiled core."""
 
 from mr_suspension_env.dampers.anfis import (
     AnfisDamper,
@@ -8,16 +9,10 @@ from mr_suspension_env.dampers.anfis import (
     TrainedDomain,
 )
 from mr_suspension_env.dampers.base import DamperModel
-from mr_suspension_env.dampers.forms import compiled_form, register_compiled_form
+from mr_suspension_env.dampers.forms import compiled_form, make_damper, register_compiled_form
 from mr_suspension_env.dampers.linear import LinearDamper
 from mr_suspension_env.dampers.lugre import LuGreDamper, LuGreFileError
-from mr_suspension_env.dampers.rig import (
-    drive,
-    make_damper,
-    relative_error,
-    sinusoid,
-    steady_loop,
-)
+from mr_suspension_env.dampers.motion import relative_error, sinusoid
 
 __all__ = [
     "AnfisDamper",
@@ -30,10 +25,8 @@ __all__ = [
     "LuGreFileError",
     "TrainedDomain",
     "compiled_form",
-    "drive",
     "make_damper",
     "register_compiled_form",
     "relative_error",
     "sinusoid",
-    "steady_loop",
 ]

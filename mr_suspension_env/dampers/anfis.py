@@ -53,8 +53,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.core.jit import called, jit
-from mr_suspension_env.core.layout import DAMPER
+from mr_suspension_env.base.jit import called, jit
+from mr_suspension_env.base.records import DAMPER
 from mr_suspension_env.dampers.anfis_network import (
     FILE_FORMAT,
     FILE_VERSION,

@@ -2,7 +2,7 @@
 
 A damper model is a pure function of the damper's motion, the coil current and (for models
 with internal dynamics) an internal state. It never steps itself: whoever simulates it (the
-environment, or :func:`mr_suspension_env.dampers.rig.drive`) integrates
+environment, or :func:`mr_suspension_env.engine.rig.drive`) integrates
 :meth:`DamperModel.state_derivative`.
 
 Conventions:
@@ -126,19 +126,6 @@ class DamperModel(ABC):
         (shape ``broadcast shape + (state_size,)``); the inverse model's guess when the state
         is not known. The base model: the state at rest."""
         return self.initial_state(np.broadcast_shapes(np.shape(velocity), np.shape(current)))
-
-    def current_for_force(
-        self,
-        force: ArrayLike,
-        displacement: ArrayLike,
-        velocity: ArrayLike,
-        state: ArrayLike | None = None,
-    ) -> FloatArray:
-        """The current [A] whose force is nearest ``force`` [N] at the damper's displacement
-        [m] and velocity [m/s]: :func:`mr_suspension_env.dampers.inverse.current_for_force`."""
-        from mr_suspension_env.dampers.inverse import current_for_force
-
-        return current_for_force(self, force, displacement, velocity, state)
 
     def outside_domain(self, displacement: ArrayLike, velocity: ArrayLike) -> NDArray[np.bool_]:
         """True where (d, v) lies where the model must not be trusted (base: nowhere)."""

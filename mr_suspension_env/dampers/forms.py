@@ -1,10 +1,11 @@
-"""Which damper classes the simulation core compiles, and where their kernel forms live.
+"""The damper models by name (:func:`make_damper`), and which damper classes the simulation core
+compiles and where their kernel forms live.
 
 A kernel form is a module beside the damper's numpy interface that defines (see
 :mod:`mr_suspension_env.dampers.base`, "Compiled form"):
 
 * ``pack(damper) -> (params, scratch)``: the damper's parameters as a float64 array, which
-  the core places at :data:`mr_suspension_env.core.layout.DAMPER` of its parameter vector
+  the core places at :data:`mr_suspension_env.base.records.DAMPER` of its parameter vector
   ``p``, and the number of scratch entries the functions below need;
 * ``prepare(p, sc, i)``: store what depends on the current i [A] only in the scratch ``sc``;
 * ``force(p, sc, d, v, z, rate) -> (force [N], outside, excess)`` at damper displacement d [m]
@@ -15,7 +16,7 @@ A kernel form is a module beside the damper's numpy interface that defines (see
   refinement (0 for models without states).
 
 All four use only what numba compiles in nopython mode (the three functions decorated with
-:func:`mr_suspension_env.core.jit.jit`). Forms are looked up by the damper's exact class: a
+:func:`mr_suspension_env.base.jit.jit`). Forms are looked up by the damper's exact class: a
 subclass may change the force, so it registers its own form.
 """
 
@@ -23,7 +24,9 @@ from __future__ import annotations
 
 import importlib
 from types import ModuleType
+from typing import Any
 
+from mr_suspension_env.base.resolver import resolve
 from mr_suspension_env.dampers.anfis import AnfisDamper
 from mr_suspension_env.dampers.base import DamperModel
 from mr_suspension_env.dampers.linear import LinearDamper
@@ -64,3 +67,21 @@ def compiled_form(damper: DamperModel) -> ModuleType:
 def form_name(damper: DamperModel) -> str:
     """The module name of ``damper``'s kernel form (compiled_form's error if it has none)."""
     return compiled_form(damper).__name__
+
+
+_FACTORIES: dict[str, Any] = {
+    "anfis": AnfisDamper.from_paper,
+    "lugre": LuGreDamper.identified,
+    "lugre-paper": LuGreDamper.from_paper,
+    "linear": LinearDamper,
+}
+
+
+def make_damper(name: str | DamperModel, **params: Any) -> DamperModel:
+    """Resolve a damper by short name (or pass an instance through unchanged).
+
+    ``"anfis"``: :meth:`AnfisDamper.from_paper`; ``"lugre"``: :meth:`LuGreDamper.identified`;
+    ``"lugre-paper"``: :meth:`LuGreDamper.from_paper` (Table 3 as printed); ``"linear"``:
+    :class:`LinearDamper`. ``params`` go to that constructor.
+    """
+    return resolve("damper", name, _FACTORIES, DamperModel, **params)

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import DAMPER
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import DAMPER
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite
 
 

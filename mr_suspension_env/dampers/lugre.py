@@ -42,8 +42,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import DAMPER
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import DAMPER
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite
 
 FILE_FORMAT = "mr_suspension_env.lugre"

@@ -1,10 +1,10 @@
 """N quarter cars of one environment configuration, stepped together by the compiled core.
 
 :class:`QuarterCarBatch` owns every integrated state of N cars in one array (the layout
-:data:`mr_suspension_env.core.layout.S`: body and wheel positions and velocities, the actual
+:data:`mr_suspension_env.base.records.S`: body and wheel positions and velocities, the actual
 coil current, the time, the filter road's window, the running episode metrics, then the
 damper's internal states). One :meth:`~QuarterCarBatch.step` advances all cars by one control
-period (:mod:`mr_suspension_env.core.period`) and fills one output row per car: observation,
+period (:mod:`mr_suspension_env.engine.period`) and fills one output row per car: observation,
 reward, its terms and the info values, in the columns of :class:`~.spec.OutputLayout`. The
 single and the vector environment are glue over it.
 """
@@ -18,12 +18,12 @@ import numpy as np
 from numpy.random import Generator
 
 from mr_suspension_env import sensors
-from mr_suspension_env.core.kernels import compile_announced, kernels
-from mr_suspension_env.core.layout import K_NODE, K_READINGS, K_ROAD, K_SENSOR, K_SIZE, S_SIZE, S
-from mr_suspension_env.core.params import pack
-from mr_suspension_env.core.period import BOUNDS
+from mr_suspension_env.base.records import K_NODE, K_READINGS, K_ROAD, K_SENSOR, K_SIZE, S_SIZE, S
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.engine.kernels import compile_announced, kernels
+from mr_suspension_env.engine.params import pack
+from mr_suspension_env.engine.period import BOUNDS
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
 from mr_suspension_env.estimation import BatchEstimator, WkStates, kalman_observation, readings
 from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
@@ -87,7 +87,7 @@ class QuarterCarBatch:
         h = config.control_period / config.substeps
         states = config.damper.state_size
         self.state = np.zeros((self.n, S_SIZE + states))
-        self.keys = np.zeros((self.n, K_SIZE), dtype=np.uint64)  # the columns of core.layout
+        self.keys = np.zeros((self.n, K_SIZE), dtype=np.uint64)  # the columns of base.records
         self.metrics = EpisodeMetrics(
             self.n,
             h,

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mr_suspension_env.resolver import resolve
+from mr_suspension_env.base.resolver import resolve
 from mr_suspension_env.roads.base import FlatRoad, Road, SpatialRoad
 from mr_suspension_env.roads.iso8608 import (
     ISO8608_CLASSES,

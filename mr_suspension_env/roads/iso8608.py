@@ -23,8 +23,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import P, S
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import P, S
 from mr_suspension_env.roads.base import FloatArray, SpatialRoad, _positive
 
 #: ISO 8608 class means G_d(n0) [m^3] at n0 = 0.1 cycles/m.

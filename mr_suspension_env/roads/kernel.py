@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.core.jit import called
-from mr_suspension_env.core.layout import P
+from mr_suspension_env.base.jit import called
+from mr_suspension_env.base.records import P
 from mr_suspension_env.roads import iso8608, shapes
 from mr_suspension_env.roads.base import FlatRoad, Road
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import P
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import P
 from mr_suspension_env.roads.base import FloatArray, Road, SpatialRoad, _positive, _times
 
 

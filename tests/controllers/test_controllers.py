@@ -6,11 +6,11 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
+import mr_suspension_env.controllers as c
 import numpy as np
 import pytest
 from scipy import signal
 
-import controllers as c
 import mr_suspension_env  # noqa: F401
 from mr_suspension_env.envs.spec import observation_table
 from mr_suspension_env.vehicle import QuarterCarParams

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.dampers import DamperModel, steady_loop
+from mr_suspension_env.dampers import DamperModel
+from mr_suspension_env.engine.rig import steady_loop
 
 #: The bound of issue 2: |F| <= 5 kN + 15 kN s/m * (|v| - 0.236 m/s)+.
 FORCE_BOUND_N = 5e3

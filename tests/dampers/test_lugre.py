@@ -13,10 +13,10 @@ from mr_suspension_env.dampers import (
     AnfisDamper,
     LuGreDamper,
     LuGreFileError,
-    drive,
     relative_error,
     sinusoid,
 )
+from mr_suspension_env.engine.rig import drive
 from tests.dampers.properties import cycle_work, force_bound
 
 X = 0.025

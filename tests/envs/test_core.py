@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from gymnasium.utils import seeding
 
-from mr_suspension_env.core import kernels
 from mr_suspension_env.dampers import AnfisDamper, LinearDamper
+from mr_suspension_env.engine import kernels, outputs
 from mr_suspension_env.envs import spec
 from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import make_config
@@ -101,6 +101,7 @@ def test_the_core_reproduces_the_numpy_reference_period(case: str, monkeypatch) 
     for the whole batch when any car needed it; the core refines each car's own): the vector
     environment now equals single environments for every damper.
     """
+    monkeypatch.setattr(outputs, "REWARD_TERMS", REFERENCE_REWARDS)
     monkeypatch.setattr(spec, "REWARD_TERMS", REFERENCE_REWARDS)
     batch, out = run(CASES[case])
     layout = batch.layout
@@ -227,7 +228,7 @@ def test_a_damper_without_a_compiled_form_is_refused_clearly() -> None:
 def test_narrow_memberships_are_taken_relative_to_the_closest_centre() -> None:
     """MFs so narrow that some inputs lie hundreds of widths from every centre: the compiled
     force still equals the numpy network (which normalises by the largest rule weight)."""
-    from mr_suspension_env.dampers.rig import drive
+    from mr_suspension_env.engine.rig import drive
 
     data = json.loads((files("mr_suspension_env.dampers") / "data/anfis_paper.json").read_text())
     data["inputs"][0]["sigma"] = [0.2] * len(data["inputs"][0]["sigma"])  # mm, centres 13 apart

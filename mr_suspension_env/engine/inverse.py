@@ -29,6 +29,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, broadcast_inputs
+from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.engine.kernels import compile_announced, kernels
+from mr_suspension_env.engine.params import damper_vector
 
 #: Regula falsi iterations after the grid at most, and the force error [relative] they stop at.
 ITERATIONS = 20
@@ -40,10 +43,6 @@ class CompiledForce:
     currents (m, j) [A], with the states ``state`` (m, k) or, if None, the sliding state."""
 
     def __init__(self, damper: DamperModel) -> None:
-        from mr_suspension_env.core.kernels import compile_announced, kernels
-        from mr_suspension_env.core.params import damper_vector
-        from mr_suspension_env.dampers.forms import form_name
-
         self.damper = damper
         self.p, self.work = damper_vector(damper)
         self.kernel = kernels(form_name(damper)).forces

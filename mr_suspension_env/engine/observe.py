@@ -3,7 +3,7 @@ terms and the info values are drawn.
 
 :data:`QUANTITIES` names them in the order :func:`quantities` writes them. The tables of
 :mod:`mr_suspension_env.envs.spec` (observation modes, reward terms, info keys) refer to
-these names; :func:`mr_suspension_env.core.params.pack` turns the tables into index arrays,
+these names; :func:`mr_suspension_env.engine.params.pack` turns the tables into index arrays,
 and the kernels gather from the quantities. A new observation entry, reward term or info key
 made of these quantities is an edit of a table only; a new quantity is a name here and one
 line in :func:`quantities`.
@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import K_READINGS, K_SENSOR, P, S, offsets
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import K_READINGS, K_SENSOR, P, S, offsets
 from mr_suspension_env.metrics import wk_output
 from mr_suspension_env.roads.iso8608 import normal_pair
 

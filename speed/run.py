@@ -1,9 +1,9 @@
 """Performance benchmarks: figures and ratios against peers, measured in one run.
 
-    python -m benchmarks.run [--quick] [--record]
+    python -m speed.run [--quick] [--record]
 
-Writes ``benchmarks/results/latest/run.json`` (not tracked), or with ``--record`` the
-tracked ``benchmarks/results/run.json``, and prints the headline figures beside the recorded
+Writes ``speed/results/latest/run.json`` (not tracked), or with ``--record`` the
+tracked ``speed/results/run.json``, and prints the headline figures beside the recorded
 ones.
 
 1. Single environment through ``gym.make`` (default wrappers), random actions, against
@@ -167,8 +167,8 @@ def main() -> None:
     parser.add_argument(
         "--record",
         action="store_true",
-        help="write the figures to benchmarks/results/run.json (tracked) instead of "
-        "benchmarks/results/latest/run.json (ignored by git)",
+        help="write the figures to speed/results/run.json (tracked) instead of "
+        "speed/results/latest/run.json (ignored by git)",
     )
     args = parser.parse_args()
     results = Path(__file__).parent / "results"
@@ -189,7 +189,7 @@ def main() -> None:
     }
     print(json.dumps(report, indent=1))
     if before is not None:
-        print("against the recorded run (benchmarks/results/run.json):")
+        print("against the recorded run (speed/results/run.json):")
         for name, get in HEADLINES.items():
             print(f"  {name}: {get(report):.3g} now, {get(before):.3g} recorded")
     target.parent.mkdir(parents=True, exist_ok=True)

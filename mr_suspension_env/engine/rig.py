@@ -1,22 +1,18 @@
 """A damper test machine: drive any damper model along a prescribed motion.
 
 The paper characterised its damper on a hydraulic fatigue machine with sinusoids of +-25 mm
-at 0.5-1.5 Hz (u = A cos 2 pi f t). :func:`sinusoid` makes such a motion, :func:`drive` runs a
-model along it and integrates the model's internal states, and :func:`relative_error` is the
-paper's figure of merit, eq. (8).
+at 0.5-1.5 Hz (u = A cos 2 pi f t, :func:`mr_suspension_env.dampers.motion.sinusoid`).
+:func:`drive` runs a model along a motion with the compiled force and integrator the
+environments use, and :func:`steady_loop` gives one steady cycle of a sinusoid.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.core.kernels import kernels
-from mr_suspension_env.core.params import damper_vector
-from mr_suspension_env.dampers.anfis import AnfisDamper
 from mr_suspension_env.dampers.base import (
     DamperModel,
     FloatArray,
@@ -24,41 +20,9 @@ from mr_suspension_env.dampers.base import (
     broadcast_inputs,
 )
 from mr_suspension_env.dampers.forms import form_name
-from mr_suspension_env.dampers.linear import LinearDamper
-from mr_suspension_env.dampers.lugre import LuGreDamper
-from mr_suspension_env.resolver import resolve
-
-_FACTORIES: dict[str, Any] = {
-    "anfis": AnfisDamper.from_paper,
-    "lugre": LuGreDamper.identified,
-    "lugre-paper": LuGreDamper.from_paper,
-    "linear": LinearDamper,
-}
-
-
-def make_damper(name: str | DamperModel, **params: Any) -> DamperModel:
-    """Resolve a damper by short name (or pass an instance through unchanged).
-
-    ``"anfis"``: :meth:`AnfisDamper.from_paper`; ``"lugre"``: :meth:`LuGreDamper.identified`;
-    ``"lugre-paper"``: :meth:`LuGreDamper.from_paper` (Table 3 as printed); ``"linear"``:
-    :class:`LinearDamper`. ``params`` go to that constructor.
-    """
-    return resolve("damper", name, _FACTORIES, DamperModel, **params)
-
-
-def sinusoid(
-    amplitude: float, frequency: float, cycles: float = 1.0, samples_per_cycle: int = 1000
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Time [s], displacement [m] and velocity [m/s] of u = A cos(2 pi f t) (end excluded)."""
-    if amplitude <= 0 or frequency <= 0 or cycles <= 0 or samples_per_cycle < 4:
-        raise ValueError(
-            "need amplitude > 0 m, frequency > 0 Hz, cycles > 0 and samples_per_cycle >= 4; got "
-            f"{amplitude}, {frequency}, {cycles}, {samples_per_cycle}"
-        )
-    n = round(cycles * samples_per_cycle)
-    t = np.arange(n) / (samples_per_cycle * frequency)
-    omega = 2 * math.pi * frequency
-    return t, amplitude * np.cos(omega * t), -amplitude * omega * np.sin(omega * t)
+from mr_suspension_env.dampers.motion import sinusoid
+from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.params import damper_vector
 
 
 def drive(
@@ -78,7 +42,7 @@ def drive(
     steps per sample interval, the motion and current interpolated linearly in between. The
     force at sample k uses the state at sample k. With ``return_state`` the state history
     (shape ``force.shape + (state_size,)``) is returned too. Runs the damper's compiled form
-    (:func:`mr_suspension_env.core.period.drive`), the integrator the environments use.
+    (:func:`mr_suspension_env.engine.period.drive`), the integrator the environments use.
     """
     if not dt > 0 or int(substeps) != substeps or substeps < 1:
         raise ValueError(f"need dt > 0 s and substeps >= 1; got dt={dt}, substeps={substeps}")
@@ -128,14 +92,3 @@ def steady_loop(
     force = drive(damper, d_b, v_b, i, 1 / (samples_per_cycle * frequency), substeps=substeps)
     last = slice((cycles - 1) * samples_per_cycle, None)
     return d[last], v[last], force[last]
-
-
-def relative_error(measured: ArrayLike, model: ArrayLike) -> float:
-    """The paper's eq. (8): sum |F_exp - F_mod| / sum |F_exp| over the samples given."""
-    f_exp = as_finite("measured", measured)
-    f_mod = as_finite("model", model)
-    f_exp, f_mod = broadcast_inputs(measured=f_exp, model=f_mod)
-    total = np.sum(np.abs(f_exp))
-    if total == 0:
-        raise ValueError("relative error is undefined for an all-zero measured force")
-    return float(np.sum(np.abs(f_exp - f_mod)) / total)

@@ -1,6 +1,6 @@
 """Benchmark ANFIS training (epochs per second) and evaluation (fitted vs published network).
 
-    python -m benchmarks.anfis [--repeats 5] [--json benchmarks/results/anfis.json]
+    python -m speed.anfis [--repeats 5] [--json speed/results/anfis.json]
 
 Training: the paper-sized problem (5-6-3 MFs, 90 rules, 9000 samples: 45 loops of 200
 samples), hybrid rule, 10 epochs per repetition. Evaluation: the damper force (domain

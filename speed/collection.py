@@ -1,14 +1,14 @@
 """Rollout collection with Stable-Baselines3: the native vector environment against
 ``DummyVecEnv`` of single environments.
 
-    python -m benchmarks.collection [--cars 16 64] [--timesteps 65536] [--repeats 3] [--record]
+    python -m speed.collection [--cars 16 64] [--timesteps 65536] [--repeats 3] [--record]
 
 PPO (the hyper-parameters of agents/hyperparams/ppo.yml, one torch thread as ``mr-suspension
 train`` runs it) with N cars (16, the issue's, and 64), once through
 :class:`agents.vec_env.NativeVecEnv` and once through ``DummyVecEnv`` of N
 ``gym.make("MRQuarterCar-v0")``, both under ``VecMonitor`` and ``VecNormalize`` as
-``mr-suspension train`` uses them, alternating. Prints and writes (``benchmarks/results/
-latest/collection.json``, or with ``--record`` the tracked ``benchmarks/results/
+``mr-suspension train`` uses them, alternating. Prints and writes (``speed/results/
+latest/collection.json``, or with ``--record`` the tracked ``speed/results/
 collection.json``) the rollout collection rate (environment steps per second of the time
 between a rollout's start and end, policy forward passes included), the whole training's
 steps per second, and the time of one environment step alone (all cars, random actions),
@@ -27,13 +27,13 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
+from mr_suspension_env.agents.train import load_hyperparams, read_schedules
+from mr_suspension_env.agents.vec_env import NativeVecEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 import mr_suspension_env  # noqa: F401
-from agents.train import load_hyperparams, read_schedules
-from agents.vec_env import NativeVecEnv
 
 
 class CollectionTimer(BaseCallback):

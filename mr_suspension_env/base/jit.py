@@ -16,7 +16,7 @@ def jit(function=None, **options):
     stage multiplied the compile time and ran no faster.
 
     Functions of the core are not cached on their own: the generated kernels are
-    (:mod:`mr_suspension_env.core.kernels`), in a folder keyed on every source they compile,
+    (:mod:`mr_suspension_env.engine.kernels`), in a folder keyed on every source they compile,
     and so are a few array helpers called from Python that compile their own file only.
     """
     if function is None:

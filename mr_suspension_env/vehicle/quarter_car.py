@@ -51,9 +51,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mr_suspension_env.core import car
-from mr_suspension_env.core.layout import DAMPER
+from mr_suspension_env.base.records import DAMPER
 from mr_suspension_env.dampers.base import DamperModel, FloatArray
+from mr_suspension_env.vehicle import equations as car
 
 
 @dataclass(frozen=True)
@@ -144,7 +144,7 @@ def evaluate(
 
     ``x`` has shape (..., 4) = (z_s, v_s, z_u, v_u); ``current`` [A] must already lie in the
     damper's range (the environment clips the command). The car is the simulation core's own
-    (:func:`mr_suspension_env.core.car.accelerations`, run on arrays), the damper force its
+    (:func:`mr_suspension_env.vehicle.equations.accelerations`, run on arrays), the damper force its
     numpy interface. Inputs are not validated here.
     """
     p = np.zeros(DAMPER)

@@ -8,9 +8,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from mr_suspension_env.benchmark.protocol import COMFORT, DEFLECTION, METRICS, TYRE
 
 if TYPE_CHECKING:
-    from controllers.compare import Result
+    from mr_suspension_env.benchmark.results import Result
 
 #: Marker of each kind of policy.
 MARKERS = {"controller": "o", "reference": "s", "agent": "*"}
@@ -54,7 +55,6 @@ def frontier(result: Result, path: Path) -> Path:
     frontier (a labelled curve), every other policy as a point with its 95 % intervals. The
     change is an affine map of the means, so the frontier's shape and the gains are those of
     the means; the intervals are the paired ones, which is what separates the policies."""
-    from controllers.compare import COMFORT, DEFLECTION, TYRE
 
     plt = _pyplot()
     colours = _colours(result)
@@ -123,7 +123,6 @@ def bars(result: Result, path: Path) -> Path:
     """The paired change against 0 A [%] of comfort, VDV, deflection and tyre load on the
     headline scenario, with 95 % intervals, for every policy that is not a constant current
     (those are in the frontier figure)."""
-    from controllers.compare import METRICS
 
     plt = _pyplot()
     shown = ["weighted_rms", "vdv", "deflection_rms", "dynamic_tyre_load_rms"]

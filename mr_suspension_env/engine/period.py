@@ -21,19 +21,19 @@ becomes non-finite or leaves :data:`BOUNDS` makes the step fail with an error.
 
 The damper model comes in as its three compiled functions (``prepare``, ``force``,
 ``stiffness``: the interface of :mod:`mr_suspension_env.dampers.forms`); the kernels of
-:mod:`mr_suspension_env.core.kernels` name them.
+:mod:`mr_suspension_env.engine.kernels` name them.
 """
 
 from __future__ import annotations
 
 import math
 
-from mr_suspension_env.core import car
-from mr_suspension_env.core.jit import called, jit
-from mr_suspension_env.core.layout import S_SIZE, P, S
-from mr_suspension_env.core.observe import measure, quantities
+from mr_suspension_env.base.jit import called, jit
+from mr_suspension_env.base.records import S_SIZE, P, S
+from mr_suspension_env.engine.observe import measure, quantities
 from mr_suspension_env.metrics import CLIPS, add_sample
 from mr_suspension_env.roads.kernel import road_at
+from mr_suspension_env.vehicle import equations as car
 
 #: Largest (state stiffness x RK4 step) allowed for damper states before the step is refined;
 #: RK4 is stable up to 2.78 and accurate well below it.
@@ -73,7 +73,7 @@ def _rk4(x, h, k1, k2, k3, k4):
     return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def evaluate(force, p, sc, z_s, v_s, z_u, v_u, z, rate, road_z, road_v):
     """The car's accelerations and forces at one state, with the damper's states at sc[z:]
     and their rates written to sc[rate:]: (a_s, a_u [m/s^2], damper force, bump stop [N],
@@ -85,7 +85,7 @@ def evaluate(force, p, sc, z_s, v_s, z_u, v_u, z, rate, road_z, road_v):
     return body, wheel, f_damper, bump, load, outside, excess
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def _refined(stiffness, p, sc, z_s, v_s, z_u, v_u):
     """RK4 steps per nominal step at this car state, the damper prepared in ``sc``: keeps
     stiffness x step <= STIFF_STEP."""
@@ -93,7 +93,7 @@ def _refined(stiffness, p, sc, z_s, v_s, z_u, v_u):
     return max(1, math.ceil(stiffness(p, sc, d, v) * p[P.h] / STIFF_STEP))
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def refinement(prepare, stiffness, p, state, work, n):
     """RK4 steps per nominal step for car n at the start of its next period."""
     sc = work[n]
@@ -118,7 +118,7 @@ def _stage(p, state, keys, road_in, n, j, offset, t, cmd, i0):
     return i, road_z, road_v, t + offset
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, n):
     """Advance car n by one control period and write its output row; returns 1 if its state
     became non-finite or left its physical bounds (:data:`BOUNDS`), else 0.
@@ -222,7 +222,7 @@ def _within_bounds(z_s, v_s, z_u, v_u):
     )  # fmt: skip
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def look(prepare, force, p, state, keys, road_in, out, work, n):
     """Car n's observation and info values at its present state, without stepping (what a
     reset returns); the reward columns are zero."""
@@ -269,7 +269,7 @@ def finite_actions(action):
     return True
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def drive(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
     """The test rig: a damper along prescribed motion, without a car.
 
@@ -315,11 +315,11 @@ def drive(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
                                        work[r3 + e], work[r4 + e])  # fmt: skip
 
 
-@jit(inline="always")  # takes the damper's functions: see core.jit
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def forces(prepare, force, p, d, v, currents, states, out, work):
     """The damper force [N] at displacement d[m] [m], velocity v[m] [m/s] and each current
     currents[m, j] [A], with the internal states states[m, j]: out[m, j] (for the inverse
-    model, :mod:`mr_suspension_env.dampers.inverse`)."""
+    model, :mod:`mr_suspension_env.engine.inverse`)."""
     k = int(p[P.damper_states])
     z = int(p[P.work_rk4])
     for m in range(d.shape[0]):

@@ -1,6 +1,6 @@
 """Step rates of the single environment per damper model, and the cold compile of the core.
 
-    python -m benchmarks.kernel
+    python -m speed.kernel
 
 Prints ``gym.make`` step rates of ``MRQuarterCar-v0`` with the ANFIS, LuGre and linear
 dampers and of CartPole-v1, in alternating runs of 20,000 pre-sampled actions (medians of 5),
@@ -18,7 +18,7 @@ import sys
 import tempfile
 
 import mr_suspension_env  # noqa: F401
-from benchmarks.run import steps_per_second
+from speed.run import steps_per_second
 
 DAMPERS = ("anfis", "lugre", "linear")
 

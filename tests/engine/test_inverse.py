@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mr_suspension_env.dampers import LinearDamper
+from mr_suspension_env.engine.inverse import current_for_force
 
 
 def points(n: int, seed: int = 0):
@@ -21,7 +22,7 @@ def test_a_reachable_force_comes_back_within_2_percent(name, anfis, lugre) -> No
     d, v, current = points(2000)
     state = damper.sliding_state(v, 0.3) if damper.state_size else None  # any present state
     wanted = damper.force(d, v, current, state)
-    found = damper.current_for_force(wanted, d, v, state)
+    found = current_for_force(damper, wanted, d, v, state)
     assert np.all((found >= 0.0) & (found <= 0.8))
     reached = damper.force(d, v, found, state)
     np.testing.assert_array_less(np.abs(reached - wanted), 0.02 * np.abs(wanted) + 1e-6)
@@ -33,25 +34,25 @@ def test_an_unreachable_force_gives_the_current_of_the_nearest_force(anfis) -> N
     table = anfis.force(d[:, None], v[:, None], grid)  # a brute-force search, 0.005 A apart
     strongest = table[np.arange(d.size), np.abs(table).argmax(axis=1)]
     for wanted in (3.0 * strongest, -np.sign(v) * 5e3):  # too hard; pushing
-        found = anfis.current_for_force(wanted, d, v)
+        found = current_for_force(anfis, wanted, d, v)
         best = np.abs(table - wanted[:, None]).min(axis=1)
         assert np.all(np.abs(anfis.force(d, v, found) - wanted) <= best + 0.005 * np.abs(wanted))
     hard = 3.0 * strongest
     rising = np.diff(table, axis=1) * np.sign(v)[:, None] > 0
     monotone = np.all(rising, axis=1)  # where |force| rises with the current
     assert monotone.sum() > 100
-    assert np.all(anfis.current_for_force(hard, d, v)[monotone] == 0.8)
+    assert np.all(current_for_force(anfis, hard, d, v)[monotone] == 0.8)
 
 
 def test_the_linear_inverse_is_the_closed_form() -> None:
     damper = LinearDamper(c_min=2000.0, c_max=10000.0)
     v = np.array([0.1, -0.2, 0.05])
     wanted = np.array([600.0, -1200.0, 300.0])  # c = 6000 N s/m: I = 0.8 (6000 - 2000) / 8000
-    np.testing.assert_allclose(damper.current_for_force(wanted, 0.0, v), 0.4, rtol=1e-9)
+    np.testing.assert_allclose(current_for_force(damper, wanted, 0.0, v), 0.4, rtol=1e-9)
 
 
 def test_bad_input_is_refused(anfis) -> None:
     with pytest.raises(ValueError, match="force"):
-        anfis.current_for_force(np.nan, 0.0, 0.1)
+        current_for_force(anfis, np.nan, 0.0, 0.1)
     with pytest.raises(ValueError, match="broadcast"):
-        anfis.current_for_force(np.zeros(3), np.zeros(2), 0.1)
+        current_for_force(anfis, np.zeros(3), np.zeros(2), 0.1)

@@ -4,20 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.core import car
-from mr_suspension_env.core.layout import DAMPER, P
-from mr_suspension_env.core.observe import Q_SIZE, QUANTITIES
+from mr_suspension_env.base.records import DAMPER, MAX_SECTIONS, P
 from mr_suspension_env.dampers.forms import compiled_form
-from mr_suspension_env.metrics import MAX_SECTIONS
+from mr_suspension_env.engine.observe import Q_SIZE, QUANTITIES
 from mr_suspension_env.roads import kernel as road_kernel
 from mr_suspension_env.sensors import pack as pack_sensors
+from mr_suspension_env.vehicle import equations as car
 
 
 def _index(name: str, table: str) -> int:
     if name not in QUANTITIES:
         raise ValueError(
             f"{table} names the quantity {name!r}, which the core does not compute; the "
-            f"quantities are {list(QUANTITIES)} (mr_suspension_env.core.observe)"
+            f"quantities are {list(QUANTITIES)} (mr_suspension_env.engine.observe)"
         )
     return list(QUANTITIES).index(name)
 

@@ -4,7 +4,7 @@ Each layout is a named tuple of column offsets, so compiled code reads ``p[P.spr
 (numba freezes a global named tuple into constants) and Python code the same way.
 
 * :data:`P`: the parameter vector of one environment configuration (filled by
-  :func:`mr_suspension_env.core.params.pack`). The damper model's own parameters start at
+  :func:`mr_suspension_env.engine.params.pack`). The damper model's own parameters start at
   :data:`DAMPER`; the observation, reward and info tables follow them at the offsets stored in
   ``P.obs_table``, ``P.term_table`` and ``P.info_table``.
 * :data:`S`: one car's row of the state array: the integrated car state, the coil current, the
@@ -20,7 +20,14 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-from mr_suspension_env.metrics import MAX_SECTIONS, METRIC_SIZE
+#: The running episode metrics of a car (:class:`mr_suspension_env.metrics.EpisodeMetrics`):
+#: running sums first,
+SUMS = ("acc2", "aw2", "aw4", "d2", "tyre2", "power", "outside")
+#: Further columns: largest |deflection|, lift-offs, bump-stop contacts, clipped actions,
+#: airborne and in-bump-stop flags (to count entries), samples, then the Wk filter states.
+MAX_DEFLECTION, LIFT_OFFS, CONTACTS, CLIPS, AIRBORNE, IN_BUMP, SAMPLES, FILTER = range(7, 15)
+MAX_SECTIONS = 8  # Wk sections the layout holds (the bilinear Wk has 4)
+METRIC_SIZE = FILTER + 2 * MAX_SECTIONS
 
 
 def offsets(name: str, *fields: tuple[str, int]) -> tuple[tuple, int]:
@@ -38,7 +45,7 @@ ROAD_SIZE = 12
 
 P, DAMPER = offsets(
     "Params",
-    # the vehicle (mr_suspension_env.core.car.pack)
+    # the vehicle (mr_suspension_env.vehicle.equations.pack)
     ("inv_sprung_mass", 1),  # 1/kg
     ("inv_unsprung_mass", 1),  # 1/kg
     ("spring_stiffness", 1),  # N/m

@@ -11,11 +11,11 @@ from mr_suspension_env.dampers import (
     AnfisDamper,
     LinearDamper,
     LuGreDamper,
-    drive,
     make_damper,
     relative_error,
     sinusoid,
 )
+from mr_suspension_env.engine.rig import drive
 from tests.dampers.properties import cycle_work
 
 

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.core.jit import jit
-from mr_suspension_env.core.layout import P
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import P
 
 
 def pack(p: np.ndarray, vehicle) -> None:

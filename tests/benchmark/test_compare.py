@@ -8,27 +8,34 @@ import json
 
 import numpy as np
 import pytest
+from mr_suspension_env.benchmark.protocol import (
+    EVALUATION_SEEDS_FROM,
+    controller_policies,
+    parse_scenario,
+    passive_policies,
+)
+from mr_suspension_env.benchmark.runner import ride, transmissibility
+from mr_suspension_env.benchmark.stats import frontier_gains, interval, paired_change
+from mr_suspension_env.controllers.evaluate import NUMERIC, Policy
 from scipy import stats
 
-from agents.cli import main
-from controllers import compare as bench
-from controllers.evaluate import NUMERIC
+from mr_suspension_env.cli import main
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.frequency import sine_response
 
-SEEDS = [bench.EVALUATION_SEEDS_FROM, bench.EVALUATION_SEEDS_FROM + 1]
+SEEDS = [EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 1]
 
 
 def test_frontier_gains_against_hand_worked_numbers():
     passive = [(1.0, 10.0, 20.0), (2.0, 6.0, 18.0)]  # (comfort, deflection, tyre load)
-    gains = bench.frontier_gains(passive, (1.5, 7.0, 18.0))
+    gains = frontier_gains(passive, (1.5, 7.0, 18.0))
     # D_f(1.5) = 8, T_f(1.5) = 19; C_f(7) = 2 - (7 - 6) / (10 - 6) * (2 - 1) = 1.75
     assert gains["deflection_gain"] == pytest.approx(1 - 7 / 8)
     assert gains["tyre_load_gain"] == pytest.approx(1 - 18 / 19)
     assert gains["comfort_gain"] == pytest.approx(1 - 1.5 / 1.75)
     assert gains["outside"] == []
     # better comfort than every passive point: compared with the nearest end, and said so
-    beyond = bench.frontier_gains(passive, (0.9, 9.0, 20.0))
+    beyond = frontier_gains(passive, (0.9, 9.0, 20.0))
     assert beyond["deflection_gain"] == pytest.approx(1 - 9 / 10)
     assert beyond["outside"] == ["comfort"]
 
@@ -36,40 +43,40 @@ def test_frontier_gains_against_hand_worked_numbers():
 def test_a_constant_current_has_frontier_gain_zero():
     passive = [(1.0, 10.0, 20.0), (1.3, 8.0, 17.0), (2.0, 6.0, 18.0)]
     for point in passive:
-        gains = bench.frontier_gains(passive, point)
+        gains = frontier_gains(passive, point)
         for key in ("deflection_gain", "tyre_load_gain", "comfort_gain"):
             assert gains[key] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_interval_is_student_t_of_scipy():
     x = np.array([1.0, 1.4, 0.7, 1.9, 1.1])
-    mean, half = bench.interval(x)
+    mean, half = interval(x)
     lo, hi = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
     assert mean == pytest.approx(x.mean())
     assert half == pytest.approx((hi - lo) / 2)
 
 
 def test_scenarios_parse_and_refuse():
-    assert bench.parse_scenario("c@20").name == "C@20"
-    assert bench.parse_scenario("bump@10").episode_length == 4.0
+    assert parse_scenario("c@20").name == "C@20"
+    assert parse_scenario("bump@10").episode_length == 4.0
     for bad, words in (("C", "ROAD@SPEED"), ("C@fast", "ROAD@SPEED"), ("Z@10", "unknown road")):
         with pytest.raises(ValueError, match=words):
-            bench.parse_scenario(bad)
+            parse_scenario(bad)
 
 
 @pytest.fixture(scope="module")
 def twin_run():
     """Skyhook twice and two constants on the same seeds of a short class C ride."""
-    policies = bench.passive_policies([0.0, 0.8]) + bench.controller_policies(["skyhook"], False)
-    twin = bench.Policy("skyhook again", policies[-1].make)
-    scenario = bench.parse_scenario("C@20", 1.0)
-    metrics, _ = bench.ride(scenario, [*policies, twin], SEEDS)
+    policies = passive_policies([0.0, 0.8]) + controller_policies(["skyhook"], False)
+    twin = Policy("skyhook again", policies[-1].make)
+    scenario = parse_scenario("C@20", 1.0)
+    metrics, _ = ride(scenario, [*policies, twin], SEEDS)
     return metrics
 
 
 def test_same_seed_same_road_and_noise_so_the_paired_change_against_itself_is_zero(twin_run):
     for metric in NUMERIC:
-        change, half = bench.paired_change(
+        change, half = paired_change(
             twin_run["skyhook again"][metric], twin_run["skyhook"][metric]
         )
         assert change == 0.0 and (half == 0.0 or np.isnan(half))
@@ -92,16 +99,16 @@ def test_the_vector_run_equals_single_environments_on_the_same_seed(twin_run):
 
 def test_sine_bank_transmissibility_equals_the_single_env_sine_response():
     frequencies = [1.2, 6.0]
-    policies = bench.passive_policies([0.0, 0.8])
-    gains = bench.transmissibility(policies, frequencies, amplitude=0.002)
+    policies = passive_policies([0.0, 0.8])
+    gains = transmissibility(policies, frequencies, amplitude=0.002)
     for current, name in ((0.0, "0.0 A"), (0.8, "0.8 A")):
         single = np.abs(sine_response(frequencies, current, amplitude=0.002))
         np.testing.assert_allclose(gains[name], single, rtol=0.01)
 
 
 def test_bump_peak_and_settling_against_a_single_environment():
-    scenario = bench.parse_scenario("bump@10")
-    metrics, (_, series) = bench.ride(scenario, bench.passive_policies([0.0]), SEEDS[:1])
+    scenario = parse_scenario("bump@10")
+    metrics, (_, series) = ride(scenario, passive_policies([0.0]), SEEDS[:1])
     env = MRQuarterCarEnv(road="bump", speed=10.0, episode_length=4.0, action_mode="physical")
     env.reset(seed=SEEDS[0])
     accel = []

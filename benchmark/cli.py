@@ -1,0 +1,229 @@
+"""The ``compare`` command of ``mr-suspension``: the benchmark from the command line.
+
+    mr-suspension compare [--quick] [--scenarios C@20,B@30,D@10,bump@10] [--seeds 16] ...
+
+Trained agents (``--agent`` and the shipped ones) are loaded only when there are any to run:
+Stable-Baselines3, torch and PyYAML are imported for them alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from mr_suspension_env.benchmark.protocol import (
+    CONTROLLERS,
+    EVALUATION_SEEDS_FROM,
+    PASSIVE_CURRENTS,
+    SCENARIOS,
+    controller_policies,
+    parse_scenario,
+    passive_policies,
+)
+from mr_suspension_env.benchmark.report import text, write
+from mr_suspension_env.benchmark.runner import compare as run_compare
+from mr_suspension_env.benchmark.runner import work
+from tqdm import tqdm
+
+from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.envs.spec import make_config
+
+#: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.
+LOWEST, HIGHEST = 0.5, 20.0
+
+COMPARE_HELP = """\
+Run the benchmark: the passive frontier (constant currents), every classical controller on the
+Kalman estimate from noisy sensors, LQR on the true state as a reference ("[privileged]") and
+any trained agent, on the same evaluation road seeds (from 1,000,000 up; tuning and training
+use lower seeds), through the native vector environment. Writes results.csv, results.md,
+results.json and the figures frontier.png, bars.png, transmissibility.png and bump.png into
+--out, and prints the tables. Means carry a 95 % interval over the seeds; changes are paired
+against 0 A on the same roads.
+"""
+
+
+def _currents(text: str) -> list[float]:
+    try:
+        values = sorted({round(float(part), 6) for part in names(text)})
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--currents takes comma-separated currents in A, e.g. 0,0.4,0.8; got {text!r}"
+        ) from None
+    if len(values) < 2 or values[0] != 0.0 or not all(0 <= v <= 0.8 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"--currents needs 0 A (the reference) and at least one more current in [0, 0.8] A; "
+            f"got {text!r}"
+        )
+    return values
+
+
+def add_compare(commands: argparse._SubParsersAction) -> None:
+    cmp = commands.add_parser(
+        "compare",
+        help="the benchmark: controllers against passive",
+        description=COMPARE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cmp.add_argument(
+        "--scenarios",
+        default=",".join(SCENARIOS),
+        help="comma-separated ROAD@SPEED [m/s]: an ISO 8608 class A-H, or bump or "
+        "pothole; the first is the headline of the frontier "
+        f"(default {','.join(SCENARIOS)})",
+    )
+    cmp.add_argument(
+        "--seeds",
+        type=count("--seeds", 2),
+        default=16,
+        help="road seeds per scenario (default 16)",
+    )
+    cmp.add_argument(
+        "--first-seed",
+        type=count("--first-seed", EVALUATION_SEEDS_FROM),
+        default=EVALUATION_SEEDS_FROM,
+        help=f"first evaluation seed, >= {EVALUATION_SEEDS_FROM}",
+    )
+    cmp.add_argument(
+        "--episode-length",
+        type=positive("--episode-length"),
+        default=20.0,
+        help="seconds per random-road episode (default 20; a bump runs 4 s)",
+    )
+    cmp.add_argument(
+        "--damper", default="anfis", help="anfis, lugre, linear or a parameter file (default anfis)"
+    )
+    cmp.add_argument("--vehicle", default="suv", help="suv or compact (default suv)")
+    cmp.add_argument(
+        "--controllers",
+        default="all",
+        help=f"comma-separated from {','.join(CONTROLLERS)}, or all or none",
+    )
+    cmp.add_argument("--no-reference", action="store_true", help="leave out LQR on the true state")
+    cmp.add_argument(
+        "--currents",
+        type=_currents,
+        default=None,
+        help="constant currents of the passive frontier [A] (default 0,0.1,...,0.8)",
+    )
+    cmp.add_argument(
+        "--agent",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a trained agent's run folder or model file (repeatable); the agents shipped in "
+        "agents/shipped/ are in the table unless --no-shipped",
+    )
+    cmp.add_argument("--no-shipped", action="store_true", help="leave out the shipped agents")
+    cmp.add_argument(
+        "--frequencies",
+        type=count("--frequencies", 0),
+        default=10,
+        help=f"sine frequencies of the transmissibility, log-spaced {LOWEST:g}-"
+        f"{HIGHEST:g} Hz (default 10; 0 leaves it out)",
+    )
+    cmp.add_argument(
+        "--amplitude",
+        type=positive("--amplitude"),
+        default=0.002,
+        help="sine road amplitude [m] of the transmissibility (default 0.002)",
+    )
+    cmp.add_argument(
+        "--out", default="compare-results", help="output folder (default ./compare-results)"
+    )
+    cmp.add_argument(
+        "--quick",
+        action="store_true",
+        help="a first look in about 30 s: 4 seeds, 4 s episodes, no transmissibility",
+    )
+    cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cmp.set_defaults(run=compare)
+
+
+#: Trained agents that ship with the package, one run folder each.
+SHIPPED = Path(__file__).with_name("shipped")
+
+
+def shipped_agents() -> list[Path]:
+    """The shipped agents' run folders, if Stable-Baselines3 is installed to run them."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        print("note: the shipped agents need Stable-Baselines3 (the rl extra)", file=sys.stderr)
+        return []
+    return sorted(model.parent for model in SHIPPED.glob("*/model.zip"))
+
+
+def compare(args: argparse.Namespace) -> int:
+    try:
+        if args.quick:
+            args.seeds, args.episode_length, args.frequencies = 4, 4.0, 0
+        scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
+        if not scenarios:
+            raise ValueError("--scenarios needs at least one ROAD@SPEED")
+        currents = args.currents or list(PASSIVE_CURRENTS)
+        chosen = {"all": list(CONTROLLERS), "none": []}.get(
+            args.controllers, names(args.controllers)
+        )
+        policies = passive_policies(currents)
+        policies += controller_policies(chosen, reference=not args.no_reference)
+        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
+        for path in [*args.agent, *([] if args.no_shipped else shipped_agents())]:
+            from mr_suspension_env.agents.policy import agent_policy
+
+            agent = agent_policy(path)
+            trained = agent.parameters["env_kwargs"]
+            for key in ("damper", "vehicle"):
+                if trained.get(key, env_kwargs[key]) != env_kwargs[key]:
+                    raise ValueError(
+                        f"{path} was trained with {key}={trained[key]!r}; "
+                        f"compare runs {key}={env_kwargs[key]!r}"
+                    )
+            policies.append(agent)
+        # the environments check the damper and vehicle names: fail before the work starts
+        make_config(**env_kwargs)
+    except (ValueError, TypeError, FileNotFoundError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    frequencies = list(np.geomspace(LOWEST, HIGHEST, args.frequencies)) if args.frequencies else []
+    if len(frequencies) == 1:
+        frequencies = [LOWEST]
+    steps = work(scenarios, policies, seeds, frequencies)
+    start = time.perf_counter()
+    with tqdm(
+        total=steps,
+        unit=" car-steps",
+        unit_scale=True,
+        desc="compare",
+        disable=args.no_progress,
+        file=sys.stderr,
+    ) as bar:
+        result = run_compare(
+            scenarios,
+            policies,
+            seeds,
+            frequencies,
+            progress=bar,
+            amplitude=args.amplitude,
+            **env_kwargs,
+        )
+    result.settings = {
+        "command": "mr-suspension compare " + " ".join(sys.argv[2:])
+        if sys.argv[1:2] == ["compare"]
+        else "mr-suspension compare",
+        "damper": args.damper,
+        "vehicle": args.vehicle,
+        "episode_length_s": args.episode_length,
+        **result.settings,
+        "seconds": round(time.perf_counter() - start, 1),
+    }
+    paths = write(result, Path(args.out))
+    print(text(result))
+    print(
+        f"took {result.settings['seconds']:.0f} s; wrote "
+        + ", ".join(str(p) for p in paths.values())
+    )
+    return 0

@@ -1,0 +1,203 @@
+"""The benchmark: every policy on the same roads, against the passive frontier.
+
+The protocol (what ``mr-suspension compare`` runs):
+
+* Road seeds: evaluation uses seeds from :data:`EVALUATION_SEEDS_FROM` (1,000,000) up; tuning
+  controllers and training agents use seeds below it, so no evaluation sees a road that a
+  policy was tuned or trained on.
+* Scenarios (:data:`SCENARIOS`): ISO 8608 class C at 20 m/s (the headline), class B at 30
+  m/s, class D at 10 m/s and a 50 mm bump at 10 m/s.
+* Policies: the passive frontier (constant currents), the classical controllers reading the
+  Kalman estimate from noisy sensors (``observation="kalman"``), LQR on the true state as a
+  reference (its name says ``[privileged]``), and any trained agent.
+* Paired: all policies of a scenario ride one native vector environment, one car per (policy,
+  seed); cars with the same seed see the same road and the same sensor noise. Differences
+  against 0 A are taken seed by seed before averaging. Every mean and every change carries
+  a 95 % Student-t interval over the seeds.
+* The passive frontier of the headline scenario: the mean (comfort C, deflection D, tyre load
+  T) of each constant current, C the Wk-weighted RMS body acceleration, D the RMS deflection
+  and T the RMS dynamic tyre load. D_f(C) and T_f(C) interpolate linearly between the passive
+  points sorted by C, C_f(D) between them sorted by D. A policy with means (C, D, T) has the
+  frontier gains 1 - D / D_f(C), 1 - T / T_f(C) (less deflection or tyre load than passive at
+  the same comfort) and 1 - C / C_f(D) (better comfort than passive at the same deflection);
+  positive beats passive. Outside the frontier's range the nearest end is used and the row
+  says so (``outside``). Every constant current lies on the curve, so its gain is 0.
+* On the bump (a deterministic road; the seeds vary the sensor noise only) the peak body
+  acceleration and the settling time matter more than RMS values: the settling time is the
+  time from the wheel reaching the bump until the body acceleration last exceeds
+  :data:`SETTLE_FRACTION` of its peak.
+* Transmissibility: the body acceleration over the road's on sine roads of
+  ``amplitude`` [m] (:func:`mr_suspension_env.frequency.transmissibility_at`), one car per
+  policy per frequency.
+
+A policy is anything with ``predict(obs, deterministic=True) -> (action, state)`` working on a
+batch, built for an environment by a factory (:class:`Policy`); the controllers of this package
+and Stable-Baselines3 models both qualify.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from mr_suspension_env.controllers.evaluate import Policy
+from mr_suspension_env.controllers.lqr import LQR
+from mr_suspension_env.controllers.semi_active import (
+    ADD,
+    SHADD,
+    Constant,
+    Groundhook,
+    HybridSkyGround,
+    Skyhook,
+    SkyhookOnOff,
+)
+
+from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
+
+#: The first evaluation road seed; tuning and training seeds lie below it.
+EVALUATION_SEEDS_FROM = 1_000_000
+#: The passive frontier's constant currents [A].
+PASSIVE_CURRENTS = tuple(round(0.1 * k, 1) for k in range(9))
+#: The settling band on the bump: a fraction of the peak body acceleration.
+SETTLE_FRACTION = 0.05
+#: The metrics of the table, in order, with a short label and the unit they are shown in
+#: (value multiplied by the factor).
+METRICS: dict[str, tuple[str, str, float]] = {
+    "weighted_rms": ("a_w RMS", "m/s^2", 1.0),
+    "vdv": ("VDV", "m/s^1.75", 1.0),
+    "deflection_rms": ("deflection RMS", "mm", 1e3),
+    "deflection_max": ("deflection max", "mm", 1e3),
+    "dynamic_tyre_load_rms": ("tyre load RMS", "% static", 100.0),
+    "tyre_lift_offs": ("lift-offs", "count", 1.0),
+    "bump_stop_contacts": ("bump-stop contacts", "count", 1.0),
+    "coil_power_mean": ("coil power", "W", 1.0),
+    "out_of_domain_share": ("outside model domain", "%", 100.0),
+}
+#: Metrics of the bump scenario added to the table.
+BUMP_METRICS: dict[str, tuple[str, str, float]] = {
+    "peak_body_acceleration": ("peak |a_s|", "m/s^2", 1.0),
+    "settling_time": ("settling time", "s", 1.0),
+}
+#: Sine runs of the transmissibility: settle for 3 periods and at least 2 s, measure 3 periods
+#: (the body mode's envelope decays with a time constant of about 1 s at 0 A).
+SINE_SCHEDULE = (3, 3, 2.0)
+#: The frontier's quantities.
+COMFORT, DEFLECTION, TYRE = "weighted_rms", "deflection_rms", "dynamic_tyre_load_rms"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A road and speed to evaluate on. ``road`` is an ISO 8608 class letter or the name of
+    a deterministic road (``bump``, ``pothole``)."""
+
+    road: str
+    speed: float
+    episode_length: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.road}@{self.speed:g}"
+
+    @property
+    def random(self) -> bool:
+        return self.road in ISO8608_CLASSES
+
+    @property
+    def label(self) -> str:
+        road = f"ISO 8608 class {self.road}" if self.random else f"a {self.road}"
+        return f"{road} at {self.speed:g} m/s"
+
+    def env_kwargs(self) -> dict[str, Any]:
+        if self.random:
+            return {
+                "road": "iso8608",
+                "road_class": self.road,
+                "speed": self.speed,
+                "episode_length": self.episode_length,
+            }
+        return {"road": self.road, "speed": self.speed, "episode_length": self.episode_length}
+
+
+def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
+    """``C@20`` (ISO 8608 class C at 20 m/s, for ``episode_length`` s), ``bump@10`` or
+    ``pothole@10`` (4 s: the event at 0.5 s and the settling after it)."""
+    road, sep, speed_text = text.partition("@")
+    road = road.strip()
+    road = road.upper() if len(road) == 1 else road.lower()
+    try:
+        speed = float(speed_text)
+    except ValueError:
+        speed = math.nan
+    if not sep or not (math.isfinite(speed) and speed > 0):
+        raise ValueError(
+            f"a scenario is ROAD@SPEED with a speed in m/s > 0, e.g. C@20; got {text!r}"
+        )
+    if road in ISO8608_CLASSES:
+        return Scenario(road, speed, episode_length)
+    if road in ("bump", "pothole"):
+        return Scenario(road, speed, 4.0)
+    raise ValueError(
+        f"unknown road {road!r} in scenario {text!r}; choose an ISO 8608 class "
+        f"{'/'.join(ISO8608_CLASSES)} or bump or pothole"
+    )
+
+
+#: The default scenarios; the first is the headline.
+SCENARIOS = ("C@20", "B@30", "D@10", "bump@10")
+
+
+def passive_policies(currents: Iterable[float] = PASSIVE_CURRENTS) -> list[Policy]:
+    return [
+        Policy(
+            f"{c:.1f} A",
+            lambda env, c=c: Constant(env, c),
+            kind="passive",
+            parameters={"current": c},
+        )
+        for c in currents
+    ]
+
+
+#: The classical controllers by command-line name: (class, keyword arguments). Their gains
+#: are the defaults tuned by experiments/tune_controllers.py on seeds 0-15.
+CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
+    "skyhook-on-off": (SkyhookOnOff, {}),
+    "skyhook": (Skyhook, {}),
+    "groundhook": (Groundhook, {}),
+    "hybrid": (HybridSkyGround, {}),
+    "add": (ADD, {}),
+    "sh-add": (SHADD, {}),
+    "lqr": (LQR, {}),
+    "lqr-continuous": (LQR, {"mapping": "continuous"}),
+}
+#: The reference on the true state (not what a car can measure).
+REFERENCE = "lqr"
+
+
+def controller_policies(names: Iterable[str], reference: bool = True) -> list[Policy]:
+    """The named controllers on the Kalman estimate, and (``reference``) LQR on the true
+    state."""
+    out = []
+    for name in names:
+        if name not in CONTROLLERS:
+            raise ValueError(f"unknown controller {name!r}; choose from {list(CONTROLLERS)}")
+        cls, kwargs = CONTROLLERS[name]
+        out.append(
+            Policy(name, lambda env, cls=cls, kw=kwargs: cls(env, **kw), parameters=dict(kwargs))
+        )
+    if reference:
+        cls, kwargs = CONTROLLERS[REFERENCE]
+        out.append(
+            Policy(
+                f"{REFERENCE} [privileged]",
+                lambda env: cls(env, **kwargs),
+                observation="privileged",
+                kind="reference",
+            )
+        )
+    return out
+
+
+# ---------------------------------------------------------------------- running the policies

@@ -1,0 +1,211 @@
+"""The benchmark's reports: the terminal summary, results.md, results.csv, results.json and the
+figures."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mr_suspension_env.benchmark.figures import draw_all
+from mr_suspension_env.benchmark.protocol import (
+    BUMP_METRICS,
+    COMFORT,
+    DEFLECTION,
+    METRICS,
+    TYRE,
+)
+from mr_suspension_env.benchmark.results import (
+    Result,
+)
+from mr_suspension_env.controllers.evaluate import Policy
+
+from mr_suspension_env.envs.spec import make_config
+
+#: The columns of the terminal summary (the Markdown file has every metric).
+SUMMARY = (
+    "weighted_rms",
+    "deflection_rms",
+    "dynamic_tyre_load_rms",
+    "deflection_max",
+    "coil_power_mean",
+    "peak_body_acceleration",
+    "settling_time",
+)
+
+
+def _cell(row: dict[str, Any], factor: float, reference: bool) -> str:
+    """``mean ± half`` and, for a policy other than the reference, ``(change % ± half %)``."""
+    mean, half = row["mean"] * factor, row["ci95"] * factor
+    text = f"{mean:.3g}" if math.isnan(half) else f"{mean:.3g} ± {half:.2g}"
+    ref = row["mean"] - row.get("change", math.nan)
+    if not reference and np.isfinite(row.get("change_pct", math.nan)) and ref:
+        text += f" ({row['change_pct']:+.1f} ± {100 * row['change_ci95'] / ref:.1f} %)"
+    return text
+
+
+def tables(
+    result: Result, metrics: Sequence[str] | None = None
+) -> list[tuple[str, list[list[str]]]]:
+    """(title, rows) per scenario and for the frontier gains; the first row is the header.
+    ``metrics`` selects the metric columns (default: all of the scenario's)."""
+    units = {**METRICS, **BUMP_METRICS}
+    rows = {(r["scenario"], r["policy"], r["metric"]): r for r in result.rows()}
+    out = []
+    for scenario in result.scenarios:
+        names = [m for m in result.metric_names(scenario) if metrics is None or m in metrics]
+        body = [["policy", *(f"{units[m][0]} [{units[m][1]}]" for m in names)]]
+        for policy in result.policies:
+            body.append(
+                [
+                    policy.name,
+                    *(
+                        _cell(
+                            rows[(scenario.name, policy.name, m)],
+                            units[m][2],
+                            policy.name == result.reference,
+                        )
+                        for m in names
+                    ),
+                ]
+            )
+        out.append((f"{scenario.label} ({scenario.name}, {scenario.episode_length:g} s)", body))
+    gains = result.frontier()
+    if gains:
+        body = [
+            [
+                "policy",
+                "deflection at same comfort",
+                "tyre load at same comfort",
+                "comfort at same deflection",
+                "better than 0 A on",
+                "note",
+            ]
+        ]
+        for policy in result.policies:
+            g = gains[policy.name]
+            note = f"beyond the frontier's {', '.join(g['outside'])} range" if g["outside"] else ""
+            body.append(
+                [
+                    policy.name,
+                    f"{100 * g['deflection_gain']:+.1f} %",
+                    f"{100 * g['tyre_load_gain']:+.1f} %",
+                    f"{100 * g['comfort_gain']:+.1f} %",
+                    ", ".join(_beats_reference(result, policy.name)) or "nothing",
+                    note,
+                ]
+            )
+        out.append((f"Beyond passive: frontier gains on {result.headline.label}", body))
+    return out
+
+
+PREAMBLE = (
+    "mean ± 95 % interval over the seeds; in brackets the paired change against 0 A on the "
+    "same roads, in % of 0 A (± its 95 % interval). Frontier gains: positive is better than "
+    "the passive frontier (the constant currents) at the same comfort or deflection."
+)
+
+
+def markdown(result: Result) -> str:
+    """Every table as Markdown."""
+    lines = [
+        f"Seeds {result.seeds[0]}-{result.seeds[-1]} ({len(result.seeds)} roads per "
+        f"scenario); {PREAMBLE}",
+        "",
+    ]
+    for title, body in tables(result):
+        lines += [
+            f"### {title}",
+            "",
+            "| " + " | ".join(body[0]) + " |",
+            "|---" * len(body[0]) + "|",
+        ]
+        lines += ["| " + " | ".join(row) + " |" for row in body[1:]]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def text(result: Result) -> str:
+    """The summary for a terminal: the main metrics of every scenario and the frontier gains,
+    in aligned columns."""
+    lines = [f"{len(result.seeds)} road seeds from {result.seeds[0]}; {PREAMBLE}", ""]
+    for title, body in tables(result, SUMMARY):
+        widths = [max(len(row[k]) for row in body) for k in range(len(body[0]))]
+        lines.append(title)
+        for row in body:
+            lines.append("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)))
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _beats_reference(result: Result, name: str) -> list[str]:
+    """The headline metrics (comfort, deflection, tyre load) on which ``name`` is better than
+    0 A with 95 % confidence (the paired interval lies below zero)."""
+    if name == result.reference:
+        return []
+    out = []
+    for metric, label in ((COMFORT, "comfort"), (DEFLECTION, "deflection"), (TYRE, "tyre load")):
+        change, half, _ = result.change(result.headline.name, name, metric)
+        if change + half < 0:
+            out.append(label)
+    return out
+
+
+def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
+    """A policy's parameters as run: a controller's own (its tuned gains), built once for the
+    configuration of the run."""
+    env = {key: settings[key] for key in ("damper", "vehicle") if key in settings}
+    built = policy.make(make_config(observation=policy.observation, **env))
+    own = built.parameters() if hasattr(built, "parameters") else {}
+    return {**policy.parameters, **own}
+
+
+def write(result: Result, folder: str | Path) -> dict[str, Path]:
+    """Write results.csv, results.md, results.json and the figures into ``folder``; return
+    the paths by name."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "csv": folder / "results.csv",
+        "markdown": folder / "results.md",
+        "json": folder / "results.json",
+    }
+    rows = result.rows()
+    with paths["csv"].open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    paths["markdown"].write_text(markdown(result))
+    document = {
+        "settings": result.settings,
+        "seeds": result.seeds,
+        "scenarios": [
+            {"name": s.name, "label": s.label, "episode_length": s.episode_length}
+            for s in result.scenarios
+        ],
+        "policies": [
+            {
+                "name": p.name,
+                "kind": p.kind,
+                "observation": p.observation,
+                "parameters": _parameters(p, result.settings),
+            }
+            for p in result.policies
+        ],
+        "rows": rows,
+        "per_seed": {
+            s: {p: {m: v.tolist() for m, v in table.items()} for p, table in by.items()}
+            for s, by in result.metrics.items()
+        },
+        "frontier_gains": result.frontier(),
+        "frequencies": result.frequencies,
+        "transmissibility": {k: v.tolist() for k, v in result.transmissibility.items()},
+    }
+    paths["json"].write_text(json.dumps(document, indent=1, allow_nan=True))
+
+    paths |= draw_all(result, folder)
+    return paths

@@ -1,0 +1,26 @@
+"""The vehicles: parameter records and equations of motion.
+
+* :mod:`~mr_suspension_env.vehicle.quarter_car`: :class:`QuarterCarParams`, the named vehicles,
+  the numpy evaluation of the equations and the linear model for python-control.
+* :mod:`~mr_suspension_env.vehicle.equations`: the quarter car's equations of motion as
+  compiled scalar functions, the one definition every path runs, and the packing of the
+  vehicle's parameter block.
+"""
+
+from mr_suspension_env.vehicle.quarter_car import (
+    VEHICLES,
+    Forces,
+    QuarterCarParams,
+    evaluate,
+    linear_state_space,
+    make_vehicle,
+)
+
+__all__ = [
+    "VEHICLES",
+    "Forces",
+    "QuarterCarParams",
+    "evaluate",
+    "linear_state_space",
+    "make_vehicle",
+]
