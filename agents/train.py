@@ -17,11 +17,11 @@ environment), normalises observations (and, where the file says so, rewards) wit
         learning_curve.png    the evaluation reward and a_w against steps
         tb/                   TensorBoard logs (``tensorboard --logdir <run>/tb``)
 
-Seeds (see :mod:`mr_suspension_env.benchmark.protocol`): the training cars are seeded ``seed .. seed + n_envs
-- 1`` and continue their own random streams from episode to episode; evaluation during
-training uses the validation seeds from :data:`VALIDATION_SEEDS_FROM` (900,000); the
-benchmark's evaluation seeds start at 1,000,000. Training seeds must lie below the validation
-seeds.
+Seeds (see :mod:`mr_suspension_env.benchmark.protocol`): the training cars are seeded
+``seed .. seed + n_envs - 1`` and continue their own random streams from episode to episode;
+evaluation during training uses the validation seeds from :data:`VALIDATION_SEEDS_FROM`
+(900,000); the benchmark's evaluation seeds start at 1,000,000. Training seeds must lie below
+the validation seeds.
 
 ``--resume <run>`` continues a run from its latest checkpoint (or its final model) with the
 step count, the normalisation statistics and, for SAC and TD3, the replay buffer if it was
