@@ -15,21 +15,7 @@ import numpy as np
 from mr_suspension_env.controllers.base import Controller
 
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
-
-#: The episode metrics that are numbers (the comfort label is text).
-NUMERIC = (
-    "weighted_rms",
-    "vdv",
-    "body_acceleration_rms",
-    "deflection_rms",
-    "deflection_max",
-    "dynamic_tyre_load_rms",
-    "tyre_lift_offs",
-    "bump_stop_contacts",
-    "coil_power_mean",
-    "out_of_domain_share",
-    "action_clips",
-)
+from mr_suspension_env.metrics import FIGURES
 
 
 @dataclass(frozen=True)
@@ -87,7 +73,7 @@ def run_policies(
         for k, policy in enumerate(group):
             cars = slice(k * n, (k + 1) * n)
             episode = info["episode_metrics"]
-            metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in NUMERIC}
+            metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in FIGURES}
             if record:
                 series[policy.name] = np.array(history)[:, cars]
     return metrics, times, series

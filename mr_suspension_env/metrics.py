@@ -22,19 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mr_suspension_env.base.jit import jit
-from mr_suspension_env.base.records import (
-    AIRBORNE,
-    CLIPS,
-    CONTACTS,
-    FILTER,
-    IN_BUMP,
-    LIFT_OFFS,
-    MAX_DEFLECTION,
-    MAX_SECTIONS,
-    METRIC_SIZE,
-    SAMPLES,
-    SUMS,
-)
+from mr_suspension_env.base.records import MAX_SECTIONS, METRIC_SIZE, SUMS, M
 
 FloatArray = NDArray[np.float64]
 
@@ -152,14 +140,31 @@ def comfort_label(weighted_rms_acceleration: float) -> str:
     return next(label for bound, label in COMFORT_LABELS if value >= bound)
 
 
+#: The figures of an episode that :meth:`EpisodeMetrics.result` gives as numbers (besides
+#: them it gives the ``duration`` [s] and the ISO 2631-1 ``comfort`` label).
+FIGURES = (
+    "weighted_rms",  # m/s^2, a_w
+    "vdv",  # m/s^1.75
+    "body_acceleration_rms",  # m/s^2, unweighted
+    "deflection_rms",  # m
+    "deflection_max",  # m
+    "dynamic_tyre_load_rms",  # of the static load
+    "tyre_lift_offs",
+    "bump_stop_contacts",
+    "coil_power_mean",  # W
+    "out_of_domain_share",  # of the samples
+    "action_clips",
+)
+
+
 class EpisodeMetrics:
     """Running episode metrics for a batch of cars, updated with blocks of samples.
 
     ``update`` takes arrays of shape (n_cars, n_samples) at a fixed sample interval ``dt``
     and keeps only running sums, so memory does not grow with the episode. ``result(i)``
     returns the metrics of car ``i``; ``reset(mask)`` starts new episodes. All running
-    figures of car i live in row i of :attr:`data` (columns :data:`SUMS`, then
-    :data:`MAX_DEFLECTION` ... :data:`FILTER`); pass ``data`` to keep them inside a larger
+    figures of car i live in row i of :attr:`data` (the columns of
+    :data:`mr_suspension_env.base.records.M`); pass ``data`` to keep them inside a larger
     array (the compiled environment core updates them there itself).
     """
 
@@ -202,23 +207,23 @@ class EpisodeMetrics:
 
     def result(self, i: int) -> dict[str, Any]:
         row = self.data[i]
-        samples = row[SAMPLES]
+        samples = row[M.samples]
         s = dict(zip(SUMS, row[: len(SUMS)] / max(samples, 1), strict=True))
         aw_rms = math.sqrt(s["aw2"])
         return {
             "duration": float(samples * self.dt),
             "body_acceleration_rms": math.sqrt(s["acc2"]),
             "weighted_rms": aw_rms,
-            "vdv": float((row[SUMS.index("aw4")] * self.dt) ** 0.25),
+            "vdv": float((row[M.aw4] * self.dt) ** 0.25),
             "comfort": comfort_label(aw_rms),
             "deflection_rms": math.sqrt(s["d2"]),
-            "deflection_max": float(row[MAX_DEFLECTION]),
+            "deflection_max": float(row[M.max_deflection]),
             "dynamic_tyre_load_rms": math.sqrt(s["tyre2"]) / self.static_load,
-            "tyre_lift_offs": int(row[LIFT_OFFS]),
-            "bump_stop_contacts": int(row[CONTACTS]),
+            "tyre_lift_offs": int(row[M.lift_offs]),
+            "bump_stop_contacts": int(row[M.contacts]),
             "coil_power_mean": s["power"],
             "out_of_domain_share": s["outside"],
-            "action_clips": int(row[CLIPS]),
+            "action_clips": int(row[M.clips]),
         }
 
 
@@ -230,7 +235,7 @@ def wk_output(sos, first, sections, data, car, col, acc):
     value = acc
     for s in range(sections):
         q = first + 6 * s
-        value = sos[q] * value + data[car, col + FILTER + 2 * s]
+        value = sos[q] * value + data[car, col + M.filter + 2 * s]
     return value
 
 
@@ -246,32 +251,32 @@ def add_sample(sos, first, sections, data, car, col, acc, defl, tyre_load, stati
     :meth:`EpisodeMetrics.update` runs it over blocks of samples.
     """
     value = acc
-    data[car, col] += value * value
+    data[car, col + M.acc2] += value * value
     for s in range(sections):
         q = first + 6 * s  # b0, b1, b2, a0 = 1, a1, a2
         b0, b1, b2, a1, a2 = sos[q], sos[q + 1], sos[q + 2], sos[q + 4], sos[q + 5]
-        z = col + FILTER + 2 * s
+        z = col + M.filter + 2 * s
         result = b0 * value + data[car, z]
         data[car, z] = b1 * value - a1 * result + data[car, z + 1]
         data[car, z + 1] = b2 * value - a2 * result
         value = result
     aw2 = value * value
-    data[car, col + 1] += aw2
-    data[car, col + 2] += aw2 * aw2
-    data[car, col + 3] += defl * defl
+    data[car, col + M.aw2] += aw2
+    data[car, col + M.aw4] += aw2 * aw2
+    data[car, col + M.d2] += defl * defl
     dyn = tyre_load - static_load
-    data[car, col + 4] += dyn * dyn
-    data[car, col + 5] += power
-    data[car, col + 6] += out
-    data[car, col + MAX_DEFLECTION] = max(data[car, col + MAX_DEFLECTION], abs(defl))
+    data[car, col + M.tyre2] += dyn * dyn
+    data[car, col + M.power] += power
+    data[car, col + M.outside] += out
+    data[car, col + M.max_deflection] = max(data[car, col + M.max_deflection], abs(defl))
     lifted = tyre_load <= 0.0
-    if lifted and data[car, col + AIRBORNE] == 0.0:
-        data[car, col + LIFT_OFFS] += 1.0
-    data[car, col + AIRBORNE] = 1.0 if lifted else 0.0
-    if bump and data[car, col + IN_BUMP] == 0.0:
-        data[car, col + CONTACTS] += 1.0
-    data[car, col + IN_BUMP] = 1.0 if bump else 0.0
-    data[car, col + SAMPLES] += 1.0
+    if lifted and data[car, col + M.airborne] == 0.0:
+        data[car, col + M.lift_offs] += 1.0
+    data[car, col + M.airborne] = 1.0 if lifted else 0.0
+    if bump and data[car, col + M.in_bump] == 0.0:
+        data[car, col + M.contacts] += 1.0
+    data[car, col + M.in_bump] = 1.0 if bump else 0.0
+    data[car, col + M.samples] += 1.0
 
 
 @jit(inline="never", cache=True)  # cached: it compiles code of this file only

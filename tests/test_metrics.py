@@ -9,6 +9,7 @@ import pytest
 from scipy import signal
 
 from mr_suspension_env.metrics import (
+    FIGURES,
     EpisodeMetrics,
     comfort_label,
     vdv,
@@ -107,6 +108,7 @@ def test_streaming_metrics_equal_one_shot_computation() -> None:
         assert result["dynamic_tyre_load_rms"] == pytest.approx(
             np.sqrt(np.mean((load[i] - 3000) ** 2)) / 3000, rel=1e-10
         )
+    assert set(metrics.result(0)) == {*FIGURES, "duration", "comfort"}
     assert metrics.result(0)["tyre_lift_offs"] == 1
     assert metrics.result(1)["bump_stop_contacts"] == 2
     assert weighted_acceleration(acc[0], dt).shape == (n,)

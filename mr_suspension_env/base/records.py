@@ -20,15 +20,6 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-#: The running episode metrics of a car (:class:`mr_suspension_env.metrics.EpisodeMetrics`):
-#: running sums first,
-SUMS = ("acc2", "aw2", "aw4", "d2", "tyre2", "power", "outside")
-#: Further columns: largest |deflection|, lift-offs, bump-stop contacts, clipped actions,
-#: airborne and in-bump-stop flags (to count entries), samples, then the Wk filter states.
-MAX_DEFLECTION, LIFT_OFFS, CONTACTS, CLIPS, AIRBORNE, IN_BUMP, SAMPLES, FILTER = range(7, 15)
-MAX_SECTIONS = 8  # Wk sections the layout holds (the bilinear Wk has 4)
-METRIC_SIZE = FILTER + 2 * MAX_SECTIONS
-
 
 def offsets(name: str, *fields: tuple[str, int]) -> tuple[tuple, int]:
     """A named tuple of the offsets of ``fields`` (name, size) laid end to end, and the size."""
@@ -39,6 +30,34 @@ def offsets(name: str, *fields: tuple[str, int]) -> tuple[tuple, int]:
         at += size
     return namedtuple(name, names)(*starts), at
 
+
+#: Wk filter sections the metric row holds (the bilinear Wk has 4).
+MAX_SECTIONS = 8
+
+#: The running episode metrics of one car (:class:`mr_suspension_env.metrics.EpisodeMetrics`):
+#: the running sums first, then the largest |deflection| [m], the counts of lift-offs, bump-stop
+#: contacts and clipped actions, the airborne and in-bump-stop flags (to count entries), the
+#: number of samples, and the Wk filter's two states per section.
+M, METRIC_SIZE = offsets(
+    "MetricRow",
+    ("acc2", 1),  # sum of a_s^2 [m^2/s^4]
+    ("aw2", 1),  # sum of a_w^2, the Wk-weighted a_s
+    ("aw4", 1),  # sum of a_w^4
+    ("d2", 1),  # sum of deflection^2 [m^2]
+    ("tyre2", 1),  # sum of (tyre load - static load)^2 [N^2]
+    ("power", 1),  # sum of coil power [W]
+    ("outside", 1),  # samples outside the damper model's domain
+    ("max_deflection", 1),
+    ("lift_offs", 1),
+    ("contacts", 1),
+    ("clips", 1),
+    ("airborne", 1),
+    ("in_bump", 1),
+    ("samples", 1),
+    ("filter", 2 * MAX_SECTIONS),
+)
+#: The running sums of :data:`M`, in order.
+SUMS = M._fields[: M.max_deflection]
 
 #: Size of the road block in P, shared by every road's kernel form.
 ROAD_SIZE = 12
@@ -76,13 +95,29 @@ P, DAMPER = offsets(
     ("sensor_noise", 3),
     # the damper model's internal states
     ("damper_states", 1),
-    # where the tables after the damper's parameters start, and the work row's parts
+    # where the tables after the damper's parameters start (each its number of entries, then
+    # the entries: OBS_ENTRY, TERM_ENTRY, one quantity index per info value)
     ("obs_table", 1),
     ("term_table", 1),
     ("info_table", 1),
+    # the first column of the output row's observation, reward, reward terms and info values
+    ("out_observation", 1),
+    ("out_reward", 1),
+    ("out_terms", 1),
+    ("out_info", 1),
+    # where the work row's parts start
     ("work_rk4", 1),
     ("work_quantities", 1),
     ("work_terms", 1),
+)
+
+#: An entry of the observation table: which quantity (its index in
+#: :data:`mr_suspension_env.engine.observe.QUANTITIES`) and the scale it is divided by.
+OBS_ENTRY, OBS_SIZE = offsets("ObservationEntry", ("quantity", 1), ("scale", 1))
+#: An entry of the reward-term table: the quantity, the weight, the reference value it is
+#: divided by and whether the ratio is squared (1) or not (0).
+TERM_ENTRY, TERM_SIZE = offsets(
+    "TermEntry", ("quantity", 1), ("weight", 1), ("reference", 1), ("squared", 1)
 )
 
 S, S_SIZE = offsets(

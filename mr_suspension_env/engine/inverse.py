@@ -28,8 +28,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mr_suspension_env.base.jit import jit
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, broadcast_inputs
 from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.engine import rk4
 from mr_suspension_env.engine.kernels import compile_announced, kernels
 from mr_suspension_env.engine.params import damper_vector
 
@@ -146,3 +148,17 @@ def current_for_force(
     out = nearest.copy()
     out[rows] = best
     return out.reshape(shape)
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def forces_kernel(prepare, force, p, d, v, currents, states, out, work):
+    """The damper force [N] at displacement d[m] [m], velocity v[m] [m/s] and each current
+    currents[m, j] [A], with the internal states states[m, j]: out[m, j] (the compiled part of
+    :class:`CompiledForce`)."""
+    k, z, r1, _, _, _, _ = rk4.offsets(p)
+    for m in range(d.shape[0]):
+        for j in range(currents.shape[1]):
+            for c in range(k):
+                work[z + c] = states[m, j, c]
+            prepare(p, work, currents[m, j])
+            out[m, j] = force(p, work, d[m], v[m], z, r1)[0]

@@ -9,7 +9,9 @@ names the linear damper's form, so it imports and compiles as an ordinary module
 import numba
 
 from mr_suspension_env.dampers.linear import force, prepare, stiffness  # the damper form
+from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
+from mr_suspension_env.engine import rig as _rig
 
 _OPTIONS = {"cache": True, "error_model": "numpy"}
 
@@ -69,9 +71,9 @@ def refinement(p, state, work):
 
 @numba.njit(**_OPTIONS)
 def drive(p, d, v, i, z, substeps, dt, forces, states, work):
-    _period.drive(prepare, force, p, d, v, i, z, substeps, dt, forces, states, work)
+    _rig.drive_kernel(prepare, force, p, d, v, i, z, substeps, dt, forces, states, work)
 
 
 @numba.njit(**_OPTIONS)
 def forces(p, d, v, currents, states, out, work):
-    _period.forces(prepare, force, p, d, v, currents, states, out, work)
+    _inverse.forces_kernel(prepare, force, p, d, v, currents, states, out, work)

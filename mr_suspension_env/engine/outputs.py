@@ -137,7 +137,7 @@ FLAGS = frozenset({"out_of_domain", "action_clipped"})
 
 
 class OutputTables(NamedTuple):
-    """The tables of one configuration as the core packs them (see engine.params.pack)."""
+    """The tables of one configuration as the engine packs them (engine.params.pack)."""
 
     observation: tuple[tuple[str, float], ...]  # (quantity, scale)
     terms: tuple[tuple[str, float, float, bool], ...]  # (quantity, weight, reference, squared)
@@ -145,8 +145,10 @@ class OutputTables(NamedTuple):
 
 
 class OutputLayout:
-    """The columns of the core's output row for one configuration: the observation, the
-    reward, its terms, then the info values, in the order of the tables."""
+    """The columns of the engine's output row for one configuration: the observation, the
+    reward, its terms, then the info values, in the order of the tables. The one declaration
+    of the row: :func:`mr_suspension_env.engine.params.pack` packs these columns for the
+    kernels' :func:`~mr_suspension_env.engine.period.write_outputs`."""
 
     def __init__(self, config: Any) -> None:
         """``config``: an :class:`~mr_suspension_env.envs.spec.EnvConfig`."""

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.base.records import DAMPER, MAX_SECTIONS, P
+from mr_suspension_env.base.records import (
+    DAMPER,
+    MAX_SECTIONS,
+    OBS_ENTRY,
+    OBS_SIZE,
+    TERM_ENTRY,
+    TERM_SIZE,
+    P,
+)
 from mr_suspension_env.dampers.forms import compiled_form
 from mr_suspension_env.engine.observe import Q_SIZE, QUANTITIES
 from mr_suspension_env.roads import kernel as road_kernel
@@ -38,18 +46,34 @@ def damper_vector(damper) -> tuple[np.ndarray, np.ndarray]:
     return p, np.zeros(_damper_work(p, damper.state_size, scratch))
 
 
-def pack(config, sos: np.ndarray, tables) -> tuple[np.ndarray, int]:
+def _table(record, size: int, entries: list[dict[str, float]]) -> list[float]:
+    """A packed table: its number of entries, then each entry's values at the offsets of
+    ``record`` (a record of :mod:`mr_suspension_env.base.records`, ``size`` values)."""
+    packed: list[float] = [len(entries)]
+    for values in entries:
+        row = [0.0] * size
+        for name, value in values.items():
+            row[getattr(record, name)] = value
+        packed += row
+    return packed
+
+
+def pack(config, sos: np.ndarray, layout) -> tuple[np.ndarray, int]:
     """(parameter vector, work row size) of an EnvConfig with the Wk sections ``sos`` and the
-    output ``tables`` (:class:`mr_suspension_env.envs.spec.OutputTables`)."""
+    output row ``layout`` (:class:`mr_suspension_env.engine.outputs.OutputLayout`)."""
     if sos.shape[0] > MAX_SECTIONS:  # pragma: no cover - Wk has 4 sections
         raise ValueError(f"the layout holds {MAX_SECTIONS} filter sections")
+    tables = layout.tables
     damper_params, scratch = compiled_form(config.damper).pack(config.damper)
-    obs = [len(tables.observation)]
-    for name, scale in tables.observation:
-        obs += [_index(name, "the observation mode"), scale]
-    terms = [len(tables.terms)]
-    for quantity, weight, reference, squared in tables.terms:
-        terms += [_index(quantity, "a reward term"), weight, reference, squared]
+    obs = _table(OBS_ENTRY, OBS_SIZE, [
+        {"quantity": _index(name, "the observation mode"), "scale": scale}
+        for name, scale in tables.observation
+    ])  # fmt: skip
+    terms = _table(TERM_ENTRY, TERM_SIZE, [
+        {"quantity": _index(quantity, "a reward term"), "weight": weight,
+         "reference": reference, "squared": squared}
+        for quantity, weight, reference, squared in tables.terms
+    ])  # fmt: skip
     info = [len(tables.info), *(_index(name, "the info table") for name in tables.info)]
     tail = np.concatenate([damper_params, obs, terms, info])
     p = np.zeros(DAMPER + tail.size)
@@ -67,6 +91,10 @@ def pack(config, sos: np.ndarray, tables) -> tuple[np.ndarray, int]:
     p[P.obs_table] = DAMPER + damper_params.size
     p[P.term_table] = p[P.obs_table] + len(obs)
     p[P.info_table] = p[P.term_table] + len(terms)
+    p[P.out_observation] = layout.observation.start
+    p[P.out_reward] = layout.reward
+    p[P.out_terms] = layout.terms.start
+    p[P.out_info] = layout.info.start
     p[P.work_quantities] = _damper_work(p, config.damper.state_size, scratch)
     p[P.work_terms] = p[P.work_quantities] + Q_SIZE
     return p, int(p[P.work_terms]) + len(tables.terms)

@@ -29,9 +29,19 @@ from __future__ import annotations
 import math
 
 from mr_suspension_env.base.jit import called, jit
-from mr_suspension_env.base.records import S_SIZE, P, S
+from mr_suspension_env.base.records import (
+    OBS_ENTRY,
+    OBS_SIZE,
+    S_SIZE,
+    TERM_ENTRY,
+    TERM_SIZE,
+    M,
+    P,
+    S,
+)
+from mr_suspension_env.engine import rk4
 from mr_suspension_env.engine.observe import measure, quantities
-from mr_suspension_env.metrics import CLIPS, add_sample
+from mr_suspension_env.metrics import add_sample
 from mr_suspension_env.roads.kernel import road_at
 from mr_suspension_env.vehicle import equations as car
 
@@ -58,19 +68,6 @@ def command(p, action):
     if not physical:
         a = p[P.current_lo] + (a + 1.0) * 0.5 * (p[P.current_hi] - p[P.current_lo])
     return a, clipped
-
-
-@jit
-def _along(row, tmp, z, h, rate, k):
-    """row[tmp:tmp+k] = row[z:z+k] + h row[rate:rate+k]: a Runge-Kutta stage's damper states."""
-    for m in range(k):
-        row[tmp + m] = row[z + m] + h * row[rate + m]
-
-
-@jit
-def _rk4(x, h, k1, k2, k3, k4):
-    """The classical Runge-Kutta step of x from its four stage derivatives."""
-    return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
@@ -104,9 +101,11 @@ def refinement(prepare, stiffness, p, state, work, n):
 
 @jit
 def _stage(p, state, keys, road_in, n, j, offset, t, cmd, i0):
-    """Coil current [A] and road (elevation, velocity) at ``offset`` [s] from the period's
-    start t; j is the stage's index on the period's grid of stage times (2 per RK4 step and
-    the end), which roads sampled in numpy are read at."""
+    """Coil current [A], road (elevation [m], velocity [m/s]) and time [s] at ``offset`` [s]
+    from the period's start t; j is the stage's index on the period's grid
+    (:func:`mr_suspension_env.engine.rk4.stage_offset`), which roads sampled in numpy are read
+    at. The current follows the command ``cmd`` from ``i0`` with the coil's first-order lag,
+    exactly."""
     tau = p[P.coil_time_constant]
     if offset == 0.0:
         i = i0
@@ -116,6 +115,85 @@ def _stage(p, state, keys, road_in, n, j, offset, t, cmd, i0):
         i = cmd
     road_z, road_v = road_at(p, state, keys, road_in, n, j, t + offset)
     return i, road_z, road_v, t + offset
+
+
+@jit
+def entry(table, k, size):
+    """Where entry k of a packed table starts: a table at ``table`` holds its number of
+    entries, then the entries, ``size`` values each (records of
+    :mod:`mr_suspension_env.base.records`)."""
+    return table + 1 + k * size
+
+
+@jit
+def _sample_terms(p, row, q, sums):
+    """Add this sample of every reward term to its sum at row[sums:]: (quantity / reference)^2,
+    or quantity / reference for a term that is not squared."""
+    terms = int(p[P.term_table])
+    for k in range(int(p[terms])):
+        e = entry(terms, k, TERM_SIZE)
+        value = row[q + int(p[e + TERM_ENTRY.quantity])] / p[e + TERM_ENTRY.reference]
+        row[sums + k] += value * value if p[e + TERM_ENTRY.squared] != 0.0 else value
+
+
+@jit
+def _sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts):
+    """The nominal step's sample: the quantities at its start, the running episode metrics and
+    the reward terms."""
+    q, sums = int(p[P.work_quantities]), int(p[P.work_terms])
+    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
+    add_sample(p, P.sos, int(p[P.sos_count]), state, n, S.metrics,
+               forces[0], x0 - x2, forces[4], p[P.static_load], forces[3] != 0.0,
+               p[P.coil_resistance] * i * i, 1.0 if forces[5] else 0.0)  # fmt: skip
+    _sample_terms(p, row, q, sums)
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
+              x0, x1, x2, x3, first):  # fmt: skip
+    """One RK4 step r of nominal step s (split into m) of car n, from the state x0..x3 whose
+    evaluation ``first`` (from :func:`evaluate`) wrote the damper states' first rates; returns
+    the state at the step's end and the current, road and time there."""
+    k, z, r1, r2, r3, r4, zt = rk4.offsets(p)
+    h = p[P.h] / m
+    h_half = 0.5 * h
+    j = 2 * (s * m + r)
+    a1, b1 = first[0], first[1]
+    middle = rk4.stage_offset(p, s, r, m, rk4.MIDDLE)
+    i, zh, vh, _ = _stage(p, state, keys, road_in, n, j + 1, middle, t, cmd, i0)
+    prepare(p, row, i)
+    v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
+    rk4.along(row, zt, z, h_half, r1, k)
+    forces = evaluate(force, p, row, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, zt, r2,
+                      zh, vh)  # fmt: skip
+    a2, b2 = forces[0], forces[1]
+    v3s, v3u = x1 + h_half * a2, x3 + h_half * b2
+    rk4.along(row, zt, z, h_half, r2, k)
+    forces = evaluate(force, p, row, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u,
+                      zt, r3, zh, vh)  # fmt: skip
+    a3, b3 = forces[0], forces[1]
+    end = rk4.stage_offset(p, s, r, m, rk4.END)
+    i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, j + 2, end, t, cmd, i0)
+    prepare(p, row, i)
+    v4s, v4u = x1 + h * a3, x3 + h * b3
+    rk4.along(row, zt, z, h, r3, k)
+    forces = evaluate(force, p, row, x0 + h * v3s, v4s, x2 + h * v3u, v4u, zt, r4,
+                      road_z, road_v)  # fmt: skip
+    a4, b4 = forces[0], forces[1]
+    y0 = rk4.combine(x0, h, x1, v2s, v3s, v4s)
+    y2 = rk4.combine(x2, h, x3, v2u, v3u, v4u)
+    y1 = rk4.combine(x1, h, a1, a2, a3, a4)
+    y3 = rk4.combine(x3, h, b1, b2, b3, b4)
+    rk4.advance(p, row, h)
+    return y0, y1, y2, y3, i, road_z, road_v, ts
+
+
+@jit
+def _load_damper_states(p, state, row, n):
+    """Copy car n's damper states from its state row into the work row."""
+    k, z = int(p[P.damper_states]), int(p[P.work_rk4])
+    for m in range(k):
+        row[z + m] = state[n, S_SIZE + m]
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
@@ -128,88 +206,50 @@ def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, o
     fixes the refinement for the whole period (roads sampled in numpy need their stage times
     before the step)."""
     row = work[n]
-    k = int(p[P.damper_states])
-    z = int(p[P.work_rk4])  # offsets in row: the damper states, their stage rates, a stage's
-    r1, r2, r3, r4, zt = z + k, z + 2 * k, z + 3 * k, z + 4 * k, z + 5 * k
-    q, sums = int(p[P.work_quantities]), int(p[P.work_terms])
-    terms = int(p[P.term_table])
-    n_terms = int(p[terms])
-
     cmd, clipped = command(p, action[n])
-    state[n, S.metrics + CLIPS] += 1.0 if clipped else 0.0
+    state[n, S.metrics + M.clips] += 1.0 if clipped else 0.0
+    _load_damper_states(p, state, row, n)
+    sums = int(p[P.work_terms])
+    for k in range(int(p[int(p[P.term_table])])):
+        row[sums + k] = 0.0
     x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
-    for m in range(k):
-        row[z + m] = state[n, S_SIZE + m]
-    steps = int(p[P.substeps])
-    nominal = p[P.h]
     i0, t = state[n, S.current], state[n, S.time]
-    for t_ in range(n_terms):
-        row[sums + t_] = 0.0
-
     i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, 0, 0.0, t, cmd, i0)
     prepare(p, row, i)
-    for s in range(steps):
-        m = refine
-        if m == 0:  # this nominal step's refinement, from the state at its start
-            m = _refined(stiffness, p, row, x0, x1, x2, x3)
-        h = nominal / m
-        h_half = 0.5 * h
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
+    for s in range(int(p[P.substeps])):
+        m = refine if refine else _refined(stiffness, p, row, x0, x1, x2, x3)
         for r in range(m):
-            start = s * nominal + r * h
-            j = 2 * (s * m + r)
             forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
-            a1, b1 = forces[0], forces[1]
             if r == 0:  # metrics and reward terms sample at the nominal step rate
-                quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, cmd,
-                           clipped, ts)  # fmt: skip
-                add_sample(p, P.sos, int(p[P.sos_count]), state, n, S.metrics,
-                           a1, x0 - x2, forces[4], p[P.static_load], forces[3] != 0.0,
-                           p[P.coil_resistance] * i * i, 1.0 if forces[5] else 0.0)  # fmt: skip
-                for t_ in range(n_terms):
-                    value = row[q + int(p[terms + 1 + 4 * t_])] / p[terms + 3 + 4 * t_]
-                    row[sums + t_] += value * value if p[terms + 4 + 4 * t_] != 0.0 else value
-            i, zh, vh, _ = _stage(p, state, keys, road_in, n, j + 1, start + h_half, t, cmd, i0)
-            prepare(p, row, i)
-            v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
-            _along(row, zt, z, h_half, r1, k)
-            forces = evaluate(force, p, row, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, zt,
-                              r2, zh, vh)  # fmt: skip
-            a2, b2 = forces[0], forces[1]
-            v3s, v3u = x1 + h_half * a2, x3 + h_half * b2
-            _along(row, zt, z, h_half, r2, k)
-            forces = evaluate(force, p, row, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u,
-                              zt, r3, zh, vh)  # fmt: skip
-            a3, b3 = forces[0], forces[1]
-            # the period's last stage lies at its end to the last bit
-            end = p[P.period] if s == steps - 1 and r == m - 1 else start + h
-            i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, j + 2, end, t, cmd, i0)
-            prepare(p, row, i)
-            v4s, v4u = x1 + h * a3, x3 + h * b3
-            _along(row, zt, z, h, r3, k)
-            forces = evaluate(force, p, row, x0 + h * v3s, v4s, x2 + h * v3u, v4u, zt, r4,
-                              road_z, road_v)  # fmt: skip
-            a4, b4 = forces[0], forces[1]
-            x0 = _rk4(x0, h, x1, v2s, v3s, v4s)
-            x2 = _rk4(x2, h, x3, v2u, v3u, v4u)
-            x1 = _rk4(x1, h, a1, a2, a3, a4)
-            x3 = _rk4(x3, h, b1, b2, b3, b4)
-            for e in range(k):
-                row[z + e] = _rk4(row[z + e], h, row[r1 + e], row[r2 + e], row[r3 + e],
-                                  row[r4 + e])  # fmt: skip
+                _sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
+            x0, x1, x2, x3, i, road_z, road_v, ts = _rk4_step(
+                prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
+                x0, x1, x2, x3, forces,
+            )  # fmt: skip
+    return _finish(force, p, state, keys, row, out, n, x0, x1, x2, x3, i, road_z, road_v, cmd,
+                   clipped)  # fmt: skip
 
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _finish(force, p, state, keys, row, out, n, x0, x1, x2, x3, i, road_z, road_v, cmd, clipped):
+    """Store car n's state at the period's end, evaluate it for the observation and the info
+    values, write its output row; 1 if the state is not sane (:data:`BOUNDS`), else 0."""
+    k, z, r1, _, _, _, _ = rk4.offsets(p)
     state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u] = x0, x1, x2, x3
     sane = _within_bounds(x0, x1, x2, x3)
     for m in range(k):
         state[n, S_SIZE + m] = row[z + m]
         sane = sane and math.isfinite(row[z + m])
     state[n, S.current] = i
-    state[n, S.time] = t + p[P.period]
+    end = state[n, S.time] + p[P.period]
+    state[n, S.time] = end
     forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
     sane = sane and abs(forces[0]) < BOUNDS[2] and abs(forces[1]) < BOUNDS[2]
-    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped,
-               t + p[P.period])  # fmt: skip
+    q = int(p[P.work_quantities])
+    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, end)
     measure(row, q, p, state, keys, n, False)
-    write_outputs(p, row, q, sums, steps, out, n)
+    write_outputs(p, row, q, int(p[P.work_terms]), int(p[P.substeps]), out, n)
     return 0 if sane else 1
 
 
@@ -227,15 +267,13 @@ def look(prepare, force, p, state, keys, road_in, out, work, n):
     """Car n's observation and info values at its present state, without stepping (what a
     reset returns); the reward columns are zero."""
     row = work[n]
-    k = int(p[P.damper_states])
-    z = int(p[P.work_rk4])
-    for m in range(k):
-        row[z + m] = state[n, S_SIZE + m]
+    _load_damper_states(p, state, row, n)
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
     x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
     i, t = state[n, S.current], state[n, S.time]
     road_z, road_v = road_at(p, state, keys, road_in, n, 0, t)
     prepare(p, row, i)
-    forces = evaluate(force, p, row, x0, x1, x2, x3, z, z + k, road_z, road_v)
+    forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
     q = int(p[P.work_quantities])
     quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, i, False, t)
     measure(row, q, p, state, keys, n, True)
@@ -245,20 +283,25 @@ def look(prepare, force, p, state, keys, road_in, out, work, n):
 @called
 def write_outputs(p, row, q, sums, steps, out, n):
     """Out row of car n from the quantities at row[q:] and the reward sums at row[sums:] over
-    ``steps`` samples: the observation, the reward, its terms, then the info values (the
-    tables of spec)."""
+    ``steps`` samples, at the columns the output layout packed
+    (:class:`mr_suspension_env.engine.outputs.OutputLayout`): the observation, the reward, its
+    terms and the info values."""
     obs, terms, info = int(p[P.obs_table]), int(p[P.term_table]), int(p[P.info_table])
-    n_obs, n_terms, n_info = int(p[obs]), int(p[terms]), int(p[info])
-    for k in range(n_obs):
-        out[n, k] = row[q + int(p[obs + 1 + 2 * k])] / p[obs + 2 + 2 * k]
+    first_obs, first_term, first_info = (
+        int(p[P.out_observation]), int(p[P.out_terms]), int(p[P.out_info])
+    )  # fmt: skip
+    for k in range(int(p[obs])):
+        e = entry(obs, k, OBS_SIZE)
+        out[n, first_obs + k] = row[q + int(p[e + OBS_ENTRY.quantity])] / p[e + OBS_ENTRY.scale]
     total = 0.0
-    for k in range(n_terms):
-        value = -p[terms + 2 + 4 * k] * row[sums + k] / steps if steps else 0.0
-        out[n, n_obs + 1 + k] = value
+    for k in range(int(p[terms])):
+        e = entry(terms, k, TERM_SIZE)
+        value = -p[e + TERM_ENTRY.weight] * row[sums + k] / steps if steps else 0.0
+        out[n, first_term + k] = value
         total += value
-    out[n, n_obs] = total
-    for k in range(n_info):
-        out[n, n_obs + 1 + n_terms + k] = row[q + int(p[info + 1 + k])]
+    out[n, int(p[P.out_reward])] = total
+    for k in range(int(p[info])):
+        out[n, first_info + k] = row[q + int(p[entry(info, k, 1)])]
 
 
 @called
@@ -267,64 +310,3 @@ def finite_actions(action):
         if not math.isfinite(action[n]):
             return False
     return True
-
-
-@jit(inline="always")  # takes the damper's functions: see base.jit
-def drive(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
-    """The test rig: a damper along prescribed motion, without a car.
-
-    ``d`` [m], ``v`` [m/s] and ``i`` [A] are (K, M): K samples ``dt`` [s] apart of M motions;
-    the damper states start at ``z0`` (M, k) and advance by ``substeps`` RK4 steps per sample
-    interval, the motion and current interpolated linearly in between. Writes the force [N]
-    at every sample, from the state there, into ``forces`` (K, M) and the states into
-    ``states`` (K, M, k).
-    """
-    k = int(p[P.damper_states])
-    z = int(p[P.work_rk4])  # offsets in work: the states, their stage rates, a stage's
-    r1, r2, r3, r4, zt = z + k, z + 2 * k, z + 3 * k, z + 4 * k, z + 5 * k
-    h = dt / substeps
-    samples = d.shape[0]
-    for m in range(d.shape[1]):
-        for c in range(k):
-            work[z + c] = z0[m, c]
-        for s in range(samples):
-            for c in range(k):
-                states[s, m, c] = work[z + c]
-            prepare(p, work, i[s, m])
-            forces[s, m] = force(p, work, d[s, m], v[s, m], z, r1)[0]
-            if s + 1 == samples or k == 0:
-                continue
-            for sub in range(substeps):
-                a, b, c = sub / substeps, (sub + 0.5) / substeps, (sub + 1) / substeps
-                prepare(p, work, (1 - a) * i[s, m] + a * i[s + 1, m])
-                force(p, work, (1 - a) * d[s, m] + a * d[s + 1, m],
-                      (1 - a) * v[s, m] + a * v[s + 1, m], z, r1)  # fmt: skip
-                dd = (1 - b) * d[s, m] + b * d[s + 1, m]
-                dv = (1 - b) * v[s, m] + b * v[s + 1, m]
-                prepare(p, work, (1 - b) * i[s, m] + b * i[s + 1, m])
-                _along(work, zt, z, 0.5 * h, r1, k)
-                force(p, work, dd, dv, zt, r2)
-                _along(work, zt, z, 0.5 * h, r2, k)
-                force(p, work, dd, dv, zt, r3)
-                prepare(p, work, (1 - c) * i[s, m] + c * i[s + 1, m])
-                _along(work, zt, z, h, r3, k)
-                force(p, work, (1 - c) * d[s, m] + c * d[s + 1, m],
-                      (1 - c) * v[s, m] + c * v[s + 1, m], zt, r4)  # fmt: skip
-                for e in range(k):
-                    work[z + e] = _rk4(work[z + e], h, work[r1 + e], work[r2 + e],
-                                       work[r3 + e], work[r4 + e])  # fmt: skip
-
-
-@jit(inline="always")  # takes the damper's functions: see base.jit
-def forces(prepare, force, p, d, v, currents, states, out, work):
-    """The damper force [N] at displacement d[m] [m], velocity v[m] [m/s] and each current
-    currents[m, j] [A], with the internal states states[m, j]: out[m, j] (for the inverse
-    model, :mod:`mr_suspension_env.engine.inverse`)."""
-    k = int(p[P.damper_states])
-    z = int(p[P.work_rk4])
-    for m in range(d.shape[0]):
-        for j in range(currents.shape[1]):
-            for c in range(k):
-                work[z + c] = states[m, j, c]
-            prepare(p, work, currents[m, j])
-            out[m, j] = force(p, work, d[m], v[m], z, z + k)[0]

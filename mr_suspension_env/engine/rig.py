@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mr_suspension_env.base.jit import jit
 from mr_suspension_env.dampers.base import (
     DamperModel,
     FloatArray,
@@ -21,6 +22,7 @@ from mr_suspension_env.dampers.base import (
 )
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.dampers.motion import sinusoid
+from mr_suspension_env.engine import rk4
 from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.params import damper_vector
 
@@ -42,7 +44,7 @@ def drive(
     steps per sample interval, the motion and current interpolated linearly in between. The
     force at sample k uses the state at sample k. With ``return_state`` the state history
     (shape ``force.shape + (state_size,)``) is returned too. Runs the damper's compiled form
-    (:func:`mr_suspension_env.engine.period.drive`), the integrator the environments use.
+    (:func:`drive_kernel`), the integrator the environments use.
     """
     if not dt > 0 or int(substeps) != substeps or substeps < 1:
         raise ValueError(f"need dt > 0 s and substeps >= 1; got dt={dt}, substeps={substeps}")
@@ -92,3 +94,52 @@ def steady_loop(
     force = drive(damper, d_b, v_b, i, 1 / (samples_per_cycle * frequency), substeps=substeps)
     last = slice((cycles - 1) * samples_per_cycle, None)
     return d[last], v[last], force[last]
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def drive_kernel(prepare, force, p, d, v, i, z0, substeps, dt, forces, states, work):
+    """The compiled rig that :func:`drive` runs: a damper along prescribed motion, no car.
+
+    ``d`` [m], ``v`` [m/s] and ``i`` [A] are (K, M): K samples ``dt`` [s] apart of M motions;
+    the damper states start at ``z0`` (M, k) and advance by ``substeps`` RK4 steps per sample
+    interval, the motion and current interpolated linearly in between. Writes the force [N]
+    at every sample, from the state there, into ``forces`` (K, M) and the states into
+    ``states`` (K, M, k).
+    """
+    k, z, r1, _, _, _, _ = rk4.offsets(p)
+    samples = d.shape[0]
+    for m in range(d.shape[1]):
+        for c in range(k):
+            work[z + c] = z0[m, c]
+        for s in range(samples):
+            for c in range(k):
+                states[s, m, c] = work[z + c]
+            prepare(p, work, i[s, m])
+            forces[s, m] = force(p, work, d[s, m], v[s, m], z, r1)[0]
+            if s + 1 == samples or k == 0:
+                continue
+            for sub in range(substeps):
+                _rig_step(prepare, force, p, d, v, i, s, m, sub, substeps, dt / substeps, work)
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _rig_step(prepare, force, p, d, v, i, s, m, sub, substeps, h, work):
+    """RK4 step ``sub`` of ``substeps`` between samples s and s + 1 of motion m: the motion and
+    current interpolated linearly at the stage times."""
+    k, z, r1, r2, r3, r4, zt = rk4.offsets(p)
+
+    def at(x, fraction):  # x interpolated between samples s and s + 1
+        return (1 - fraction) * x[s, m] + fraction * x[s + 1, m]
+
+    a, b, c = sub / substeps, (sub + 0.5) / substeps, (sub + 1) / substeps
+    prepare(p, work, at(i, a))
+    force(p, work, at(d, a), at(v, a), z, r1)
+    prepare(p, work, at(i, b))
+    rk4.along(work, zt, z, 0.5 * h, r1, k)
+    force(p, work, at(d, b), at(v, b), zt, r2)
+    rk4.along(work, zt, z, 0.5 * h, r2, k)
+    force(p, work, at(d, b), at(v, b), zt, r3)
+    prepare(p, work, at(i, c))
+    rk4.along(work, zt, z, h, r3, k)
+    force(p, work, at(d, c), at(v, c), zt, r4)
+    rk4.advance(p, work, h)

@@ -21,6 +21,7 @@ from mr_suspension_env import sensors
 from mr_suspension_env.base.records import K_NODE, K_READINGS, K_ROAD, K_SENSOR, K_SIZE, S_SIZE, S
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.engine import rk4
 from mr_suspension_env.engine.kernels import compile_announced, kernels
 from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import BOUNDS
@@ -94,13 +95,14 @@ class QuarterCarBatch:
             config.vehicle.static_tyre_load,
             data=self.state[:, S.metrics : S.metrics + METRIC_SIZE],
         )
-        self.packed, work = pack(config, self.metrics.sos, self.layout.tables)
+        self.packed, work = pack(config, self.metrics.sos, self.layout)
         self.out = np.zeros((self.n, self.layout.size))
         self._work = np.zeros((self.n, work))
         mode = road_kernel.mode(config.road)
         self.filter_road = mode == road_kernel.FILTER
         self.roads = RoadBatch(config.road, self.n) if mode == road_kernel.FROM_NUMPY else None
         self._no_road = np.zeros((self.n, 2, 0))
+        self._stage_grids: dict[int, FloatArray] = {}
         self.estimator = self.wk = None
         if config.observation in ESTIMATED_OBSERVATIONS:
             self.estimator = BatchEstimator(config, self.n)
@@ -250,11 +252,17 @@ class QuarterCarBatch:
         )
 
     def _stage_offsets(self, refine: int) -> FloatArray:
-        """Stage time offsets [s] from a period's start, as the core takes them."""
-        h = self.config.control_period / self.config.substeps / refine
-        offsets = np.arange(2 * self.config.substeps * refine + 1) * (0.5 * h)
-        offsets[-1] = self.config.control_period
-        return offsets
+        """The period's stage times [s] from its start, ``refine`` RK4 steps per nominal step:
+        the engine's grid (:func:`mr_suspension_env.engine.rk4.stage_offset`), computed once
+        per refinement."""
+        if refine not in self._stage_grids:
+            grid = [0.0]
+            for s in range(self.config.substeps):
+                for r in range(refine):
+                    for stage in (rk4.MIDDLE, rk4.END):
+                        grid.append(rk4.stage_offset.py_func(self.packed, s, r, refine, stage))
+            self._stage_grids[refine] = np.array(grid)
+        return self._stage_grids[refine]
 
     def _road_inputs(self, offsets: FloatArray) -> FloatArray:
         return self.roads.sample(self.time[:, None] + offsets)

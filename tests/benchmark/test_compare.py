@@ -9,19 +9,23 @@ import json
 import numpy as np
 import pytest
 from mr_suspension_env.benchmark.protocol import (
+    BUMP_METRICS,
     EVALUATION_SEEDS_FROM,
+    METRICS,
     controller_policies,
     parse_scenario,
     passive_policies,
 )
+from mr_suspension_env.benchmark.report import SUMMARY
 from mr_suspension_env.benchmark.runner import ride, transmissibility
 from mr_suspension_env.benchmark.stats import frontier_gains, interval, paired_change
-from mr_suspension_env.controllers.evaluate import NUMERIC, Policy
+from mr_suspension_env.controllers.evaluate import Policy
 from scipy import stats
 
 from mr_suspension_env.cli import main
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.frequency import sine_response
+from mr_suspension_env.metrics import FIGURES
 
 SEEDS = [EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 1]
 
@@ -75,10 +79,8 @@ def twin_run():
 
 
 def test_same_seed_same_road_and_noise_so_the_paired_change_against_itself_is_zero(twin_run):
-    for metric in NUMERIC:
-        change, half = paired_change(
-            twin_run["skyhook again"][metric], twin_run["skyhook"][metric]
-        )
+    for metric in FIGURES:
+        change, half = paired_change(twin_run["skyhook again"][metric], twin_run["skyhook"][metric])
         assert change == 0.0 and (half == 0.0 or np.isnan(half))
     # and different seeds are different roads
     assert twin_run["0.0 A"]["weighted_rms"][0] != twin_run["0.0 A"]["weighted_rms"][1]
@@ -193,3 +195,9 @@ def test_compare_refuses_tuning_seeds(capsys):
     with pytest.raises(SystemExit):
         main(["compare", "--first-seed", "5"])
     assert "1000000" in capsys.readouterr().err
+
+
+def test_the_tables_show_episode_figures() -> None:
+    """Every metric a table shows is an episode figure of the metrics, or one of the bump's."""
+    assert set(METRICS) <= set(FIGURES)
+    assert set(SUMMARY) <= set(METRICS) | set(BUMP_METRICS)
