@@ -1,0 +1,302 @@
+"""Rewrite the results tables of README.md and docs/*.md from the results files.
+
+    python docs/tables.py           # rewrite every generated block
+    python docs/tables.py --check   # exit 1, naming the files, if any block differs
+
+A generated block is everything between a line ``<!-- generated: SPEC -->`` and the next line
+``<!-- /generated -->``. SPEC names what goes there:
+
+* ``headline``: the headline scenario of ``experiments/results/compare/results.json`` (the
+  first scenario of the run): a_w, RMS deflection and RMS tyre load of the 0 A reference, the
+  middle and the highest constant current and every other policy, with the paired change
+  against 0 A;
+* ``against REFERENCE POLICY ...``: each policy's paired change against REFERENCE on the same
+  roads, per random-road scenario of results.json (what ``experiments/against.py`` prints);
+* ``copy PATH`` or ``copy PATH#HEADING``: a Markdown results file verbatim, without its
+  ``# `` title line, or the part of it under the heading HEADING (up to the next heading of
+  the same or a higher level);
+* ``evaluations PATH``: the last evaluation of a training run's ``evaluations.csv``;
+* ``collection``: ``speed/results/collection.json``;
+* ``anfis-speed``: ``speed/results/anfis.json``.
+
+The script reads files of the repository only (JSON, CSV, Markdown) and imports nothing of the
+package, so it runs in well under a second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The files whose generated blocks are kept up to date.
+TARGETS = ("README.md", "docs/*.md")
+COMPARE = ROOT / "experiments/results/compare/results.json"
+BLOCK = re.compile(r"^<!-- generated: (?P<spec>.+?) -->\n.*?^<!-- /generated -->$", re.M | re.S)
+#: The metrics of the compact tables: (name in results.json, label, unit, factor from SI).
+METRICS = (
+    ("weighted_rms", "a_w RMS", "m/s²", 1.0),
+    ("deflection_rms", "deflection RMS", "mm", 1e3),
+    ("dynamic_tyre_load_rms", "tyre load RMS", "% static", 100.0),
+)
+
+
+def _read_json(path: Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _seeds(result: dict) -> str:
+    seeds = result["seeds"]
+    return f"{len(seeds)} roads, seeds {seeds[0]:,}-{seeds[-1]:,}"
+
+
+def headline(_: str) -> str:
+    result = _read_json(COMPARE)
+    scenario = result["scenarios"][0]
+    rows = {
+        (r["policy"], r["metric"]): r for r in result["rows"] if r["scenario"] == scenario["name"]
+    }
+    passive = [p["name"] for p in result["policies"] if p["kind"] == "passive"]
+    shown = [passive[0], passive[len(passive) // 2], passive[-1]]
+    names = [p["name"] for p in result["policies"] if p["kind"] != "passive" or p["name"] in shown]
+    body = []
+    for name in names:
+        cells = [name]
+        for metric, _, _, factor in METRICS:
+            row = rows[(name, metric)]
+            text = f"{row['mean'] * factor:.3g}"
+            reference = row["mean"] - row["change"]
+            if name != passive[0] and math.isfinite(row["change_pct"]) and reference:
+                text += (
+                    f" ({row['change_pct']:+.1f} ± {100 * row['change_ci95'] / reference:.1f} %)"
+                )
+            cells.append(text)
+        body.append(cells)
+    caption = (
+        f"{scenario['label']}, {scenario['episode_length']:g} s episodes, {_seeds(result)}; "
+        f"mean over the roads and, in brackets, the paired change against {passive[0]} on "
+        "the same roads with its 95 % interval:"
+    )
+    header = ["policy", *(f"{label} [{unit}]" for _, label, unit, _ in METRICS)]
+    return caption + "\n\n" + _table(header, body)
+
+
+def _t975(dof: int) -> float:
+    """The two-sided 95 % point of Student's t with ``dof`` degrees of freedom: A(t | dof) =
+    0.95, with A in closed form for integer dof (Abramowitz and Stegun 26.7.3-4), by
+    bisection."""
+
+    def inside(t: float) -> float:
+        theta = math.atan(t / math.sqrt(dof))
+        s, c = math.sin(theta), math.cos(theta)
+        if dof % 2:
+            term = total = c if dof > 1 else 0.0
+            for k in range(3, dof - 1, 2):
+                term *= c * c * (k - 1) / k
+                total += term
+            return 2 / math.pi * (theta + s * total)
+        term = total = 1.0
+        for k in range(2, dof - 1, 2):
+            term *= c * c * (k - 1) / k
+            total += term
+        return s * total
+
+    low, high = 0.0, 1e3
+    for _ in range(100):
+        mid = (low + high) / 2
+        low, high = (mid, high) if inside(mid) < 0.95 else (low, mid)
+    return (low + high) / 2
+
+
+def _paired(x: list[float], base: list[float]) -> tuple[float, float]:
+    """Mean of the seed-by-seed difference and its 95 % half-width, both in % of base's mean
+    (as experiments/against.py computes them)."""
+    n = len(x)
+    diff = [a - b for a, b in zip(x, base, strict=True)]
+    mean = sum(diff) / n
+    sd = math.sqrt(sum((d - mean) ** 2 for d in diff) / (n - 1))
+    scale = 100 / (sum(base) / n)
+    return mean * scale, _t975(n - 1) * sd / math.sqrt(n) * scale
+
+
+def against(spec: str) -> str:
+    reference, *policies = spec.split()
+    result = _read_json(COMPARE)
+    labels = {s["name"]: s["label"] for s in result["scenarios"]}
+    body = []
+    for policy in policies:
+        for scenario, table in result["per_seed"].items():
+            if scenario.split("@")[0] not in "ABCDEFGH":  # the bump has its own metrics
+                continue
+            cells = [policy, labels[scenario]]
+            for metric, _, _, _ in METRICS:
+                change, half = _paired(table[policy][metric], table[reference][metric])
+                cells.append(f"{change:+.1f} ± {half:.1f} %")
+            body.append(cells)
+    caption = (
+        f"Paired change against `{reference}` on the same roads ({_seeds(result)} per "
+        "scenario), in % of its mean, with the 95 % interval:"
+    )
+    header = ["policy", "scenario", *(label for _, label, _, _ in METRICS)]
+    return caption + "\n\n" + _table(header, body)
+
+
+def _section(text: str, heading: str) -> str:
+    lines = text.splitlines()
+    for k, line in enumerate(lines):
+        level = len(line) - len(line.lstrip("#"))
+        if level and line[level:].strip() == heading:
+            end = next(
+                (
+                    j
+                    for j in range(k + 1, len(lines))
+                    if 0 < len(lines[j]) - len(lines[j].lstrip("#")) <= level
+                ),
+                len(lines),
+            )
+            return "\n".join(lines[k + 1 : end])
+    raise KeyError(f"no heading {heading!r}")
+
+
+def copy(spec: str) -> str:
+    path, _, heading = spec.partition("#")
+    text = (ROOT / path).read_text()
+    if heading:
+        text = _section(text, heading)
+    elif text.startswith("# "):
+        text = text.partition("\n")[2]
+    # a '|' inside a cell would split it: results.md's header "peak |a_s|"
+    return text.replace("|a_s|", r"\|a_s\|").strip("\n")
+
+
+def evaluations(spec: str) -> str:
+    with (ROOT / spec).open(newline="") as file:
+        last = list(csv.DictReader(file))[-1]
+    header = ["steps", "mean episode reward", "a_w RMS [m/s²]", "deflection RMS [mm]",
+              "tyre load RMS [% static]"]  # fmt: skip
+    row = [
+        f"{int(last['timesteps']):,}",
+        f"{float(last['mean_reward']):.1f}",
+        f"{float(last['weighted_rms']):.4f}",
+        f"{1e3 * float(last['deflection_rms']):.2f}",
+        f"{100 * float(last['dynamic_tyre_load_rms']):.2f}",
+    ]
+    return _table(header, [row])
+
+
+def collection(_: str) -> str:
+    data = _read_json(ROOT / "speed/results/collection.json")
+    settings = data["settings"]
+    body = []
+    for cars, entry in data.items():
+        if cars == "settings":
+            continue
+        native, dummy = entry["native"], entry["dummy"]
+        body.append(
+            [
+                cars.split()[0],
+                f"{native['collection_steps_per_s']:,.0f}",
+                f"{dummy['collection_steps_per_s']:,.0f}",
+                f"{entry['collection_ratio']:.2f}",
+                f"{entry['training_ratio']:.2f}",
+                f"{native['env_step_ms']:.2f} / {dummy['env_step_ms']:.2f}",
+            ]
+        )
+    header = ["cars", "collection, NativeVecEnv [steps/s]", "collection, DummyVecEnv [steps/s]",
+              "ratio", "training ratio", "one environment step, native / Dummy [ms]"]  # fmt: skip
+    caption = (
+        f"`speed/results/collection.json`: {settings['timesteps']:,} steps per measurement, "
+        f"median of {settings['repeats']}, torch threads: {settings['torch_threads']}:"
+    )
+    return caption + "\n\n" + _table(header, body)
+
+
+def _number(x: float) -> str:
+    return f"{x:,.0f}" if abs(x) >= 1000 else f"{x:.3g}"
+
+
+def anfis_speed(_: str) -> str:
+    data = _read_json(ROOT / "speed/results/anfis.json")
+    body = []
+    for name, figure in data["results"].items():
+        spread = f"{_number(figure['min'])}-{_number(figure['max'])}" if "min" in figure else ""
+        body.append([name, _number(figure["median"]), spread])
+    caption = (
+        f"`speed/results/anfis.json` ({data['machine']}, Python {data['python']}, torch "
+        f"{data['torch']}, torch threads: {data['torch_threads']}); median and range:"
+    )
+    return caption + "\n\n" + _table(["measure", "median", "min-max"], body)
+
+
+GENERATORS: dict[str, Callable[[str], str]] = {
+    "headline": headline,
+    "against": against,
+    "copy": copy,
+    "evaluations": evaluations,
+    "collection": collection,
+    "anfis-speed": anfis_speed,
+}
+
+
+def render(spec: str) -> str:
+    kind, _, rest = spec.partition(" ")
+    if kind not in GENERATORS:
+        raise KeyError(f"unknown generated block {spec!r}; the kinds are {sorted(GENERATORS)}")
+    return GENERATORS[kind](rest.strip())
+
+
+def rewrite(text: str) -> str:
+    """``text`` with every generated block made anew."""
+
+    def block(match: re.Match) -> str:
+        spec = match["spec"]
+        return f"<!-- generated: {spec} -->\n\n{render(spec)}\n\n<!-- /generated -->"
+
+    return BLOCK.sub(block, text)
+
+
+def targets() -> list[Path]:
+    return sorted({p for pattern in TARGETS for p in ROOT.glob(pattern)})
+
+
+def stale() -> list[Path]:
+    """The files whose generated blocks differ from what the results files give."""
+    return [path for path in targets() if rewrite(path.read_text()) != path.read_text()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="only check; exit 1 if stale")
+    args = parser.parse_args(argv)
+    if args.check:
+        files = stale()
+        for path in files:
+            print(
+                f"{path.relative_to(ROOT)}: generated tables differ from the results files; "
+                "run python docs/tables.py",
+                file=sys.stderr,
+            )
+        return 1 if files else 0
+    for path in targets():
+        text = path.read_text()
+        new = rewrite(text)
+        if new != text:
+            path.write_text(new)
+            print(f"rewrote {path.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
