@@ -120,6 +120,12 @@ TERM_ENTRY, TERM_SIZE = offsets(
     "TermEntry", ("quantity", 1), ("weight", 1), ("reference", 1), ("squared", 1)
 )
 
+#: The filter road's window in the car's state row (from ``S.road``): the filter states of
+#: two consecutive grid nodes and the level offset z(0) that makes the road start level.
+WINDOW, WINDOW_SIZE = offsets(
+    "FilterWindow", ("y0", 1), ("z0", 1), ("y1", 1), ("z1", 1), ("level", 1)
+)
+
 S, S_SIZE = offsets(
     "State",
     ("z_s", 1),
@@ -128,7 +134,7 @@ S, S_SIZE = offsets(
     ("v_u", 1),
     ("current", 1),  # actual coil current [A]
     ("time", 1),  # s
-    ("road", 5),  # filter road window: y_k, z_k, y_k+1, z_k+1 and the level offset z(0)
+    ("road", WINDOW_SIZE),  # the filter road's window (WINDOW)
     ("metrics", METRIC_SIZE),  # the running metrics of mr_suspension_env.metrics
     ("sensor_bias", 3),  # this episode's sensor offsets, in the units of P.sensor_noise
     ("sensor_last", 1),  # the previous height-sensor reading [m], for its rate

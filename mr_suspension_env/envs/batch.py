@@ -18,7 +18,16 @@ import numpy as np
 from numpy.random import Generator
 
 from mr_suspension_env import sensors
-from mr_suspension_env.base.records import K_NODE, K_READINGS, K_ROAD, K_SENSOR, K_SIZE, S_SIZE, S
+from mr_suspension_env.base.records import (
+    K_NODE,
+    K_READINGS,
+    K_ROAD,
+    K_SENSOR,
+    K_SIZE,
+    S_SIZE,
+    WINDOW,
+    S,
+)
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import rk4
@@ -163,8 +172,9 @@ class QuarterCarBatch:
                 road.reset(generator)
                 keys.append(road.key)
             nodes = road.first_nodes(keys)
-            self.state[indices, S.road : S.road + 4] = nodes
-            self.state[indices, S.road + 4] = nodes[:, 1]  # level offset z(0)
+            window = S.road + WINDOW.y0
+            self.state[indices, window : window + 4] = nodes  # y0, z0, y1, z1
+            self.state[indices, S.road + WINDOW.level] = nodes[:, 1]  # the road starts level
             self.keys[indices, K_ROAD] = keys
             self.keys[indices, K_NODE] = 0
         elif self.roads is not None:

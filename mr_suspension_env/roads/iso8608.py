@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mr_suspension_env.base.jit import jit
-from mr_suspension_env.base.records import P, S
+from mr_suspension_env.base.records import DAMPER, K_NODE, K_ROAD, ROAD_SIZE, WINDOW, P, S, offsets
 from mr_suspension_env.roads.base import FloatArray, SpatialRoad, _positive
 
 #: ISO 8608 class means G_d(n0) [m^3] at n0 = 0.1 cycles/m.
@@ -90,6 +90,9 @@ class ISO8608Road(_ISO8608):
         )
         self.key: int | None = None
         self._y = self._z = np.zeros(0)
+        #: A parameter vector holding only this road's block (what its compiled functions read).
+        self.block = np.zeros(DAMPER)
+        pack(self.block, self)
 
     def psd(self, n: ArrayLike) -> FloatArray:
         """The filter's displacement PSD G(n) [m^3] (see the class docstring)."""
@@ -101,6 +104,11 @@ class ISO8608Road(_ISO8608):
             / ((n**2 + self.n_min**2) * (n**2 + self.n_max**2))
         )
 
+    @property
+    def gain(self) -> float:
+        """c = 2 pi n_max [1/m]: the road's slope is c (y - z)."""
+        return 2 * math.pi * self.n_max
+
     def reset(self, rng: np.random.Generator) -> None:
         self.key = int(rng.integers(0, 2**63))
         self._y = self._z = np.zeros(0)
@@ -110,20 +118,16 @@ class ISO8608Road(_ISO8608):
         if self.key is None:
             raise RuntimeError("call reset(rng) before reading an ISO 8608 road")
         if count > self._z.size:
-            self._y, self._z = filter_nodes(
-                self.key, self.transition, self.noise, self.stationary, max(count, 2 * self._z.size)
-            )
+            self._y, self._z = filter_nodes(self, max(count, 2 * self._z.size))
         return self._y[:count], self._z[:count]
 
     def first_nodes(self, keys: ArrayLike) -> FloatArray:
         """Filter states (y_0, z_0, y_1, z_1) of the realisations ``keys``, shape (len(keys), 4):
         what :func:`filter_nodes` starts with, for many keys at once."""
         n1, n2 = normal_pairs(np.asarray(keys, dtype=np.uint64)[:, None], np.arange(2))
-        s, phi, chol = self.stationary, self.transition, self.noise
-        y0 = s[0, 0] * n1[:, 0]
-        z0 = s[1, 0] * n1[:, 0] + s[1, 1] * n2[:, 0]
-        y1 = phi[0, 0] * y0 + chol[0, 0] * n1[:, 1]
-        z1 = phi[1, 1] * z0 + (phi[1, 0] * y0 + chol[1, 0] * n1[:, 1] + chol[1, 1] * n2[:, 1])
+        s = self.stationary
+        y0, z0 = first_node.py_func(s[0, 0], s[1, 0], s[1, 1], n1[:, 0], n2[:, 0])
+        y1, z1 = filter_step.py_func(self.block, y0, z0, n1[:, 1], n2[:, 1])
         return np.stack([y0, z0, y1, z1], axis=1)
 
     def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -132,7 +136,7 @@ class ISO8608Road(_ISO8608):
             raise ValueError("the road starts at x = 0 (t = 0); got a negative distance")
         k = np.floor(index).astype(np.int64)
         y, z = self.nodes(int(k.max(initial=0)) + 2)
-        slope = 2 * math.pi * self.n_max * (y - z)
+        slope = self.gain * (y - z)
         return hermite.py_func(
             index - k, z[k] - z[0], z[k + 1] - z[0], slope[k], slope[k + 1], self.dx
         )
@@ -217,26 +221,26 @@ def _normal_pairs(keys, pairs, first, second):
         first[m], second[m] = normal_pair(keys[m], pairs[m])
 
 
-def filter_nodes(
-    key: int, transition: FloatArray, noise: FloatArray, stationary: FloatArray, count: int
-) -> tuple[FloatArray, FloatArray]:
-    """The filter states y, z at grid points 0..count-1 of the realisation ``key``.
+def filter_nodes(road: ISO8608Road, count: int) -> tuple[FloatArray, FloatArray]:
+    """The filter states y, z at grid points 0..count-1 of ``road``'s present realisation.
 
-    Node 0 is drawn from the stationary distribution with pair 0; node k + 1 is
-    transition @ node k + noise @ pair k + 1. Both rows are first-order recursions (the
-    transition is lower triangular), run by ``scipy.signal.lfilter``.
+    Node 0 is drawn from the stationary distribution with pair 0 (:func:`first_node`); node
+    k + 1 is :func:`filter_step` of node k with pair k + 1, the step the compiled core takes.
     """
-    from scipy.signal import lfilter
-
-    n1, n2 = normal_pairs(key, np.arange(count, dtype=np.int64))
-    y0 = stationary[0, 0] * n1[0]
-    z0 = stationary[1, 0] * n1[0] + stationary[1, 1] * n2[0]
-    phi = transition
-    drive_y = noise[0, 0] * n1[1:]
-    y = np.concatenate([[y0], lfilter([1.0], [1.0, -phi[0, 0]], drive_y, zi=[phi[0, 0] * y0])[0]])
-    drive_z = phi[1, 0] * y[:-1] + noise[1, 0] * n1[1:] + noise[1, 1] * n2[1:]
-    z = np.concatenate([[z0], lfilter([1.0], [1.0, -phi[1, 1]], drive_z, zi=[phi[1, 1] * z0])[0]])
+    if road.key is None:
+        raise RuntimeError("call reset(rng) before reading an ISO 8608 road")
+    y, z = np.empty(count), np.empty(count)
+    _filter_nodes(road.block, np.uint64(road.key), road.stationary, y, z)
     return y, z
+
+
+@jit(inline="never")  # not cached: it compiles the records of another file
+def _filter_nodes(p, key, stationary, y, z):
+    n1, n2 = normal_pair(key, np.uint64(0))
+    y[0], z[0] = first_node(stationary[0, 0], stationary[1, 0], stationary[1, 1], n1, n2)
+    for k in range(1, y.size):
+        w1, w2 = normal_pair(key, np.uint64(k))
+        y[k], z[k] = filter_step(p, y[k - 1], z[k - 1], w1, w2)
 
 
 class HarmonicISO8608Road(_ISO8608):
@@ -366,33 +370,74 @@ def _hermite_rows(index, z, slope, dx):
 
 
 # ------------------------------------------------------------------ the kernel form
+#: The filter road's parameters in the road block of the parameter vector (from ``P.road``):
+#: the speed [m/s], the grid step dx [m], the slope gain c = 2 pi n_max [1/m], the transition
+#: matrix and the Cholesky factor of the noise covariance of one grid step, row by row.
+BLOCK, BLOCK_SIZE = offsets(
+    "FilterRoad",
+    ("speed", 1),
+    ("dx", 1),
+    ("gain", 1),
+    ("phi_yy", 1),
+    ("phi_yz", 1),
+    ("phi_zy", 1),
+    ("phi_zz", 1),
+    ("noise_yy", 1),
+    ("noise_yz", 1),
+    ("noise_zy", 1),
+    ("noise_zz", 1),
+)
+assert BLOCK_SIZE <= ROAD_SIZE
+
+
 def pack(p: np.ndarray, road: ISO8608Road) -> None:
     """Write the filter road's parameters into the road block of the vector ``p``."""
     q = P.road
-    p[q : q + 3] = (road.speed, road.dx, 2 * math.pi * road.n_max)
-    p[q + 3 : q + 7] = road.transition.ravel()
-    p[q + 7 : q + 11] = road.noise.ravel()
+    p[q + BLOCK.speed], p[q + BLOCK.dx], p[q + BLOCK.gain] = road.speed, road.dx, road.gain
+    p[q + BLOCK.phi_yy : q + BLOCK.phi_zz + 1] = road.transition.ravel()
+    p[q + BLOCK.noise_yy : q + BLOCK.noise_zz + 1] = road.noise.ravel()
+
+
+@jit
+def first_node(s_yy, s_zy, s_zz, w1, w2):
+    """The filter state (y, z) of grid node 0, drawn from the stationary distribution (its
+    Cholesky factor s) with the normal pair (w1, w2)."""
+    return s_yy * w1, s_zy * w1 + s_zz * w2
+
+
+@jit
+def filter_step(p, y, z, w1, w2):
+    """The filter state at the next grid node from (y, z) at this one and the normal pair
+    (w1, w2): the exactly sampled shaping filter of :class:`ISO8608Road`."""
+    q = P.road
+    y_next = p[q + BLOCK.phi_yy] * y + p[q + BLOCK.noise_yy] * w1
+    z_next = (
+        p[q + BLOCK.phi_zy] * y + p[q + BLOCK.phi_zz] * z + p[q + BLOCK.noise_zy] * w1
+        + p[q + BLOCK.noise_zz] * w2
+    )  # fmt: skip
+    return y_next, z_next
 
 
 @jit
 def filter_road_at(p, state, keys, n, t):
     """Elevation [m] and velocity [m/s] of car n's filter road at time t (non-decreasing per
-    car), moving its window of two filter nodes (state columns ``S.road``) forward as needed;
-    ``keys[n]`` holds the road's key and the index of the window's first node."""
+    car), moving its window of two filter nodes (:data:`~mr_suspension_env.base.records.WINDOW`
+    at ``S.road``) forward as needed; ``keys[n]`` holds the road's key and the index of the
+    window's first node."""
     q, w = P.road, S.road
-    speed, dx, gain = p[q], p[q + 1], p[q + 2]
+    speed, dx, gain = p[q + BLOCK.speed], p[q + BLOCK.dx], p[q + BLOCK.gain]
     u = speed * t / dx
     k = np.uint64(math.floor(u))
-    while keys[n, 1] < k:
-        w1, w2 = normal_pair(keys[n, 0], keys[n, 1] + np.uint64(2))
-        y, z = state[n, w + 2], state[n, w + 3]
-        state[n, w], state[n, w + 1] = y, z
-        state[n, w + 2] = p[q + 3] * y + p[q + 7] * w1
-        state[n, w + 3] = p[q + 5] * y + p[q + 6] * z + p[q + 9] * w1 + p[q + 10] * w2
-        keys[n, 1] += np.uint64(1)
-    y0, z0, y1, z1 = state[n, w], state[n, w + 1], state[n, w + 2], state[n, w + 3]
-    offset = state[n, w + 4]
+    while keys[n, K_NODE] < k:
+        w1, w2 = normal_pair(keys[n, K_ROAD], keys[n, K_NODE] + np.uint64(2))
+        y, z = state[n, w + WINDOW.y1], state[n, w + WINDOW.z1]
+        state[n, w + WINDOW.y0], state[n, w + WINDOW.z0] = y, z
+        state[n, w + WINDOW.y1], state[n, w + WINDOW.z1] = filter_step(p, y, z, w1, w2)
+        keys[n, K_NODE] += np.uint64(1)
+    y0, z0 = state[n, w + WINDOW.y0], state[n, w + WINDOW.z0]
+    y1, z1 = state[n, w + WINDOW.y1], state[n, w + WINDOW.z1]
+    level = state[n, w + WINDOW.level]
     e, g = hermite(
-        u - np.float64(k), z0 - offset, z1 - offset, gain * (y0 - z0), gain * (y1 - z1), dx
+        u - np.float64(k), z0 - level, z1 - level, gain * (y0 - z0), gain * (y1 - z1), dx
     )
     return e, speed * g

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mr_suspension_env.base.jit import jit
-from mr_suspension_env.base.records import P
+from mr_suspension_env.base.records import P, offsets
 from mr_suspension_env.roads.base import FloatArray, Road, SpatialRoad, _positive, _times
 
 
@@ -31,11 +31,7 @@ class BumpRoad(SpatialRoad):
         self.start = float(start)
 
     def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        phase = 2 * math.pi * (x - self.start) / self.length
-        inside = (x >= self.start) & (x <= self.start + self.length)
-        z = np.where(inside, 0.5 * self.height * (1 - np.cos(phase)), 0.0)
-        slope = np.where(inside, math.pi * self.height / self.length * np.sin(phase), 0.0)
-        return z, slope
+        return _on_arrays(bump, self.height, self.length, self.start, x)
 
 
 class PotholeRoad(BumpRoad):
@@ -59,11 +55,10 @@ class SineRoad(Road):
         self.frequency = _positive("frequency [Hz]", frequency)
 
     def elevation(self, t: ArrayLike) -> FloatArray:
-        return self.amplitude * np.sin(2 * math.pi * self.frequency * _times(t))
+        return _on_arrays(sine, self.amplitude, self.frequency, _times(t))[0]
 
     def velocity(self, t: ArrayLike) -> FloatArray:
-        omega = 2 * math.pi * self.frequency
-        return self.amplitude * omega * np.cos(omega * _times(t))
+        return _on_arrays(sine, self.amplitude, self.frequency, _times(t))[1]
 
 
 class ChirpRoad(Road):
@@ -79,19 +74,14 @@ class ChirpRoad(Road):
         self.f1 = _positive("f1 [Hz]", f1)
         self.duration = _positive("duration [s]", duration)
 
-    def _phase(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        rate = (self.f1 - self.f0) / self.duration
-        tc = np.minimum(t, self.duration)
-        phase = 2 * math.pi * (self.f0 * tc + 0.5 * rate * tc**2 + self.f1 * (t - tc))
-        frequency = np.where(t < self.duration, self.f0 + rate * tc, self.f1)
-        return phase, frequency
+    def _shape(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        return _on_arrays(chirp, self.amplitude, self.f0, self.f1, self.duration, _times(t))
 
     def elevation(self, t: ArrayLike) -> FloatArray:
-        return self.amplitude * np.sin(self._phase(_times(t))[0])
+        return self._shape(t)[0]
 
     def velocity(self, t: ArrayLike) -> FloatArray:
-        phase, frequency = self._phase(_times(t))
-        return self.amplitude * 2 * math.pi * frequency * np.cos(phase)
+        return self._shape(t)[1]
 
 
 class ProfileRoad(SpatialRoad):
@@ -149,43 +139,81 @@ class ProfileRoad(SpatialRoad):
         return z, np.where(inside, self._slope[k], 0.0)
 
 
-# ------------------------------------------------------------------ kernel forms
-# Each writes its parameters into the road block of the parameter vector (pack) and gives
-# elevation [m] and velocity [m/s] at time t from them (at), the formulas of the classes above.
-def pack_sine(p: np.ndarray, road: SineRoad) -> None:
-    p[P.road : P.road + 2] = (road.amplitude, road.frequency)
+# ------------------------------------------------------------------ the formulas
+# Each shape is one function of scalars, compiled into the kernels; the classes above run the
+# same code (``.py_func``) on arrays.
+def _on_arrays(formula, *args) -> tuple[FloatArray, FloatArray]:
+    """``formula``'s two outputs over arrays of its arguments (broadcast)."""
+    first, second = np.vectorize(formula.py_func, otypes=[float, float])(*args)
+    return first, second
 
 
 @jit
-def sine_at(p, t):
-    amplitude, omega = p[P.road], 2 * math.pi * p[P.road + 1]
+def sine(amplitude, frequency, t):
+    """Elevation [m] and velocity [m/s] of amplitude * sin(2 pi f t) at time t [s]."""
+    omega = 2 * math.pi * frequency
     return amplitude * math.sin(omega * t), amplitude * omega * math.cos(omega * t)
 
 
-def pack_bump(p: np.ndarray, road: BumpRoad) -> None:
-    p[P.road : P.road + 4] = (road.height, road.length, road.start, road.speed)
-
-
 @jit
-def bump_at(p, t):
-    height, length, start, speed = p[P.road], p[P.road + 1], p[P.road + 2], p[P.road + 3]
-    x = speed * t
+def bump(height, length, start, x):
+    """Elevation [m] and slope of a (1 - cos) bump at distance x [m]: zero before ``start``
+    and after ``start + length``."""
     if x < start or x > start + length:
         return 0.0, 0.0
     phase = 2 * math.pi * (x - start) / length
-    slope = math.pi * height / length * math.sin(phase)
-    return 0.5 * height * (1 - math.cos(phase)), speed * slope
-
-
-def pack_chirp(p: np.ndarray, road: ChirpRoad) -> None:
-    p[P.road : P.road + 4] = (road.amplitude, road.f0, road.f1, road.duration)
+    return 0.5 * height * (1 - math.cos(phase)), math.pi * height / length * math.sin(phase)
 
 
 @jit
-def chirp_at(p, t):
-    amplitude, f0, f1, duration = p[P.road], p[P.road + 1], p[P.road + 2], p[P.road + 3]
+def chirp(amplitude, f0, f1, duration, t):
+    """Elevation [m] and velocity [m/s] of the linear chirp from f0 to f1 [Hz] over
+    ``duration`` [s], then at f1, at time t [s]."""
     rate = (f1 - f0) / duration
     tc = min(t, duration)
     phase = 2 * math.pi * (f0 * tc + 0.5 * rate * tc**2 + f1 * (t - tc))
     frequency = f0 + rate * tc if t < duration else f1
     return amplitude * math.sin(phase), amplitude * 2 * math.pi * frequency * math.cos(phase)
+
+
+# ------------------------------------------------------------------ kernel forms
+# Each writes its road's parameters into the road block of the parameter vector (pack, at the
+# offsets of its record from P.road) and evaluates its formula from them (at).
+SINE, _ = offsets("SineRoad", ("amplitude", 1), ("frequency", 1))
+BUMP, _ = offsets("BumpRoad", ("height", 1), ("length", 1), ("start", 1), ("speed", 1))
+CHIRP, _ = offsets("ChirpRoad", ("amplitude", 1), ("f0", 1), ("f1", 1), ("duration", 1))
+
+
+def pack_sine(p: np.ndarray, road: SineRoad) -> None:
+    p[P.road + SINE.amplitude], p[P.road + SINE.frequency] = road.amplitude, road.frequency
+
+
+@jit
+def sine_at(p, t):
+    return sine(p[P.road + SINE.amplitude], p[P.road + SINE.frequency], t)
+
+
+def pack_bump(p: np.ndarray, road: BumpRoad) -> None:
+    q = P.road
+    p[q + BUMP.height], p[q + BUMP.length] = road.height, road.length
+    p[q + BUMP.start], p[q + BUMP.speed] = road.start, road.speed
+
+
+@jit
+def bump_at(p, t):
+    q = P.road
+    speed = p[q + BUMP.speed]
+    z, slope = bump(p[q + BUMP.height], p[q + BUMP.length], p[q + BUMP.start], speed * t)
+    return z, speed * slope
+
+
+def pack_chirp(p: np.ndarray, road: ChirpRoad) -> None:
+    q = P.road
+    p[q + CHIRP.amplitude], p[q + CHIRP.f0] = road.amplitude, road.f0
+    p[q + CHIRP.f1], p[q + CHIRP.duration] = road.f1, road.duration
+
+
+@jit
+def chirp_at(p, t):
+    q = P.road
+    return chirp(p[q + CHIRP.amplitude], p[q + CHIRP.f0], p[q + CHIRP.f1], p[q + CHIRP.duration], t)
