@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.benchmark.protocol import (
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
@@ -140,20 +141,6 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
-
-
-#: Trained agents that ship with the package, one run folder each.
-SHIPPED = Path(__file__).with_name("shipped")
-
-
-def shipped_agents() -> list[Path]:
-    """The shipped agents' run folders, if Stable-Baselines3 is installed to run them."""
-    try:
-        import stable_baselines3  # noqa: F401
-    except ImportError:
-        print("note: the shipped agents need Stable-Baselines3 (the rl extra)", file=sys.stderr)
-        return []
-    return sorted(model.parent for model in SHIPPED.glob("*/model.zip"))
 
 
 def compare(args: argparse.Namespace) -> int:

@@ -35,7 +35,13 @@ LAYERS = (
     ("mr_suspension_env.controllers",),
     ("mr_suspension_env.benchmark",),
     ("mr_suspension_env.agents",),
-    ("mr_suspension_env.cli", "mr_suspension_env"),
+    # the command line composes everything below it
+    (
+        "mr_suspension_env.cli",
+        "mr_suspension_env.benchmark.cli",
+        "mr_suspension_env.agents.cli",
+        "mr_suspension_env",
+    ),
 )
 #: Modules that need an optional extra (torch, Stable-Baselines3, PyYAML): the rest of the
 #: package imports them inside the functions that use them only.
