@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections import namedtuple
 from typing import NamedTuple
 
 import numpy as np
@@ -52,6 +53,7 @@ from mr_suspension_env.metrics import wk_analog
 from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_CLASSES, ISO8608_N0
 from mr_suspension_env.vehicle import linear_state_space
 
+#: The filter's state, in order.
 STATES = (
     "suspension_deflection",
     "body_velocity",
@@ -62,6 +64,10 @@ STATES = (
     "height_offset",
     "force_error",
 )
+#: The column of each state in an estimate.
+X = namedtuple("KalmanState", STATES)(*range(len(STATES)))
+#: The readings the filter updates with, in order: the quantities of the "sensors" observation.
+READINGS = ("measured_body_acceleration", "measured_wheel_acceleration", "measured_deflection")
 #: The error of the damper model's force at the estimate [N, standard deviation] and its
 #: correlation time [s], a first-order Markov state of the filter that the body accelerometer
 #: sees through the force's feed-through. Chosen so that the normalised innovation squared
@@ -159,8 +165,8 @@ class _ForceInput:
         self.damping = reference_damping(config.damper)
 
     def __call__(self, x: FloatArray, current: FloatArray) -> FloatArray:
-        d = np.ascontiguousarray(self.ratio * x[:, 0])
-        v = np.ascontiguousarray(self.ratio * (x[:, 1] - x[:, 3]))
+        d = np.ascontiguousarray(self.ratio * x[:, X.suspension_deflection])
+        v = np.ascontiguousarray(self.ratio * (x[:, X.body_velocity] - x[:, X.wheel_velocity]))
         i = np.clip(np.asarray(current, dtype=float).reshape(-1, 1), self.lo, self.hi)
         return self.force(d, v, np.ascontiguousarray(i), None)[:, 0] - self.damping * v
 
@@ -351,22 +357,36 @@ def _scales(mode: str) -> FloatArray:
     return np.array([scale for _, _, scale in observation_table(mode)])
 
 
+@functools.cache
+def _columns(mode: str) -> dict[str, int]:
+    """The column of each quantity in an observation of ``mode``."""
+    return {name: k for k, (name, _, _) in enumerate(observation_table(mode))}
+
+
 def kalman_observation(
     x: FloatArray, sensors: FloatArray, wk: FloatArray | None = None
 ) -> FloatArray:
     """The "kalman" observations (N, 7) (spec.ESTIMATED_OBSERVATIONS) from estimates ``x``
-    (N, 8) and "sensors" observations (N, 5): the estimated state, then the measured
-    accelerations and the current; with the Wk states ``wk`` (N, 6) of :class:`WkStates`
-    after them, the "kalman-wk" observations (N, 13)."""
+    (N, 8, or N, 4: the states the mode shows) and "sensors" observations (N, 5): each entry
+    of the mode's table from the readings or the estimate of that name; with the Wk states
+    ``wk`` (N, 6) of :class:`WkStates`, the "kalman-wk" observations (N, 13)."""
+    mode = "kalman" if wk is None else "kalman-wk"
     raw = sensors * _scales("sensors")
-    values = [x[:, :4], raw[:, 0], raw[:, 1], raw[:, 4]]
-    if wk is None:
-        return np.column_stack(values) / _scales("kalman")
-    return np.column_stack([*values, wk]) / _scales("kalman-wk")
+    read = _columns("sensors")
+
+    def value(name: str) -> FloatArray:
+        if name in read:
+            return raw[:, read[name]]
+        if name in STATES:
+            return x[:, getattr(X, name)]
+        return wk[:, int(name.removeprefix("wk_state_")) - 1]
+
+    return np.column_stack([value(name) for name in _columns(mode)]) / _scales(mode)
 
 
 def readings(sensors: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """(body, wheel acceleration, height) readings (N, 3) and the current (N,) from scaled
-    "sensors" observations (N, 5)."""
+    """The :data:`READINGS` (N, 3) and the coil current (N,) from scaled "sensors"
+    observations (N, 5)."""
     raw = sensors * _scales("sensors")
-    return raw[:, :3], raw[:, 4]
+    columns = _columns("sensors")
+    return raw[:, [columns[name] for name in READINGS]], raw[:, columns["current"]]
