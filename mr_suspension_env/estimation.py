@@ -50,7 +50,7 @@ from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import CompiledForce
 from mr_suspension_env.engine.outputs import observation_table
 from mr_suspension_env.metrics import wk_analog
-from mr_suspension_env.roads.iso8608 import _ISO8608, ISO8608_CLASSES, ISO8608_N0
+from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES, ISO8608_N0, ISO8608Base
 from mr_suspension_env.vehicle import linear_state_space
 
 #: The filter's state, in order.
@@ -115,7 +115,7 @@ DESIGN_SPEED = 20.0
 def road_velocity_intensity(road) -> float:
     """White-noise intensity [m^2/s] of the road's vertical velocity: for an ISO 8608 road its
     class at its speed, for any other road the design road's (:data:`DESIGN_ROAD_CLASS`)."""
-    if isinstance(road, _ISO8608):
+    if isinstance(road, ISO8608Base):
         g0, speed = road.g0, road.speed
     else:
         g0 = ISO8608_CLASSES[DESIGN_ROAD_CLASS]

@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.random import normal_pair
 from mr_suspension_env.base.records import K_READINGS, K_SENSOR, P, S, offsets
 from mr_suspension_env.metrics import wk_output
-from mr_suspension_env.roads.iso8608 import normal_pair
 
 #: name -> unit
 QUANTITIES: dict[str, str] = {

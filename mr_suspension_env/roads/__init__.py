@@ -4,8 +4,10 @@ Every road exposes ``reset(rng)`` (draw a new realisation, for random roads) and
 ``elevation(t)`` [m] and ``velocity(t)`` [m/s, vertical] for arrays of time [s]. Roads are
 passed to the environment as instances or by name through :func:`make_road`.
 
-Modules: :mod:`~mr_suspension_env.roads.iso8608` (the ISO 8608 random roads: the shaping-filter
-road generated as the car drives, the default, and harmonic superposition),
+Modules: :mod:`~mr_suspension_env.roads.iso8608` (the ISO 8608 random road of a shaping filter,
+generated as the car drives: the default), :mod:`~mr_suspension_env.roads.harmonic` (the ISO
+8608 road by harmonic superposition), :mod:`~mr_suspension_env.roads.spline` (the cubic
+Hermite interpolation between grid points),
 :mod:`~mr_suspension_env.roads.shapes` (bump, pothole, sine, chirp, recorded profile) and
 :mod:`~mr_suspension_env.roads.kernel` (how the compiled core evaluates each road).
 """
@@ -15,19 +17,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from mr_suspension_env.base.random import normal_pairs
 from mr_suspension_env.base.resolver import resolve
 from mr_suspension_env.roads.base import FlatRoad, Road, SpatialRoad
+from mr_suspension_env.roads.harmonic import HarmonicISO8608Road
 from mr_suspension_env.roads.iso8608 import (
     ISO8608_CLASSES,
     ISO8608_N0,
-    HarmonicISO8608Road,
     ISO8608Road,
     filter_nodes,
-    interpolate_periodic,
-    normal_pairs,
     shaping_filter,
 )
 from mr_suspension_env.roads.shapes import BumpRoad, ChirpRoad, PotholeRoad, ProfileRoad, SineRoad
+from mr_suspension_env.roads.spline import interpolate_periodic
 
 __all__ = [
     "ISO8608_CLASSES",

@@ -8,9 +8,10 @@ to H (the class mean, not its upper limit). Two generators draw it:
   sampled exactly on a 2.5 cm grid, generated as the car drives from a 64-bit key, so a batch
   of N cars needs constant memory per car. Its PSD is the class PSD between the corner
   frequencies ``n_min`` = 0.011 and ``n_max`` = 10 cycles/m, rolling off outside them.
-- :class:`HarmonicISO8608Road` (``"iso8608_harmonic"``): harmonic superposition by inverse FFT,
-  the class PSD exactly inside [n_min, n_max] and nothing outside, periodic and stored (the
-  environment keeps one realisation per car: about 144 kB per car for a 450 m drive).
+- :class:`~mr_suspension_env.roads.harmonic.HarmonicISO8608Road` (``"iso8608_harmonic"``):
+  harmonic superposition by inverse FFT, the class PSD exactly inside [n_min, n_max] and
+  nothing outside, periodic and stored (the environment keeps one realisation per car: about
+  144 kB per car for a 450 m drive).
 
 Both interpolate elevation and slope between grid points by cubic Hermite splines, so the
 road velocity is the exact derivative of the elevation, and both start level (z(0) = 0).
@@ -24,15 +25,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.random import normal_pair, normal_pairs
 from mr_suspension_env.base.records import DAMPER, K_NODE, K_ROAD, ROAD_SIZE, WINDOW, P, S, offsets
 from mr_suspension_env.roads.base import FloatArray, SpatialRoad, _positive
+from mr_suspension_env.roads.spline import hermite
 
 #: ISO 8608 class means G_d(n0) [m^3] at n0 = 0.1 cycles/m.
 ISO8608_CLASSES: dict[str, float] = {c: 16e-6 * 4**k for k, c in enumerate("ABCDEFGH")}
 ISO8608_N0 = 0.1  # cycles/m
 
 
-class _ISO8608(SpatialRoad):
+class ISO8608Base(SpatialRoad):
     """What both ISO 8608 generators share: the class, its PSD level and the frequency band."""
 
     def __init__(self, road_class: str, speed: float, n_min: float, n_max: float) -> None:
@@ -55,7 +58,7 @@ class _ISO8608(SpatialRoad):
         return ISO8608_CLASSES[self.road_class]
 
 
-class ISO8608Road(_ISO8608):
+class ISO8608Road(ISO8608Base):
     """Random road of an ISO 8608 class from a shaping filter, generated as the car drives.
 
     Elevation over distance x is the output z of the linear filter driven by white noise w:
@@ -180,47 +183,6 @@ def _cholesky2(m: FloatArray) -> FloatArray:
     return np.array([[l00, 0.0], [l10, math.sqrt(m[1, 1] - l10 * l10)]])
 
 
-_GAMMA = 0x9E3779B97F4A7C15  # SplitMix64's increment
-
-
-@jit
-def _splitmix(z):
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    return z ^ (z >> np.uint64(31))
-
-
-@jit
-def normal_pair(key, j):
-    """Standard normal pair number ``j`` of the stream ``key`` (SplitMix64, Box-Muller).
-
-    Pair j uses outputs 2j + 1 and 2j + 2 of SplitMix64 seeded with ``key``; any pair can be
-    drawn on its own, which is what lets the compiled core generate roads car by car. Compiled
-    for scalars; :func:`normal_pairs` runs the same code on arrays.
-    """
-    gamma = np.uint64(_GAMMA)
-    state = key + (np.uint64(2) * j + np.uint64(1)) * gamma
-    u1 = ((_splitmix(state) >> np.uint64(11)) + np.uint64(1)) * 2.0**-53  # (0, 1]
-    u2 = (_splitmix(state + gamma) >> np.uint64(11)) * 2.0**-53  # [0, 1)
-    radius = np.sqrt(-2.0 * np.log(u1))
-    return radius * np.cos(2 * math.pi * u2), radius * np.sin(2 * math.pi * u2)
-
-
-def normal_pairs(key: ArrayLike, j: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """:func:`normal_pair` for arrays of keys (integers below 2^64) and pair numbers, which
-    broadcast."""
-    keys, pairs = np.broadcast_arrays(np.asarray(key, dtype=np.uint64), np.asarray(j, np.uint64))
-    first, second = np.empty(keys.shape), np.empty(keys.shape)
-    _normal_pairs(keys.flatten(), pairs.flatten(), first.reshape(-1), second.reshape(-1))
-    return first, second
-
-
-@jit(inline="never", cache=True)  # cached: it compiles code of this file only
-def _normal_pairs(keys, pairs, first, second):
-    for m in range(keys.size):
-        first[m], second[m] = normal_pair(keys[m], pairs[m])
-
-
 def filter_nodes(road: ISO8608Road, count: int) -> tuple[FloatArray, FloatArray]:
     """The filter states y, z at grid points 0..count-1 of ``road``'s present realisation.
 
@@ -241,132 +203,6 @@ def _filter_nodes(p, key, stationary, y, z):
     for k in range(1, y.size):
         w1, w2 = normal_pair(key, np.uint64(k))
         y[k], z[k] = filter_step(p, y[k - 1], z[k - 1], w1, w2)
-
-
-class HarmonicISO8608Road(_ISO8608):
-    """Random ISO 8608 road by harmonic superposition: the exact class PSD inside the band.
-
-    Spatial frequencies n_k = k / L over the road length L, amplitudes sqrt(2 G_d(n_k) dn)
-    (a cosine of amplitude a has variance a^2 / 2, so a one-sided PSD needs the factor 2) and
-    independent uniform phases, summed by an inverse FFT on the grid ``dx``; the slope comes
-    from the same sum (spectral derivative). Content is kept between ``n_min`` and ``n_max``
-    only. The realisation is periodic with period ``length`` and is stored: the environment
-    keeps one per car (memory N x length / dx x 8 bytes), so prefer :class:`ISO8608Road` for
-    large batches.
-
-    Args:
-        road_class: "A" (very good) to "H" (very poor).
-        speed: vehicle speed [m/s].
-        length: length of one realisation [m]; beyond it the road repeats.
-        n_min, n_max: band of spatial frequencies kept [cycles/m].
-    """
-
-    name = "iso8608_harmonic"
-
-    def __init__(
-        self,
-        road_class: str = "C",
-        speed: float = 20.0,
-        length: float = 1000.0,
-        n_min: float = 0.011,
-        n_max: float = 10.0,
-    ) -> None:
-        super().__init__(road_class, speed, n_min, n_max)
-        self.length = _positive("length [m]", length)
-        if self.n_min * self.length < 1:
-            raise ValueError(
-                f"need a length of at least 1/n_min = {1 / self.n_min:.0f} m; got {length}"
-            )
-        self._z: FloatArray | None = None
-        self._slope: FloatArray | None = None
-
-    def psd(self, n: ArrayLike) -> FloatArray:
-        """The class's displacement PSD G_d(n) [m^3] (zero outside [n_min, n_max])."""
-        n = np.asarray(n, dtype=float)
-        inside = (n >= self.n_min) & (n <= self.n_max)
-        return np.where(inside, self.g0 * (np.maximum(n, 1e-12) / ISO8608_N0) ** -2.0, 0.0)
-
-    def reset(self, rng: np.random.Generator) -> None:
-        samples = math.ceil(self.length / self.dx)
-        samples += samples % 2
-        dn = 1.0 / (samples * self.dx)
-        n = np.arange(samples // 2 + 1) * dn
-        amplitude = np.sqrt(2.0 * self.psd(n) * dn)
-        phase = rng.uniform(0.0, 2 * math.pi, n.size)
-        # z(x_j) = sum_k a_k cos(2 pi n_k x_j + phi_k) = Re sum_k a_k e^{i phi_k} e^{2 pi i k j/N}
-        spectrum = amplitude * np.exp(1j * phase)
-        self._z = np.fft.irfft(spectrum, samples) * samples / 2.0
-        self._z -= self._z[0]  # start level with the car at rest
-        self._slope = np.fft.irfft(2j * math.pi * n * spectrum, samples) * samples / 2.0
-
-    @property
-    def grid(self) -> tuple[FloatArray, FloatArray]:
-        """The realisation: elevation [m] and slope at x = k dx, k = 0..N-1 (periodic)."""
-        if self._z is None or self._slope is None:
-            raise RuntimeError("call reset(rng) before reading an ISO 8608 road")
-        return self._z, self._slope
-
-    def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return interpolate_periodic(x / self.dx, *self.grid, self.dx)
-
-
-def interpolate_periodic(
-    index: FloatArray, z: FloatArray, slope: FloatArray, dx: float
-) -> tuple[FloatArray, FloatArray]:
-    """Cubic Hermite interpolation of periodic elevation and slope samples spaced ``dx``.
-
-    Returns elevation and slope at fractional sample ``index``; the slope returned is the
-    exact derivative of the elevation returned, so a road's velocity integrates to its
-    elevation. ``z`` and ``slope`` are (M,), or (N, M) with ``index`` (N, K) row by row.
-    """
-    if z.ndim == 2:
-        return _hermite_rows(np.asarray(index, dtype=float), z, slope, float(dx))
-    k = np.floor(index).astype(np.int64)
-    t = index - k
-    size = z.shape[-1]
-    k %= size
-    k1 = (k + 1) % size
-    return hermite.py_func(t, z[k], z[k1], slope[k], slope[k1], dx)
-
-
-@jit
-def hermite(t, z0, z1, s0, s1, dx):
-    """Cubic Hermite elevation and its derivative on one interval, t in [0, 1) (compiled for
-    scalars, ``hermite.py_func`` for arrays)."""
-    t2, t3 = t * t, t * t * t
-    elevation = (
-        (2 * t3 - 3 * t2 + 1) * z0
-        + (t3 - 2 * t2 + t) * dx * s0
-        + (3 * t2 - 2 * t3) * z1
-        + (t3 - t2) * dx * s1
-    )
-    gradient = (6 * t2 - 6 * t) * (z0 - z1) / dx + (3 * t2 - 4 * t + 1) * s0 + (3 * t2 - 2 * t) * s1
-    return elevation, gradient
-
-
-@jit(inline="never", cache=True)  # cached: it compiles code of this file only
-def _hermite_rows(index, z, slope, dx):
-    """Row-wise :func:`interpolate_periodic` for (N, M) samples and (N, K) indices."""
-    elevation = np.empty(index.shape)
-    gradient = np.empty(index.shape)
-    size = z.shape[1]
-    for n in range(index.shape[0]):
-        for j in range(index.shape[1]):
-            u = index[n, j]
-            base = np.floor(u)
-            k = int(base) % size
-            k1 = (k + 1) % size
-            e, g = hermite(
-                u - base,
-                np.float64(z[n, k]),
-                np.float64(z[n, k1]),
-                np.float64(slope[n, k]),
-                np.float64(slope[n, k1]),
-                dx,
-            )
-            elevation[n, j] = e
-            gradient[n, j] = g
-    return elevation, gradient
 
 
 # ------------------------------------------------------------------ the kernel form
