@@ -122,19 +122,30 @@ def current_for_force(
         near = np.abs(forces(d[far], v[far], local, zf) - f[far, None])
         nearest[far] = local[np.arange(far.size), np.argmin(near, axis=1)]
     rows = np.flatnonzero(bracketed)
-    if rows.size == 0:
-        return nearest.reshape(shape)
-    a, b = currents[first[rows]], currents[first[rows] + 1]
-    ga, gb = gap[rows, first[rows]], gap[rows, first[rows] + 1]
-    tolerance = TOLERANCE * np.abs(f[rows]) + 1e-9 * np.ptp(table[rows], axis=1)
-    zr = None if z is None else z[rows]
+    out = nearest
+    if rows.size:
+        ends = currents[first[rows]], currents[first[rows] + 1]
+        gaps = gap[rows, first[rows]], gap[rows, first[rows] + 1]
+        tolerance = TOLERANCE * np.abs(f[rows]) + 1e-9 * np.ptp(table[rows], axis=1)
+        zr = None if z is None else z[rows]
+        out[rows] = _regula_falsi(
+            forces, f[rows], d[rows], v[rows], zr, ends, gaps, tolerance, (lo, hi)
+        )
+    return out.reshape(shape)
+
+
+def _regula_falsi(forces, f, d, v, z, ends, gaps, tolerance, bounds) -> FloatArray:
+    """The currents inside the bracketing intervals ``ends`` (their force gaps ``gaps`` to the
+    desired forces f) where the force is within ``tolerance`` of f: regula falsi, Illinois
+    variant, each row on its own, at most :data:`ITERATIONS` steps."""
+    (a, b), (ga, gb), (lo, hi) = ends, gaps, bounds
     best = np.where(np.abs(ga) < np.abs(gb), a, b)
-    open_ = np.ones(rows.size, dtype=bool)  # rows still iterating; each row on its own
+    open_ = np.ones(f.size, dtype=bool)  # rows still iterating
     for _ in range(ITERATIONS):
         k = np.flatnonzero(open_)
         c = np.clip(a[k] - ga[k] * (b[k] - a[k]) / (gb[k] - ga[k]), lo, hi)
-        zk = None if zr is None else zr[k]
-        gc = forces(d[rows[k]], v[rows[k]], c[:, None], zk)[:, 0] - f[rows[k]]
+        zk = None if z is None else z[k]
+        gc = forces(d[k], v[k], c[:, None], zk)[:, 0] - f[k]
         best[k] = c
         done = np.abs(gc) <= tolerance[k]
         open_[k[done]] = False
@@ -145,9 +156,7 @@ def current_for_force(
         left = (gc <= 0) == (ga[k] <= 0)  # c replaces a; Illinois: halve the end that stays
         a[k], ga[k] = np.where(left, c, a[k]), np.where(left, gc, ga[k] * 0.5)
         b[k], gb[k] = np.where(left, b[k], c), np.where(left, gb[k] * 0.5, gc)
-    out = nearest.copy()
-    out[rows] = best
-    return out.reshape(shape)
+    return best
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
