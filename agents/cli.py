@@ -81,7 +81,8 @@ def add_train(commands: argparse._SubParsersAction) -> None:
 
 def train_command(args: argparse.Namespace) -> int:
     try:
-        from mr_suspension_env.agents.train import parse_env_kwargs, train
+        from mr_suspension_env.agents.config import parse_env_kwargs
+        from mr_suspension_env.agents.train import train
     except ImportError as error:
         print(f"train needs Stable-Baselines3: pip install -e '.[rl]' ({error})", file=sys.stderr)
         return 2

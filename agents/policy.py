@@ -45,7 +45,7 @@ def _run_folder(path: Path) -> tuple[Path, Path]:
 
 def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
     """The predictor of a trained agent and its run's configuration."""
-    from mr_suspension_env.agents.train import _algorithm
+    from mr_suspension_env.agents.train import algorithm_class
 
     run, model_file = _run_folder(Path(path))
     config_file = run / "config.yaml"
@@ -54,7 +54,7 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
             f"{path} is not a run of mr-suspension train: need {model_file} and {config_file}"
         )
     config = yaml.safe_load(config_file.read_text())
-    model = _algorithm(config["algo"]).load(model_file, device="cpu")
+    model = algorithm_class(config["algo"]).load(model_file, device="cpu")
     normalizer = None
     stats = run / "vecnormalize.pkl"
     if stats.exists():

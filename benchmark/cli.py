@@ -143,6 +143,27 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.set_defaults(run=compare)
 
 
+def _agents(paths: list[Path], env_kwargs: dict[str, str]) -> list:
+    """The trained agents at ``paths`` as policies, refused if trained on another damper or
+    vehicle than ``env_kwargs`` name."""
+    if not paths:
+        return []
+    from mr_suspension_env.agents.policy import agent_policy
+
+    agents = []
+    for path in paths:
+        agent = agent_policy(path)
+        trained = agent.parameters["env_kwargs"]
+        for key in ("damper", "vehicle"):
+            if trained.get(key, env_kwargs[key]) != env_kwargs[key]:
+                raise ValueError(
+                    f"{path} was trained with {key}={trained[key]!r}; "
+                    f"compare runs {key}={env_kwargs[key]!r}"
+                )
+        agents.append(agent)
+    return agents
+
+
 def compare(args: argparse.Namespace) -> int:
     try:
         if args.quick:
@@ -150,27 +171,15 @@ def compare(args: argparse.Namespace) -> int:
         scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
         if not scenarios:
             raise ValueError("--scenarios needs at least one ROAD@SPEED")
-        currents = args.currents or list(PASSIVE_CURRENTS)
+        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
+        make_config(**env_kwargs)  # a bad damper or vehicle name fails before anything loads
         chosen = {"all": list(CONTROLLERS), "none": []}.get(
             args.controllers, names(args.controllers)
         )
-        policies = passive_policies(currents)
+        policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
         policies += controller_policies(chosen, reference=not args.no_reference)
-        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
-        for path in [*args.agent, *([] if args.no_shipped else shipped_agents())]:
-            from mr_suspension_env.agents.policy import agent_policy
-
-            agent = agent_policy(path)
-            trained = agent.parameters["env_kwargs"]
-            for key in ("damper", "vehicle"):
-                if trained.get(key, env_kwargs[key]) != env_kwargs[key]:
-                    raise ValueError(
-                        f"{path} was trained with {key}={trained[key]!r}; "
-                        f"compare runs {key}={env_kwargs[key]!r}"
-                    )
-            policies.append(agent)
-        # the environments check the damper and vehicle names: fail before the work starts
-        make_config(**env_kwargs)
+        shipped = [] if args.no_shipped else shipped_agents()
+        policies += _agents([*args.agent, *shipped], env_kwargs)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -27,7 +27,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from mr_suspension_env.agents.train import load_hyperparams, read_schedules
+from mr_suspension_env.agents.config import load_hyperparams, read_schedules
 from mr_suspension_env.agents.vec_env import NativeVecEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback

@@ -47,6 +47,7 @@ LAYERS = (
 #: package imports them inside the functions that use them only.
 OPTIONAL = (
     "mr_suspension_env.dampers.anfis_training",
+    "mr_suspension_env.agents.config",
     "mr_suspension_env.agents.train",
     "mr_suspension_env.agents.policy",
     "mr_suspension_env.agents.vec_env",

@@ -75,19 +75,7 @@ def make_config(
     speed = _number("speed [m/s]", speed)
     episode_length = _number("episode_length [s]", episode_length)
     control_period = _number("control_period [s]", control_period)
-    road_params = dict(road_kwargs or {})
-    if isinstance(road, str):
-        iso = road in ("iso8608", "iso8608_harmonic")
-        if iso:
-            road_params.setdefault("road_class", road_class or "C")
-        elif road_class is not None:
-            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
-        if iso or road in ("bump", "pothole", "profile"):
-            road_params.setdefault("speed", speed)
-        if road == "iso8608_harmonic":
-            # one stored realisation per episode, as long as the drive (memory N x length)
-            road_params.setdefault("length", max(100.0, speed * episode_length + 50.0))
-    resolved_road = make_road(road, **road_params)
+    resolved_road = _road(road, road_class, speed, road_kwargs, episode_length)
     if observation not in OBSERVATIONS and observation not in ESTIMATED_OBSERVATIONS:
         modes = sorted(OBSERVATIONS) + sorted(ESTIMATED_OBSERVATIONS)
         raise ValueError(f"unknown observation mode {observation!r}; choose one of {modes}")
@@ -122,6 +110,29 @@ def make_config(
         action_mode=action_mode,
         sensors=make_sensors(sensor_noise),
     )
+
+
+def _road(
+    road: str | Road,
+    road_class: str | None,
+    speed: float,
+    road_kwargs: Mapping[str, Any] | None,
+    episode_length: float,
+) -> Road:
+    """The road of :func:`make_config`: a name gets the class and speed where they apply."""
+    road_params = dict(road_kwargs or {})
+    if isinstance(road, str):
+        iso = road in ("iso8608", "iso8608_harmonic")
+        if iso:
+            road_params.setdefault("road_class", road_class or "C")
+        elif road_class is not None:
+            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
+        if iso or road in ("bump", "pothole", "profile"):
+            road_params.setdefault("speed", speed)
+        if road == "iso8608_harmonic":
+            # one stored realisation per episode, as long as the drive (memory N x length)
+            road_params.setdefault("length", max(100.0, speed * episode_length + 50.0))
+    return make_road(road, **road_params)
 
 
 def check_action(action: Any, shapes: tuple[tuple[int, ...], ...]) -> np.ndarray:

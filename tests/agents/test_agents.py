@@ -16,7 +16,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from mr_suspension_env.agents import policy as agent_policy
-from mr_suspension_env.agents.train import load_hyperparams, train
+from mr_suspension_env.agents.config import load_hyperparams
+from mr_suspension_env.agents.train import train
 from mr_suspension_env.agents.vec_env import NativeVecEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan
@@ -102,7 +103,7 @@ def test_hyperparameter_files_read_in_rl_zoo3_format(tmp_path):
 
 def test_linear_schedules_follow_rl_zoo3():
     """``lin_<value>`` means what rl-zoo3's own linear_schedule makes of it."""
-    from mr_suspension_env.agents.train import read_schedules
+    from mr_suspension_env.agents.config import read_schedules
     from rl_zoo3.utils import linear_schedule as zoo_schedule
 
     ours = read_schedules({"learning_rate": "lin_3e-4", "clip_range": "lin_0.2", "gamma": 0.99})
