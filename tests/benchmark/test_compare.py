@@ -5,6 +5,9 @@ against the single environment, and a tiny end-to-end run of ``mr-suspension com
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -128,36 +131,44 @@ def test_bump_peak_and_settling_against_a_single_environment():
     np.testing.assert_allclose(np.abs(series["0.0 A"]), accel)
 
 
-def _tiny(out, *extra):
-    return main(
-        [
-            "compare",
-            "--scenarios",
-            "C@20,bump@10",
-            "--seeds",
-            "2",
-            "--episode-length",
-            "0.5",
-            "--controllers",
-            "skyhook,add",
-            "--currents",
-            "0,0.8",
-            "--frequencies",
-            "2",
-            "--no-progress",
-            "--no-shipped",
-            "--out",
-            str(out),
-            *extra,
-        ]
-    )
+#: A tiny compare: two scenarios, two roads, 0.5 s episodes, two controllers.
+TINY = [
+    "compare",
+    "--scenarios",
+    "C@20,bump@10",
+    "--seeds",
+    "2",
+    "--episode-length",
+    "0.5",
+    "--controllers",
+    "skyhook,add",
+    "--currents",
+    "0,0.8",
+    "--frequencies",
+    "2",
+    "--no-progress",
+    "--no-shipped",
+]
+#: What a compare without agents must not import (the rl extra's packages and our users of
+#: them). PyYAML is not among them: numba imports it where it is installed.
+HEAVY = (
+    "torch",
+    "stable_baselines3",
+    "mr_suspension_env.agents.train",
+    "mr_suspension_env.agents.policy",
+    "mr_suspension_env.agents.config",
+)
 
 
-def test_a_tiny_compare_writes_tables_and_figures_and_is_deterministic(tmp_path, capsys):
-    assert _tiny(tmp_path / "a") == 0
-    printed = capsys.readouterr().out
-    assert "Beyond passive" in printed and "skyhook" in printed
-    assert _tiny(tmp_path / "b") == 0
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    """The tiny compare's output folder, run once for the tests of this module."""
+    out = tmp_path_factory.mktemp("tiny")
+    assert main([*TINY, "--out", str(out)]) == 0
+    return out
+
+
+def test_a_tiny_compare_writes_tables_and_figures(tiny):
     for name in (
         "results.csv",
         "results.md",
@@ -167,15 +178,32 @@ def test_a_tiny_compare_writes_tables_and_figures_and_is_deterministic(tmp_path,
         "transmissibility.png",
         "bump.png",
     ):
-        assert (tmp_path / "a" / name).stat().st_size > 0
-    first = json.loads((tmp_path / "a" / "results.json").read_text())
-    second = json.loads((tmp_path / "b" / "results.json").read_text())
-    assert first["rows"] == second["rows"]
+        assert (tiny / name).stat().st_size > 0
+    first = json.loads((tiny / "results.json").read_text())
     assert first["seeds"] == SEEDS
     names = [p["name"] for p in first["policies"]]
     assert names == ["0.0 A", "0.8 A", "skyhook", "add", "lqr [privileged]"]
     gains = first["frontier_gains"]
     assert gains["0.8 A"]["deflection_gain"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_compare_without_agents_imports_no_rl_package_and_repeats_itself(tiny, tmp_path):
+    """The same tiny compare in a fresh interpreter: the same rows (deterministic across
+    processes), and neither torch nor Stable-Baselines3 nor the agents' training imported."""
+    script = (
+        "import sys\n"
+        "from mr_suspension_env.cli import main\n"
+        f"code = main({[*TINY, '--out', str(tmp_path)]!r})\n"
+        f"print('imported:', [m for m in {HEAVY!r} if m in sys.modules])\n"
+        "raise SystemExit(code)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "imported: []" in done.stdout
+    assert "Beyond passive" in done.stdout and "skyhook" in done.stdout
+    first = json.loads((tiny / "results.json").read_text())
+    second = json.loads((tmp_path / "results.json").read_text())
+    assert first["rows"] == second["rows"]
 
 
 @pytest.mark.parametrize(
