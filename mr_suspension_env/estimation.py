@@ -91,8 +91,10 @@ def reference_damping(damper) -> float:
     axis]: the secant of the force at 50 mm/s, mid-stroke, mid-range current."""
     lo, hi = damper.current_range
     v = 0.05
-    state = damper.sliding_state(v, 0.5 * (lo + hi)) if damper.state_size else None
-    return float(damper.force(0.0, v, 0.5 * (lo + hi), state)) / v
+    force = CompiledForce(damper)  # in the sliding state of v, where the model has states
+    return (
+        float(force(np.zeros(1), np.full(1, v), np.full((1, 1), 0.5 * (lo + hi)), None)[0, 0]) / v
+    )
 
 
 class KalmanModel(NamedTuple):

@@ -2,12 +2,18 @@
 
 Two layers:
 
-* :class:`AnfisNetwork` is the first-order Sugeno network of the paper, eq. (1)-(5): Gaussian
-  membership functions on each input, one rule per combination of MFs (the first input's MF
-  varies slowest, the last input's fastest), rule output g = p u + q du + r I + s, and the
-  normalised weighted sum of the rule outputs. It works in the paper's units (mm, mm/s, A, kN).
+* :class:`AnfisNetwork` (:mod:`~mr_suspension_env.dampers.anfis_network`) is the first-order
+  Sugeno network of the paper, eq. (1)-(5): Gaussian membership functions on each input, one
+  rule per combination of MFs (the first input's MF varies slowest, the last input's fastest),
+  rule output g = p u + q du + r I + s, and the normalised weighted sum of the rule outputs.
+  It works in the paper's units (mm, mm/s, A, kN) and evaluates the raw network in numpy
+  (:meth:`AnfisDamper.network_force`, and what the damper derives from it).
 * :class:`AnfisDamper` is the damper used in simulation: SI units, and a *domain strategy*
-  that keeps the network where it was trained and extends it safely everywhere else.
+  that keeps the network where it was trained and extends it safely everywhere else. Its
+  force has one definition, the compiled kernel form
+  (:mod:`~mr_suspension_env.dampers.anfis_form`, with the strategy's formulas in
+  :mod:`~mr_suspension_env.dampers.anfis_domain`), which the simulation core inlines and the
+  numpy interface runs over arrays.
 
 The domain strategy
 -------------------
@@ -20,7 +26,8 @@ V_in = 2 pi 0.5 Hz X = 78.5 mm/s and V_out = 2 pi 1.5 Hz X = 235.6 mm/s,
 Off the ring the raw network is meaningless (hundreds of kN outside the outer ellipse, a force
 at rest of -1.3 kN at 0.8 A in the middle). The damper used in simulation is therefore
 
-* on the ring: the published network, exactly (the same floating-point operations);
+* on the ring: the published network (the kernel form's factorised evaluation, equal to
+  :class:`AnfisNetwork`'s to rounding);
 * outside the outer ellipse (rho_out > 1): the network at the radial projection
   (d, v) / rho_out onto the outer ellipse, plus a viscous term c_post (v - clip(v, +-V_out))
   for the velocity beyond the trained one. c_post is the network's own post-yield slope, the
@@ -44,8 +51,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -53,8 +59,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.base.jit import called, jit
-from mr_suspension_env.base.records import DAMPER
+from mr_suspension_env.dampers import anfis_form
+from mr_suspension_env.dampers.anfis_domain import TrainedDomain, beyond_ring, ring_excess
 from mr_suspension_env.dampers.anfis_network import (
     FILE_FORMAT,
     FILE_VERSION,
@@ -62,7 +68,13 @@ from mr_suspension_env.dampers.anfis_network import (
     AnfisInput,
     AnfisNetwork,
 )
-from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, broadcast_inputs
+from mr_suspension_env.dampers.base import (
+    DamperModel,
+    FloatArray,
+    as_finite,
+    broadcast_inputs,
+    parameter_vector,
+)
 
 __all__ = [
     "DAMPER_INPUTS",
@@ -80,36 +92,6 @@ DAMPER_INPUTS = (("displacement", "mm"), ("velocity", "mm/s"), ("current", "A"))
 DAMPER_OUTPUT_UNIT = "kN"
 #: Cap on the post-yield viscous slope beyond the trained velocities [N s/m].
 MAX_POST_YIELD_DAMPING = 15e3
-
-
-@dataclass(frozen=True)
-class TrainedDomain:
-    """The (displacement, velocity) ring the network was trained on: sinusoids of one amplitude.
-
-    Training sinusoids of amplitude X and frequencies f_lo..f_hi lie between the ellipses
-    (d/X)^2 + (v/V)^2 = 1 with V = 2 pi f_lo X (inner) and V = 2 pi f_hi X (outer).
-    """
-
-    amplitude: float = 0.025  # X [m]
-    velocity_inner: float = 2 * math.pi * 0.5 * 0.025  # V_in [m/s], slowest training sinusoid
-    velocity_outer: float = 2 * math.pi * 1.5 * 0.025  # V_out [m/s], fastest training sinusoid
-
-    def __post_init__(self) -> None:
-        if not 0 < self.velocity_inner < self.velocity_outer or self.amplitude <= 0:
-            raise ValueError(
-                f"need amplitude > 0 and 0 < velocity_inner < velocity_outer; got {self}"
-            )
-
-    @classmethod
-    def from_sinusoids(cls, amplitude_mm: float, frequency_hz: Sequence[float]) -> TrainedDomain:
-        x = amplitude_mm / 1e3
-        lo, hi = frequency_hz
-        return cls(x, 2 * math.pi * lo * x, 2 * math.pi * hi * x)
-
-    def radii(self, d: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Elliptic radii (rho_in, rho_out) of (d [m], v [m/s]); ring: rho_in >= 1 >= rho_out."""
-        s = d / self.amplitude
-        return np.hypot(s, v / self.velocity_inner), np.hypot(s, v / self.velocity_outer)
 
 
 class AnfisDamper(DamperModel):
@@ -212,8 +194,7 @@ class AnfisDamper(DamperModel):
             displacement=as_finite("displacement", displacement),
             velocity=as_finite("velocity", velocity),
         )
-        rho_in, rho_out = self.domain.radii(d, v)
-        return np.maximum(rho_out - 1.0, 0.0) + np.maximum(1.0 - rho_in, 0.0)
+        return ring_excess.py_func(*self.domain.radii(d, v))
 
     def outside_domain(self, displacement: ArrayLike, velocity: ArrayLike) -> FloatArray:
         """True where (d, v) lies outside the training ellipse, where the raw network blows up."""
@@ -221,18 +202,16 @@ class AnfisDamper(DamperModel):
             displacement=as_finite("displacement", displacement),
             velocity=as_finite("velocity", velocity),
         )
-        return self.domain.radii(d, v)[1] > 1.0
+        return beyond_ring.py_func(self.domain.radii(d, v)[1])
 
     def _force(self, d: FloatArray, v: FloatArray, i: FloatArray, z: FloatArray) -> FloatArray:
-        rho_in, rho_out = self.domain.radii(d, v)
-        inner = rho_in < 1.0
-        # Radial projection onto the ring: divide by rho_out outside, by rho_in inside.
-        scale = np.where(rho_out > 1.0, rho_out, 1.0)
-        scale = np.where(inner & (rho_in > 0.0), rho_in, scale)
-        force = 1e3 * self.network(1e3 * d / scale, 1e3 * v / scale, i)
-        force = np.where(inner, rho_in * force, force)
-        v_max = self.domain.velocity_outer
-        return force + self.post_yield_damping * (v - np.clip(v, -v_max, v_max))
+        """The kernel form's force (:func:`mr_suspension_env.dampers.anfis_form.forces_at`),
+        the code the simulation runs."""
+        params, scratch = anfis_form.pack(self)
+        shape, out = d.shape, np.empty(d.size)
+        d, v, i = (np.ascontiguousarray(a, dtype=float).ravel() for a in (d, v, i))
+        anfis_form.forces_at(parameter_vector(params), np.zeros(scratch), d, v, i, out)
+        return out.reshape(shape)
 
     def passivity_margin(self, angles: int = 361, radii: int = 11, currents: int = 17) -> float:
         """Smallest (F(d, v) - F(d, -v)) / (2 v) [N s/m], v > 0, over the closed training ring.
@@ -266,173 +245,3 @@ class AnfisDamper(DamperModel):
             f"AnfisDamper({self.network.n_rules} rules, domain={self.domain}, "
             f"post_yield_damping={self.post_yield_damping:.1f} N s/m)"
         )
-
-
-# ------------------------------------------------------------------ the kernel form
-# (the interface described in mr_suspension_env.dampers.forms)
-#
-# With rule weights w_abc = e0_a e1_b e2_c (memberships of displacement, velocity, current),
-# the network's output sum_abc w (u P + du Q + i R + S) / sum_abc w factors as
-# (u e0.P'.e1 + du e0.Q'.e1 + e0.T'.e1) / (sum e0 sum e1 sum e2), with the rules contracted
-# over the current once per current value (prepare): P'_ab = sum_c e2_c P_abc, Q'_ab likewise,
-# T'_ab = sum_c e2_c (i R_abc + S_abc). Scratch: e0 (n0), e1 (n1), sum e2, P', Q', T', e2.
-HEAD = 8  # n0, n1, n2, 1/amplitude, 1/v_inner, 1/v_outer, v_outer, post-yield damping
-
-
-def pack(damper: AnfisDamper) -> tuple[np.ndarray, int]:
-    net, dom = damper.network, damper.domain
-    sizes = [len(x.center) for x in net.inputs]
-    head = [
-        *sizes,
-        1.0 / dom.amplitude,
-        1.0 / dom.velocity_inner,
-        1.0 / dom.velocity_outer,
-        dom.velocity_outer,
-        damper.post_yield_damping,
-    ]
-    mfs = [np.r_[x.center, 1.0 / (2.0 * np.asarray(x.sigma) ** 2)] for x in net.inputs]
-    # consequents (rules, 4), rule index (a n1 + b) n2 + c, as (4, n2, n0 n1)
-    pairs = sizes[0] * sizes[1]
-    coef = np.asarray(net.consequents).T.reshape(4, pairs, sizes[2]).transpose(0, 2, 1)
-    scratch = sizes[0] + sizes[1] + 1 + 3 * pairs + sizes[2]
-    return np.concatenate([head, *mfs, coef.ravel()]), scratch
-
-
-#: The published network's MF counts, compiled in as constants so that LLVM can unroll and
-#: vectorise the loops over them; any other network's counts are read at run time.
-PUBLISHED_SIZES = (5, 6, 3)
-
-
-#: Smallest sum of one input's memberships taken as it is: below it the memberships are taken
-#: again relative to the largest one (the network's output, a ratio, is the same), so that the
-#: product of the three sums in the output's denominator cannot underflow.
-TINY_COVER = 1e-100
-
-
-@jit(fastmath=True)
-def _memberships(p, sc, x, at, count, base):
-    """sc[at:at+count] = Gaussian memberships of x (the MF parameters at p[base:]); returns
-    their sum. Far from every centre they are taken relative to the closest one."""
-    total = 0.0
-    for m in range(count):
-        sc[at + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + count + m])
-        total += sc[at + m]
-    if total >= TINY_COVER:
-        return total
-    top = -np.inf
-    for m in range(count):
-        top = max(top, -((x - p[base + m]) ** 2) * p[base + count + m])
-    total = 0.0
-    for m in range(count):
-        sc[at + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + count + m] - top)
-        total += sc[at + m]
-    return total
-
-
-@jit(fastmath=True)
-def _prepare_sized(p, sc, i, n0, n1, n2):
-    pairs = n0 * n1
-    base = DAMPER + HEAD + 2 * (n0 + n1)  # the current's MFs
-    cp = base + 2 * n2  # the consequents P, Q, R, S, each (n2, pairs)
-    out = n0 + n1 + 1
-    weights = out + 3 * pairs  # the current's memberships
-    sc[n0 + n1] = _memberships(p, sc, i, weights, n2, base)
-    for ab in range(3 * pairs):
-        sc[out + ab] = 0.0
-    for c in range(n2):
-        w = sc[weights + c]
-        q = cp + c * pairs
-        for ab in range(pairs):
-            sc[out + ab] += w * p[q + ab]
-            sc[out + pairs + ab] += w * p[q + n2 * pairs + ab]
-            sc[out + 2 * pairs + ab] += w * (
-                i * p[q + 2 * n2 * pairs + ab] + p[q + 3 * n2 * pairs + ab]
-            )
-
-
-@jit(fastmath=True)
-def _force_sized(p, sc, d, v, n0, n1):
-    """The network with the domain strategy of AnfisDamper (module docstring)."""
-    o = DAMPER
-    sd = d * p[o + 3]
-    s_in = v * p[o + 4]
-    s_out = v * p[o + 5]
-    rho_in = math.sqrt(sd * sd + s_in * s_in)
-    rho_out = math.sqrt(sd * sd + s_out * s_out)
-    inner = rho_in < 1.0
-    scale = rho_out if rho_out > 1.0 else 1.0
-    if inner and rho_in > 0.0:
-        scale = rho_in
-    u = 1e3 * d / scale  # mm and mm/s at the radial projection onto the ring
-    du = 1e3 * v / scale
-    s0 = _memberships(p, sc, u, 0, n0, o + HEAD)
-    s1 = _memberships(p, sc, du, n0, n1, o + HEAD + 2 * n0)
-    pairs = n0 * n1
-    total_p = 0.0
-    total_q = 0.0
-    total_t = 0.0
-    for a in range(n0):
-        row = n0 + n1 + 1 + a * n1
-        rp = 0.0
-        rq = 0.0
-        rt = 0.0
-        for b in range(n1):
-            w = sc[n0 + b]
-            rp += sc[row + b] * w
-            rq += sc[row + pairs + b] * w
-            rt += sc[row + 2 * pairs + b] * w
-        total_p += sc[a] * rp
-        total_q += sc[a] * rq
-        total_t += sc[a] * rt
-    force = (u * total_p + du * total_q + total_t) * 1e3 / (s0 * s1 * sc[n0 + n1])
-    if inner:
-        force *= rho_in
-    v_out = p[o + 6]
-    post_yield = p[o + 7] * (v - min(max(v, -v_out), v_out))
-    excess = max(rho_out - 1.0, 0.0) + max(1.0 - rho_in, 0.0)
-    return force + post_yield, rho_out > 1.0, excess
-
-
-# The published network's sizes and any other sizes as two compiled functions each, called
-# (not inlined) from the kernels: inlining them at every RK4 stage multiplies the compile time.
-@called
-def _prepare_published(p, sc, i):
-    _prepare_sized(p, sc, i, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1], PUBLISHED_SIZES[2])
-
-
-@called
-def _prepare_any(p, sc, i):
-    _prepare_sized(p, sc, i, int(p[DAMPER]), int(p[DAMPER + 1]), int(p[DAMPER + 2]))
-
-
-@called
-def _force_published(p, sc, d, v):
-    return _force_sized(p, sc, d, v, PUBLISHED_SIZES[0], PUBLISHED_SIZES[1])
-
-
-@called
-def _force_any(p, sc, d, v):
-    return _force_sized(p, sc, d, v, int(p[DAMPER]), int(p[DAMPER + 1]))
-
-
-@jit
-def _published(p):
-    return (int(p[DAMPER]), int(p[DAMPER + 1]), int(p[DAMPER + 2])) == PUBLISHED_SIZES
-
-
-@jit
-def prepare(p, sc, i):
-    if _published(p):
-        _prepare_published(p, sc, i)
-    else:
-        _prepare_any(p, sc, i)
-
-
-@jit
-def force(p, sc, d, v, z, rate):
-    return _force_published(p, sc, d, v) if _published(p) else _force_any(p, sc, d, v)
-
-
-@jit
-def stiffness(p, sc, d, v):
-    return 0.0

@@ -4,6 +4,13 @@ Gaussian membership functions on each input, one rule per combination of MFs (th
 input's MF varies slowest, the last input's fastest), rule output g = p u + q du + r I + s,
 and the normalised weighted sum of the rule outputs, in the paper's units (mm, mm/s, A, kN).
 The damper built on it is :class:`mr_suspension_env.dampers.anfis.AnfisDamper`.
+
+:meth:`AnfisNetwork.__call__` evaluates the network in numpy, for any number of inputs: the raw
+network of :meth:`~mr_suspension_env.dampers.anfis.AnfisDamper.network_force` and what the
+damper derives from it at construction (its post-yield slope, which its compiled force reads,
+and its passivity margin). The damper's force is its compiled form
+(:mod:`mr_suspension_env.dampers.anfis_form`), a different evaluation of the same network
+(factorised over the inputs' memberships), which the tests hold equal to this one.
 """
 
 from __future__ import annotations

@@ -14,33 +14,12 @@ arithmetic is float64 on the CPU; with a fixed ``seed`` training is deterministi
 Initial MFs partition each input's data range evenly, with widths such that neighbours cross
 at half height (MATLAB's grid partition).
 
-Test data (:func:`read_test_data`) is a CSV with a header row and these columns:
-
-=====================  =========================================================
-``time``               s, increasing within each test
-``displacement_mm``    or ``displacement_m``
-``velocity_mm_s``      or ``velocity_m_s``; optional, see below
-``current_a``          coil current, A
-``force_kn``           or ``force_n``; positive resists extension
-``test``               optional: an identifier per test record
-=====================  =========================================================
-
-Records are separated by the ``test`` column, or else wherever time decreases. Without a
-velocity column, the velocity is the derivative of the displacement: a zero-phase 4th-order
-Butterworth low pass (cutoff ``velocity_cutoff_hz``, 10 Hz by default, well above the 0.5-1.5 Hz
-tests of the paper and well below a displacement sensor's noise band) followed by central
-differences, per record.
-
-The trained damper's domain strategy (see the ANFIS module) needs the ring of the training
-data: the amplitude is the largest |displacement|; each record's velocity amplitude is the
-median of |v| / sqrt(1 - (d / X)^2) over its samples with |d| <= 0.8 X, and the ring spans
-the smallest to the largest of those. This describes centred sinusoidal tests, like the
-paper's; other excitations get the tightest ring of that form around them.
+Test data are read by :mod:`mr_suspension_env.dampers.anfis_data` (its docstring gives the
+CSV columns and how the training ring is found); its names are importable from here too.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -52,147 +31,16 @@ from typing import Any
 
 import numpy as np
 import torch
-from scipy import signal
 
 from mr_suspension_env.dampers.anfis import DAMPER_INPUTS, AnfisDamper, AnfisInput, AnfisNetwork
+from mr_suspension_env.dampers.anfis_data import (
+    DamperDataError,
+    DamperTestData,
+    differentiate,
+    read_test_data,
+)
 
 DTYPE = torch.float64
-UNIT_COLUMNS = {
-    "displacement": {"displacement_mm": 1.0, "displacement_m": 1e3},  # -> mm
-    "velocity": {"velocity_mm_s": 1.0, "velocity_m_s": 1e3},  # -> mm/s
-    "force": {"force_kn": 1.0, "force_n": 1e-3},  # -> kN
-}
-
-
-class DamperDataError(ValueError):
-    """A damper test-data CSV that is missing columns, malformed or physically inconsistent."""
-
-
-@dataclass
-class DamperTestData:
-    """Damper test data in the network's units: mm, mm/s, A, kN; ``record`` per sample."""
-
-    time: np.ndarray
-    displacement: np.ndarray
-    velocity: np.ndarray
-    current: np.ndarray
-    force: np.ndarray
-    record: np.ndarray
-
-    @property
-    def inputs(self) -> np.ndarray:
-        """(n, 3) array of displacement [mm], velocity [mm/s], current [A]."""
-        return np.stack([self.displacement, self.velocity, self.current], axis=1)
-
-    def training_domain(self) -> dict[str, Any]:
-        """The ring of the data, in the parameter file's layout (see the module docstring)."""
-        amplitude = float(np.max(np.abs(self.displacement)))
-        peaks = []
-        for r in np.unique(self.record):
-            m = (self.record == r) & (np.abs(self.displacement) <= 0.8 * amplitude)
-            if m.sum() >= 3:
-                d, v = self.displacement[m], self.velocity[m]
-                peaks.append(float(np.median(np.abs(v) / np.sqrt(1 - (d / amplitude) ** 2))))
-        if not peaks or min(peaks) <= 0:
-            raise DamperDataError("the data do not cover any motion inside 80 % of their amplitude")
-        to_hz = 1.0 / (2 * math.pi * amplitude)
-        return {
-            "amplitude_mm": amplitude,
-            "frequency_hz": [min(peaks) * to_hz, max(peaks) * to_hz],
-            "current_a": [float(self.current.min()), float(self.current.max())],
-        }
-
-
-def read_test_data(path: str | Path, velocity_cutoff_hz: float = 10.0) -> DamperTestData:
-    """Read and validate a test-data CSV (columns in the module docstring)."""
-    path = Path(path)
-
-    def fail(message: str) -> DamperDataError:
-        return DamperDataError(f"{path}: {message}")
-
-    try:
-        with path.open(newline="") as handle:
-            reader = csv.DictReader(handle)
-            names = reader.fieldnames or []
-            rows = list(reader)
-    except OSError as error:
-        raise fail(f"cannot read ({error})") from None
-    columns: dict[str, tuple[str, float]] = {}
-    for quantity, choices in UNIT_COLUMNS.items():
-        present = [c for c in choices if c in names]
-        if len(present) > 1:
-            raise fail(f"give {quantity} once, as one of {sorted(choices)}; got {present}")
-        if present:
-            columns[quantity] = (present[0], choices[present[0]])
-        elif quantity != "velocity":
-            raise fail(f"missing a {quantity} column: one of {sorted(choices)} (header: {names})")
-    for required in ("time", "current_a"):
-        if required not in names:
-            raise fail(f"missing the column {required!r} (header: {names})")
-    if not rows:
-        raise fail("no data rows")
-
-    def column(name: str, scale: float = 1.0) -> np.ndarray:
-        try:
-            values = np.array([float(row[name]) for row in rows]) * scale
-        except (TypeError, ValueError):
-            bad = next(k for k, row in enumerate(rows) if not _is_number(row[name]))
-            raise fail(f"row {bad + 2}: {name} = {rows[bad][name]!r} is not a number") from None
-        if not np.all(np.isfinite(values)):
-            bad = int(np.flatnonzero(~np.isfinite(values))[0])
-            raise fail(f"row {bad + 2}: {name} is NaN or infinite")
-        return values
-
-    t = column("time")
-    d = column(*columns["displacement"])
-    current = column("current_a")
-    force = column(*columns["force"])
-    if np.any(current < 0):
-        bad = int(np.flatnonzero(current < 0)[0])
-        raise fail(f"row {bad + 2}: current_a = {current[bad]:g} A; currents must be >= 0 A")
-    if "test" in names:
-        labels = [row["test"] for row in rows]
-        _, record = np.unique(labels, return_inverse=True)
-        for r in np.unique(record):
-            if np.any(np.diff(t[record == r]) <= 0):
-                raise fail(
-                    f"time must increase within test {labels[int(np.argmax(record == r))]!r}"
-                )
-    else:
-        steps = np.diff(t)
-        if np.any(steps == 0):
-            raise fail(f"row {int(np.flatnonzero(steps == 0)[0]) + 3}: time repeats")
-        record = np.concatenate([[0], np.cumsum(steps < 0)])
-    if "velocity" in columns:
-        v = column(*columns["velocity"])
-    else:
-        v = np.empty_like(d)
-        for r in np.unique(record):
-            m = record == r
-            v[m] = differentiate(t[m], d[m], velocity_cutoff_hz)
-    return DamperTestData(t, d, v, current, force, record)
-
-
-def _is_number(text: Any) -> bool:
-    try:
-        float(text)
-    except (TypeError, ValueError):
-        return False
-    return True
-
-
-def differentiate(t: np.ndarray, x: np.ndarray, cutoff_hz: float) -> np.ndarray:
-    """d/dt of ``x`` after a zero-phase 4th-order Butterworth low pass at ``cutoff_hz``."""
-    if t.size < 16:
-        raise DamperDataError(f"a record needs at least 16 samples to differentiate; got {t.size}")
-    dt = np.diff(t)
-    if np.ptp(dt) > 1e-3 * np.mean(dt):
-        raise DamperDataError("differentiating needs uniformly sampled time within each record")
-    fs = 1.0 / float(np.mean(dt))
-    if not 0 < cutoff_hz < 0.5 * fs:
-        raise DamperDataError(f"velocity cutoff must lie in (0, {0.5 * fs:g}) Hz; got {cutoff_hz}")
-    sos = signal.butter(4, cutoff_hz, fs=fs, output="sos")
-    return np.gradient(signal.sosfiltfilt(sos, x), t)
 
 
 # --------------------------------------------------------------------------------- the model
@@ -283,6 +131,41 @@ class TrainingResult:
         return len(self.rmse) / self.seconds if self.seconds > 0 else math.inf
 
 
+def _training_data(
+    x: np.ndarray, y: np.ndarray, mf_counts: Sequence[int], epochs: int, method: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """``x`` and ``y`` as float arrays, or ValueError saying what :func:`train_anfis` needs."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if x.ndim != 2 or y.shape != (len(x),) or len(mf_counts) != x.shape[1]:
+        raise ValueError(
+            f"need x (n, {len(mf_counts)}) and y (n,) for {len(mf_counts)} inputs; "
+            f"got {x.shape} and {y.shape}"
+        )
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError("training data must be finite")
+    if method not in ("hybrid", "gradient"):
+        raise ValueError(f"method must be 'hybrid' or 'gradient'; got {method!r}")
+    if epochs < 1 or min(mf_counts) < 1:
+        raise ValueError(
+            f"need epochs >= 1 and at least one MF per input; got {epochs}, {mf_counts}"
+        )
+    return x, y
+
+
+def _least_squares_consequents(
+    model: TorchAnfis, phi: torch.Tensor, y: torch.Tensor, ridge: float
+) -> None:
+    """Set the consequents to the ridge least-squares fit of ``y`` on the regressors ``phi``
+    (the hybrid rule's step for the present premise)."""
+    with torch.no_grad():
+        fixed = phi.detach()
+        gram = fixed.T @ fixed
+        gram += ridge * torch.mean(torch.diagonal(gram)) * torch.eye(len(gram), dtype=DTYPE)
+        theta = torch.linalg.solve(gram, fixed.T @ y)
+        model.consequents.copy_(theta.reshape(model.consequents.shape[0], -1))
+
+
 def train_anfis(
     x: np.ndarray,
     y: np.ndarray,
@@ -307,21 +190,7 @@ def train_anfis(
         initial: (centres, sigmas) per input instead of the grid partition.
         callback: called as callback(epoch, rmse) after every epoch.
     """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.ndim != 2 or y.shape != (len(x),) or len(mf_counts) != x.shape[1]:
-        raise ValueError(
-            f"need x (n, {len(mf_counts)}) and y (n,) for {len(mf_counts)} inputs; "
-            f"got {x.shape} and {y.shape}"
-        )
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ValueError("training data must be finite")
-    if method not in ("hybrid", "gradient"):
-        raise ValueError(f"method must be 'hybrid' or 'gradient'; got {method!r}")
-    if epochs < 1 or min(mf_counts) < 1:
-        raise ValueError(
-            f"need epochs >= 1 and at least one MF per input; got {epochs}, {mf_counts}"
-        )
+    x, y = _training_data(x, y, mf_counts, epochs, method)
     torch.manual_seed(seed)
     centers, sigmas = initial if initial is not None else grid_partition(x, mf_counts)
     scales = np.maximum(np.ptp(x, axis=0), 1e-12)
@@ -337,12 +206,7 @@ def train_anfis(
     for epoch in range(epochs):
         phi = model.regressors(xt)  # depends on the premise (and so carries its gradient)
         if method == "hybrid":
-            with torch.no_grad():
-                fixed = phi.detach()
-                gram = fixed.T @ fixed
-                gram += ridge * torch.mean(torch.diagonal(gram)) * torch.eye(len(gram), dtype=DTYPE)
-                theta = torch.linalg.solve(gram, fixed.T @ yt)
-                model.consequents.copy_(theta.reshape(n_rules, -1))
+            _least_squares_consequents(model, phi, yt, ridge)
         optimiser.zero_grad()
         loss = torch.mean((phi @ model.consequents.reshape(-1) - yt) ** 2)
         loss.backward()

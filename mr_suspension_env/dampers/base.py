@@ -20,16 +20,23 @@ Compiled form
 -------------
 The environments and the test rig run a damper through its *kernel form*, scalar functions
 compiled with numba beside the class's numpy interface (:mod:`mr_suspension_env.dampers.forms`
-says what they are and how to register one for a new class). The numpy interface here stays
-the model's reference for library use and tests.
+says what they are and how to register one for a new class). Each formula is written once, as
+a scalar function of arithmetic and numpy ufuncs that the kernel form compiles and the numpy
+interface runs on arrays through ``.py_func``; where the compiled form needs loops and scratch
+rows (the ANFIS), the numpy interface runs the compiled form over its points instead. The
+kernel form's parameters are laid out by named records
+(:func:`mr_suspension_env.base.records.offsets`, written by :func:`pack_record`).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from mr_suspension_env.base.records import DAMPER
 
 FloatArray = NDArray[np.float64]
 
@@ -57,6 +64,31 @@ def broadcast_inputs(**arrays: FloatArray) -> list[FloatArray]:
     except ValueError:
         shapes = ", ".join(f"{name} {np.shape(a)}" for name, a in arrays.items())
         raise ValueError(f"inputs do not broadcast to one shape: {shapes}") from None
+
+
+def pack_record(record: Any, size: int, **values: ArrayLike) -> FloatArray:
+    """A block of ``size`` floats laid out by ``record``, a named tuple of offsets made by
+    :func:`mr_suspension_env.base.records.offsets`, with each field holding ``values[field]``:
+    how a kernel form's ``pack`` writes its parameters by name, in the units its compiled
+    functions read them in."""
+    if set(values) != set(record._fields):
+        raise ValueError(
+            f"{type(record).__name__} has the fields {record._fields}; got {sorted(values)}"
+        )
+    block = np.zeros(size)
+    ends = (*record[1:], size)
+    for field, start, end in zip(record._fields, record, ends, strict=True):
+        block[start:end] = values[field]
+    return block
+
+
+def parameter_vector(params: FloatArray) -> FloatArray:
+    """A parameter vector of the core holding only a damper's block ``params`` at
+    :data:`~mr_suspension_env.base.records.DAMPER`: what a damper's compiled functions read
+    when its numpy interface runs them directly."""
+    p = np.zeros(DAMPER + params.size)
+    p[DAMPER:] = params
+    return p
 
 
 class DamperModel(ABC):

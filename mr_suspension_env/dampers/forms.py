@@ -34,7 +34,7 @@ from mr_suspension_env.dampers.lugre import LuGreDamper
 
 #: Damper class -> the module of its kernel form.
 COMPILED_FORMS: dict[type, str] = {
-    AnfisDamper: "mr_suspension_env.dampers.anfis",
+    AnfisDamper: "mr_suspension_env.dampers.anfis_form",
     LuGreDamper: "mr_suspension_env.dampers.lugre",
     LinearDamper: "mr_suspension_env.dampers.linear",
 }

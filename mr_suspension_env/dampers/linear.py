@@ -11,8 +11,32 @@ from __future__ import annotations
 import numpy as np
 
 from mr_suspension_env.base.jit import jit
-from mr_suspension_env.base.records import DAMPER
-from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite
+from mr_suspension_env.base.records import DAMPER, offsets
+from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, pack_record
+
+#: The damper's block of the core's parameter vector (from DAMPER).
+LINEAR, LINEAR_SIZE = offsets(
+    "LinearParams",
+    ("c_min", 1),  # N s/m at 0 A
+    ("c_max", 1),  # N s/m at current_max
+    ("current_max", 1),  # A, the top of the current range
+)
+#: The kernel form's scratch: the damping coefficient at the present current [N s/m].
+SCRATCH, SCRATCH_SIZE = offsets("LinearScratch", ("damping", 1))
+
+
+# One definition of each formula: compiled into the kernels, and run on numpy arrays by the
+# numpy interface through ``.py_func``.
+@jit
+def damping(c_min, c_max, current_max, i):
+    """c(I) [N s/m] at the current i [A]: linear from c_min at 0 A to c_max at current_max."""
+    return c_min + (c_max - c_min) * i / current_max
+
+
+@jit
+def viscous_force(c, v):
+    """F = c v [N] from the damping c [N s/m] and the velocity v [m/s]."""
+    return c * v
 
 
 class LinearDamper(DamperModel):
@@ -35,7 +59,8 @@ class LinearDamper(DamperModel):
         self.c_max = c_max
 
     def _force(self, d: FloatArray, v: FloatArray, i: FloatArray, z: FloatArray) -> FloatArray:
-        return (self.c_min + (self.c_max - self.c_min) * i / self.current_range[1]) * v
+        c = damping.py_func(self.c_min, self.c_max, self.current_range[1], i)
+        return viscous_force.py_func(c, v)
 
     def __repr__(self) -> str:
         return f"LinearDamper(c_min={self.c_min}, c_max={self.c_max})"
@@ -44,18 +69,28 @@ class LinearDamper(DamperModel):
 # ------------------------------------------------------------------ the kernel form
 # (the interface described in mr_suspension_env.dampers.forms)
 def pack(damper: LinearDamper) -> tuple[np.ndarray, int]:
-    return np.array([damper.c_min, damper.c_max, damper.current_range[1]]), 1
+    params = pack_record(
+        LINEAR,
+        LINEAR_SIZE,
+        c_min=damper.c_min,
+        c_max=damper.c_max,
+        current_max=damper.current_range[1],
+    )
+    return params, SCRATCH_SIZE
 
 
 @jit
 def prepare(p, sc, i):
-    o = DAMPER
-    sc[0] = p[o] + (p[o + 1] - p[o]) * i / p[o + 2]
+    """c(I) [N s/m] at the current i [A] into the scratch."""
+    sc[SCRATCH.damping] = damping(
+        p[DAMPER + LINEAR.c_min], p[DAMPER + LINEAR.c_max], p[DAMPER + LINEAR.current_max], i
+    )
 
 
 @jit
 def force(p, sc, d, v, z, rate):
-    return sc[0] * v, False, 0.0
+    """F = c(I) v [N] at v [m/s]; no states, no fitted domain."""
+    return viscous_force(sc[SCRATCH.damping], v), False, 0.0
 
 
 @jit

@@ -43,8 +43,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mr_suspension_env.base.jit import jit
-from mr_suspension_env.base.records import DAMPER
-from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite
+from mr_suspension_env.base.records import DAMPER, offsets
+from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, pack_record
 
 FILE_FORMAT = "mr_suspension_env.lugre"
 FILE_VERSION = 1
@@ -52,15 +52,52 @@ PARAMETERS = ("A", "B", "C", "alpha", "a0")
 UNITS = {"displacement": "mm", "velocity": "mm/s", "force": "kN", "current": "A"}
 
 
+#: The damper's block of the core's parameter vector (from DAMPER): for each parameter its
+#: cubic in the current [A], the coefficients laid out as :data:`CUBIC`; paper units.
+LUGRE, LUGRE_SIZE = offsets("LuGreParams", *((name, 4) for name in PARAMETERS))
+#: A cubic's coefficients within its parameter's block: c3 i^3 + c2 i^2 + c1 i + c0.
+CUBIC = offsets("Cubic", ("c3", 1), ("c2", 1), ("c1", 1), ("c0", 1))[0]
+#: The kernel form's scratch: the parameters at the present current (written by ``prepare``).
+SCRATCH, SCRATCH_SIZE = offsets("LuGreScratch", *((name, 1) for name in PARAMETERS))
+
+
+# One definition of each formula, in the paper's units (mm, mm/s, kN, A): scalar functions of
+# arithmetic and numpy ufuncs only, compiled into the kernels and run on numpy arrays by the
+# numpy interface through ``.py_func``.
+@jit
+def cubic(c3, c2, c1, c0, i):
+    """c3 i^3 + c2 i^2 + c1 i + c0 by Horner's rule: a parameter at the current i [A]."""
+    return ((c3 * i + c2) * i + c1) * i + c0
+
+
+@jit
+def state_rate(a0, v, z):
+    """Eq. (7): dz/dt [mm/s] from v [mm/s], z [mm] and a0 [1/mm]."""
+    return v - a0 * np.abs(v) * z
+
+
+@jit
+def friction_force(a, b, c, alpha, v, z, z_dot):
+    """Eq. (6): F [kN] from v [mm/s], z [mm] and its rate z_dot [mm/s] (:func:`state_rate`),
+    with A [kN s/mm], B [kN/mm], C [kN (mm/s)^-alpha] and alpha."""
+    return a * z_dot + b * z + c * np.sign(v) * np.abs(v) ** alpha
+
+
+@jit
+def rate_stiffness(a0, v):
+    """|d(dz/dt)/dz| = a0 |v| [1/s] from a0 [1/mm] and v [mm/s]."""
+    return a0 * np.abs(v)
+
+
 def lugre_force(par: Mapping[str, FloatArray], v: FloatArray, z: FloatArray) -> FloatArray:
-    """Eq. (6) in the paper's units: F [kN] from v [mm/s] and z [mm]."""
-    viscous = par["C"] * np.sign(v) * np.abs(v) ** par["alpha"]
-    return par["A"] * lugre_state_rate(par, v, z) + par["B"] * z + viscous
+    """Eq. (6) in the paper's units: F [kN] from v [mm/s] and z [mm] (numpy arrays)."""
+    z_dot = lugre_state_rate(par, v, z)
+    return friction_force.py_func(par["A"], par["B"], par["C"], par["alpha"], v, z, z_dot)
 
 
 def lugre_state_rate(par: Mapping[str, FloatArray], v: FloatArray, z: FloatArray) -> FloatArray:
-    """Eq. (7) in the paper's units: dz/dt [mm/s] from v [mm/s] and z [mm]."""
-    return v - par["a0"] * np.abs(v) * z
+    """Eq. (7) in the paper's units: dz/dt [mm/s] from v [mm/s] and z [mm] (numpy arrays)."""
+    return state_rate.py_func(par["a0"], v, z)
 
 
 def orbit_state(a0: ArrayLike, d: FloatArray, v: FloatArray, amplitude: float) -> FloatArray:
@@ -189,7 +226,7 @@ class LuGreDamper(DamperModel):
     def parameters(self, current: ArrayLike) -> dict[str, FloatArray]:
         """A, B, C, alpha, a0 at ``current`` [A], in the paper's units."""
         i = np.asarray(current, dtype=float)
-        return {p: np.polyval(c, i) for p, c in self.polynomials.items()}
+        return {p: cubic.py_func(*c, i) for p, c in self.polynomials.items()}
 
     def _force(self, d: FloatArray, v: FloatArray, i: FloatArray, z: FloatArray) -> FloatArray:
         return 1e3 * lugre_force(self.parameters(i), 1e3 * v, 1e3 * z[..., 0])
@@ -201,7 +238,7 @@ class LuGreDamper(DamperModel):
 
     def state_stiffness(self, d: FloatArray, v: FloatArray, i: FloatArray) -> FloatArray:
         """|d(dz/dt)/dz| = a0 |v| [1/s] (a0 in 1/mm, v in mm/s)."""
-        return self.parameters(i)["a0"] * np.abs(1e3 * v)
+        return rate_stiffness.py_func(self.parameters(i)["a0"], 1e3 * v)
 
     def sliding_state(self, velocity: ArrayLike, current: ArrayLike) -> FloatArray:
         """z = sgn(v) / a0 [m], where dz/dt = 0 while moving at v (0 at rest)."""
@@ -229,29 +266,39 @@ class LuGreDamper(DamperModel):
 # (the interface described in mr_suspension_env.dampers.forms); paper units
 # (kN, mm, mm/s) inside, SI outside; the state z [m] at sc[z], its rate to sc[rate]
 def pack(damper: LuGreDamper) -> tuple[np.ndarray, int]:
-    return np.array([damper.polynomials[p] for p in PARAMETERS]).ravel(), 5
+    return pack_record(LUGRE, LUGRE_SIZE, **damper.polynomials), SCRATCH_SIZE
+
+
+@jit
+def _at_current(p, block, i):
+    """The parameter whose cubic starts at p[block], at the current i [A]."""
+    return cubic(p[block + CUBIC.c3], p[block + CUBIC.c2], p[block + CUBIC.c1],
+                 p[block + CUBIC.c0], i)  # fmt: skip
 
 
 @jit
 def prepare(p, sc, i):
-    """A, B, C, alpha, a0 at current i by Horner's rule (cubic coefficients, highest first)."""
-    for k in range(5):
-        q = DAMPER + 4 * k
-        sc[k] = ((p[q] * i + p[q + 1]) * i + p[q + 2]) * i + p[q + 3]
+    """A, B, C, alpha, a0 at the current i [A] into the scratch."""
+    sc[SCRATCH.A] = _at_current(p, DAMPER + LUGRE.A, i)
+    sc[SCRATCH.B] = _at_current(p, DAMPER + LUGRE.B, i)
+    sc[SCRATCH.C] = _at_current(p, DAMPER + LUGRE.C, i)
+    sc[SCRATCH.alpha] = _at_current(p, DAMPER + LUGRE.alpha, i)
+    sc[SCRATCH.a0] = _at_current(p, DAMPER + LUGRE.a0, i)
 
 
 @jit
 def force(p, sc, d, v, z, rate):
+    """Eq. (6) [N] at v [m/s] with the state z [m] at sc[z]; eq. (7) [m/s] to sc[rate]."""
     v_mm = 1e3 * v
     z_mm = 1e3 * sc[z]
-    z_dot = v_mm - sc[4] * abs(v_mm) * z_mm
-    sign = 1.0 if v_mm > 0 else (-1.0 if v_mm < 0 else 0.0)
-    viscous = sc[2] * sign * abs(v_mm) ** sc[3]
+    z_dot = state_rate(sc[SCRATCH.a0], v_mm, z_mm)
     sc[rate] = 1e-3 * z_dot
-    return 1e3 * (sc[0] * z_dot + sc[1] * z_mm + viscous), False, 0.0
+    f = friction_force(sc[SCRATCH.A], sc[SCRATCH.B], sc[SCRATCH.C], sc[SCRATCH.alpha], v_mm,
+                       z_mm, z_dot)  # fmt: skip
+    return 1e3 * f, False, 0.0
 
 
 @jit
 def stiffness(p, sc, d, v):
-    """a0 |v| [1/s], a0 in 1/mm and v in mm/s (see LuGreDamper.state_stiffness)."""
-    return sc[4] * abs(1e3 * v)
+    """a0 |v| [1/s] (see LuGreDamper.state_stiffness)."""
+    return rate_stiffness(sc[SCRATCH.a0], 1e3 * v)

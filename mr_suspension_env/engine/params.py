@@ -13,6 +13,7 @@ from mr_suspension_env.base.records import (
     TERM_SIZE,
     P,
 )
+from mr_suspension_env.dampers.base import parameter_vector
 from mr_suspension_env.dampers.forms import compiled_form
 from mr_suspension_env.engine.observe import Q_SIZE, QUANTITIES
 from mr_suspension_env.roads import kernel as road_kernel
@@ -41,8 +42,7 @@ def damper_vector(damper) -> tuple[np.ndarray, np.ndarray]:
     """The parameter vector holding only ``damper``'s part, and a work row for it (what the
     test rig's kernel reads)."""
     params, scratch = compiled_form(damper).pack(damper)
-    p = np.zeros(DAMPER + params.size)
-    p[DAMPER:] = params
+    p = parameter_vector(params)
     return p, np.zeros(_damper_work(p, damper.state_size, scratch))
 
 

@@ -20,6 +20,7 @@ from mr_suspension_env.engine import kernels, outputs
 from mr_suspension_env.envs import spec
 from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import make_config
+from tests.dampers import anfis_oracle
 
 #: Outputs of the numpy reference period (``QuarterCarBatch._step_numpy``, which restated the
 #: physics in numpy and was held equal to the compiled core to 1e-9) at commit 46c5042, before
@@ -237,7 +238,8 @@ def test_narrow_memberships_are_taken_relative_to_the_closest_centre() -> None:
     d, v = rng.uniform(-0.04, 0.04, (1, 2000)), rng.uniform(-0.4, 0.4, (1, 2000))
     current = rng.uniform(0.0, 0.8, (1, 2000))
     compiled = drive(narrow, d, v, current, dt=1e-3)
-    np.testing.assert_allclose(compiled, narrow.force(d, v, current), rtol=1e-9, atol=1e-6)
+    expected = anfis_oracle.force(narrow, d, v, current)
+    np.testing.assert_allclose(compiled, expected, rtol=1e-9, atol=1e-6)
 
 
 def test_every_random_road_gives_each_car_its_own_realisation() -> None:
