@@ -2,9 +2,9 @@
 
 ``mr-suspension train --algo ppo`` reads the algorithm's hyper-parameters from
 ``agents/hyperparams/<algo>.yml`` (rl-zoo3's format, so rl-zoo3 can use the same file), collects
-experience through :class:`agents.vec_env.NativeVecEnv` (all cars in one compiled vector
-environment), normalises observations (and, where the file says so, rewards) with
-``VecNormalize``, evaluates on held-out road seeds during training, and writes a run folder:
+experience through :class:`mr_suspension_env.agents.vec_env.NativeVecEnv` (all cars in one
+compiled vector environment), normalises observations (and, where the file says so, rewards)
+with ``VecNormalize``, evaluates on held-out road seeds during training, and writes a run folder:
 
     <out>/<algo>-seed<seed>/
         config.yaml           the resolved configuration: algorithm, hyper-parameters,

@@ -118,15 +118,15 @@ def markdown(result: Result) -> str:
         "",
     ]
     for title, body in tables(result):
-        lines += [
-            f"### {title}",
-            "",
-            "| " + " | ".join(body[0]) + " |",
-            "|---" * len(body[0]) + "|",
-        ]
-        lines += ["| " + " | ".join(row) + " |" for row in body[1:]]
+        lines += [f"### {title}", "", _markdown_row(body[0]), "|---" * len(body[0]) + "|"]
+        lines += [_markdown_row(row) for row in body[1:]]
         lines.append("")
     return "\n".join(lines)
+
+
+def _markdown_row(cells: list[str]) -> str:
+    """A Markdown table row; a '|' inside a cell (the label "peak |a_s|") is escaped."""
+    return "| " + " | ".join(cell.replace("|", r"\|") for cell in cells) + " |"
 
 
 def text(result: Result) -> str:

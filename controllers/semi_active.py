@@ -1,11 +1,11 @@
 """Passive and the classical semi-active laws: skyhook and its family, ADD and SH-ADD.
 
-Each law is written as published, on the package's signs (see :mod:`controllers.base`):
-v_s body velocity, v_u wheel velocity, v_rel = v_s - v_u the suspension velocity, a_s the
-body acceleration, r the motion ratio. The continuous laws ask for a force on the body or the
-wheel, divide it by r to get the damper's force and reach it through the inverse damper
-model (:func:`~mr_suspension_env.engine.inverse.current_for_force`); where that
-force would have to push rather than resist, they set the least current.
+Each law is written as published, on the package's signs (see
+:mod:`mr_suspension_env.controllers.base`): v_s body velocity, v_u wheel velocity, v_rel = v_s -
+v_u the suspension velocity, a_s the body acceleration, r the motion ratio. The continuous laws
+ask for a force on the body or the wheel, divide it by r to get the damper's force and reach it
+through the inverse damper model (:func:`~mr_suspension_env.engine.inverse.current_for_force`);
+where that force would have to push rather than resist, they set the least current.
 
 Default gains are those of ``experiments/tune_controllers.py`` for the default vehicle (see
 its docstring and ``experiments/results/tuning.md``).

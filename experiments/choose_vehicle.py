@@ -11,7 +11,7 @@ around the default, with the ANFIS damper:
 * the paired change of two simple semi-active laws against 0 A on the same roads (ADD and
   continuous skyhook at 2 kN s/m, on the true state): does the vehicle leave room for control?
 
-Requirements (issue 12): damping ratio <= 0.25 at 0 A and >= 0.5 at 0.8 A, no bump-stop
+Requirements: damping ratio <= 0.25 at 0 A and >= 0.5 at 0.8 A, no bump-stop
 contact at 0 A, inside the training ellipse >= 95 % of the time at 0 and 0.8 A.
 
     python experiments/choose_vehicle.py      # under a minute warm; writes results/vehicle.md

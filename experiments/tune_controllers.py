@@ -3,7 +3,7 @@
 Search: every combination of the grid below, each driving the same 16 road realisations
 (ISO 8608 class C at 20 m/s, 20 s, road seeds 0-15: the tuning range, disjoint from the
 evaluation seeds from 1,000,000 up), ANFIS damper, the true state (``observation=
-"privileged"``; the Kalman estimate comes with the estimation issue).
+"privileged"``).
 
 Objective, for each controller: the least mean Wk-weighted RMS body acceleration among the
 settings whose RMS deflection and RMS dynamic tyre load are no worse than at a constant 0 A

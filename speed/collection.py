@@ -4,16 +4,15 @@
     python -m speed.collection [--cars 16 64] [--timesteps 65536] [--repeats 3] [--record]
 
 PPO (the hyper-parameters of agents/hyperparams/ppo.yml, one torch thread as ``mr-suspension
-train`` runs it) with N cars (16, the issue's, and 64), once through
-:class:`agents.vec_env.NativeVecEnv` and once through ``DummyVecEnv`` of N
+train`` runs it) with N cars (16 and 64), once through
+:class:`mr_suspension_env.agents.vec_env.NativeVecEnv` and once through ``DummyVecEnv`` of N
 ``gym.make("MRQuarterCar-v0")``, both under ``VecMonitor`` and ``VecNormalize`` as
 ``mr-suspension train`` uses them, alternating. Prints and writes (``speed/results/
 latest/collection.json``, or with ``--record`` the tracked ``speed/results/
 collection.json``) the rollout collection rate (environment steps per second of the time
 between a rollout's start and end, policy forward passes included), the whole training's
 steps per second, and the time of one environment step alone (all cars, random actions),
-which shows what part of a collection step is Stable-Baselines3's own. The issue's floor:
-the collection rate through NativeVecEnv at least twice DummyVecEnv's with 16 cars.
+which shows what part of a collection step is Stable-Baselines3's own.
 """
 
 from __future__ import annotations

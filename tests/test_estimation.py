@@ -82,7 +82,7 @@ def test_the_filter_beats_the_best_naive_velocity_estimates(default_ride) -> Non
         naive_wheel = min(naive_wheel, rms(best_body - relative - states[..., 3]))
     kalman_body = rms(estimates[..., 1] - states[..., 1])
     kalman_wheel = rms(estimates[..., 3] - states[..., 3])
-    assert kalman_wheel <= 0.5 * naive_wheel  # issue 13: at least 50 % below
+    assert kalman_wheel <= 0.5 * naive_wheel  # at least 50 % below
     assert kalman_body <= 0.5 * naive_body
 
 

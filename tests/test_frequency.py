@@ -32,5 +32,5 @@ def test_the_default_vehicle_gives_the_damper_a_soft_to_hard_range() -> None:
         body_mode_damping(vehicle, SWEEP, sine_response(SWEEP, current)).damping_ratio
         for current in (0.0, 0.8)
     ]
-    assert zeta[0] <= 0.25  # issue 12: soft
+    assert zeta[0] <= 0.25  # the default vehicle: soft at 0 A
     assert zeta[1] >= 0.5  # and hard

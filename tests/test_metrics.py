@@ -1,4 +1,4 @@
-"""ISO 2631-1 weighting and the episode metrics (issue 3)."""
+"""ISO 2631-1 weighting and the episode metrics."""
 
 from __future__ import annotations
 

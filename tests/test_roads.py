@@ -1,4 +1,4 @@
-"""Road profiles (issue 3): the ISO 8608 generator against its PSD, and the deterministic roads."""
+"""Road profiles: the ISO 8608 generator against its PSD, and the deterministic roads."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Vehicle parameters and the linear model (issue 3)."""
+"""Vehicle parameters and the linear model."""
 
 from __future__ import annotations
 

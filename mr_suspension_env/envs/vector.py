@@ -60,7 +60,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
         """Start a new episode for the cars ``cars`` (indices) now, each continuing its own
         random stream, and return their observations: what ``reset`` and the next-step
         autoreset do, and what adapters with same-step autoreset call (such as
-        :class:`agents.vec_env.NativeVecEnv`)."""
+        :class:`mr_suspension_env.agents.vec_env.NativeVecEnv`)."""
         cars = np.asarray(cars, dtype=np.int64).reshape(-1)
         if cars.size and (cars.min() < 0 or cars.max() >= self.num_envs):
             raise ValueError(f"car indices must lie in [0, {self.num_envs}); got {cars}")

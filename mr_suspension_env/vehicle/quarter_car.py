@@ -35,7 +35,7 @@ travels up to +-87 mm before the bump stop). On an ISO 8608 class C road at 20 m
 stays inside the ANFIS training ellipse 96 % of the time at 0 A and 99.6 % at 0.8 A, without a
 bump-stop contact.
 
-``VEHICLES["compact"]`` is the earlier default: a compact car's front corner (300 kg, 40 kg,
+``VEHICLES["compact"]`` is a compact car's front corner (300 kg, 40 kg,
 20 kN/m, 200 kN/m) with the damper at r = 0.5.
 
 The coil current follows its command with a first-order lag of 15 ms: Koo, Goncalves and

@@ -1,4 +1,4 @@
-"""Checks of the physical properties every simulated damper model must have (issue 2).
+"""Checks of the physical properties every simulated damper model must have (the bounds below).
 
 Shared by the ANFIS and LuGre tests. Cycles are sinusoids d = -X cos(w t) run through the
 test rig; the work of a cycle is the integral of F dx = F v dt (trapezoid rule on a periodic
@@ -12,7 +12,7 @@ import numpy as np
 from mr_suspension_env.dampers import DamperModel
 from mr_suspension_env.engine.rig import steady_loop
 
-#: The bound of issue 2: |F| <= 5 kN + 15 kN s/m * (|v| - 0.236 m/s)+.
+#: The force bound every damper model must keep: |F| <= 5 kN + 15 kN s/m * (|v| - 0.236 m/s)+.
 FORCE_BOUND_N = 5e3
 SLOPE_BOUND_N_S_M = 15e3
 TRAINED_VELOCITY = 0.236

@@ -1,4 +1,4 @@
-"""The published ANFIS network and the damper built on it (issue 2)."""
+"""The published ANFIS network and the damper built on it."""
 
 from __future__ import annotations
 

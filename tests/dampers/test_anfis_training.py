@@ -1,4 +1,4 @@
-"""Training an ANFIS from damper test data (issue 4). Tiny problems only: real training is an
+"""Training an ANFIS from damper test data. Tiny problems only: real training is an
 experiment (experiments/train_anfis_paper.py)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The modified LuGre damper, eq. (6)-(7), as printed and as identified again (issue 2)."""
+"""The modified LuGre damper, eq. (6)-(7), as printed and as identified again."""
 
 from __future__ import annotations
 
@@ -109,7 +109,8 @@ def test_identified_file_records_its_fits(lugre: LuGreDamper) -> None:
 
 # ---------------------------------------------------------------------- physical properties
 def test_bounded(lugre: LuGreDamper) -> None:
-    """On the invariant set |z| <= 1/a0 the force obeys the issue's bound up to 2.5 m/s."""
+    """On the invariant set |z| <= 1/a0 the force obeys the bound of properties.py up to
+    2.5 m/s."""
     v = np.linspace(-2.5, 2.5, 501)[:, None, None]
     i = np.linspace(0, 0.8, 17)[None, :, None]
     z_max = 1e-3 / lugre.parameters(i)["a0"]  # m

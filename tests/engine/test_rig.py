@@ -1,4 +1,4 @@
-"""The test rig, the damper resolver, eq. (8) and the linear reference damper (issue 2)."""
+"""The test rig, the damper resolver, eq. (8) and the linear reference damper."""
 
 from __future__ import annotations
 

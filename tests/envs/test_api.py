@@ -1,4 +1,4 @@
-"""The Gymnasium interface of MRQuarterCar-v0 (issue 3)."""
+"""The Gymnasium interface of MRQuarterCar-v0."""
 
 from __future__ import annotations
 

@@ -22,10 +22,9 @@ from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import make_config
 from tests.dampers import anfis_oracle
 
-#: Outputs of the numpy reference period (``QuarterCarBatch._step_numpy``, which restated the
-#: physics in numpy and was held equal to the compiled core to 1e-9) at commit 46c5042, before
-#: the core became the only definition: 3 cars from seeds 0, 1, 2 for 150 steps under the same
-#: random actions (uniform in [-1.1, 1.1], some clipped), ISO roads of class D.
+#: Outputs of a numpy reference period (the physics restated in numpy independently of the
+#: compiled core, held equal to it to 1e-9): 3 cars from seeds 0, 1, 2 for 150 steps under the
+#: same random actions (uniform in [-1.1, 1.1], some clipped), ISO roads of class D.
 REFERENCE = np.load(Path(__file__).parent / "data" / "reference_period.npz")
 
 
@@ -113,7 +112,7 @@ def test_the_core_reproduces_the_numpy_reference_period(case: str, monkeypatch) 
     def close(got: np.ndarray, want: np.ndarray, name: str) -> None:
         if case.startswith("lugre"):
             # the reference chose the LuGre refinement once per period, the core chooses it
-            # at every nominal step (issue 16): two converged integrations that agree sample
+            # at every nominal step: two converged integrations that agree sample
             # by sample to 1 % (0.2 % of the RMS near zero); the RMS figures of a 20 s run
             # agree with a 10 times finer step to 0.04 % (test_convergence)
             scale = float(np.sqrt(np.mean(np.asarray(want, dtype=float) ** 2)))

@@ -1,4 +1,4 @@
-"""Physics of the environment against independent answers (issue 3)."""
+"""Physics of the environment against independent answers."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The native vector environment equals N single environments (issue 3)."""
+"""The native vector environment equals N single environments."""
 
 from __future__ import annotations
 
