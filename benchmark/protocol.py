@@ -43,17 +43,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from mr_suspension_env.controllers.evaluate import Policy
-from mr_suspension_env.controllers.lqr import LQR
-from mr_suspension_env.controllers.semi_active import (
-    ADD,
-    SHADD,
-    Constant,
-    Groundhook,
-    HybridSkyGround,
-    Skyhook,
-    SkyhookOnOff,
-)
 
+from mr_suspension_env import controllers
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 
 #: The first evaluation road seed; tuning and training seeds lie below it.
@@ -152,7 +143,7 @@ def passive_policies(currents: Iterable[float] = PASSIVE_CURRENTS) -> list[Polic
     return [
         Policy(
             f"{c:.1f} A",
-            lambda env, c=c: Constant(env, c),
+            lambda env, c=c: controllers.Constant(env, c),
             kind="passive",
             parameters={"current": c},
         )
@@ -163,14 +154,14 @@ def passive_policies(currents: Iterable[float] = PASSIVE_CURRENTS) -> list[Polic
 #: The classical controllers by command-line name: (class, keyword arguments). Their gains
 #: are the defaults tuned by experiments/tune_controllers.py on seeds 0-15.
 CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
-    "skyhook-on-off": (SkyhookOnOff, {}),
-    "skyhook": (Skyhook, {}),
-    "groundhook": (Groundhook, {}),
-    "hybrid": (HybridSkyGround, {}),
-    "add": (ADD, {}),
-    "sh-add": (SHADD, {}),
-    "lqr": (LQR, {}),
-    "lqr-continuous": (LQR, {"mapping": "continuous"}),
+    "skyhook-on-off": (controllers.SkyhookOnOff, {}),
+    "skyhook": (controllers.Skyhook, {}),
+    "groundhook": (controllers.Groundhook, {}),
+    "hybrid": (controllers.HybridSkyGround, {}),
+    "add": (controllers.ADD, {}),
+    "sh-add": (controllers.SHADD, {}),
+    "lqr": (controllers.LQR, {}),
+    "lqr-continuous": (controllers.LQR, {"mapping": "continuous"}),
 }
 #: The reference on the true state (not what a car can measure).
 REFERENCE = "lqr"

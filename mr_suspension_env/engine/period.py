@@ -149,12 +149,27 @@ def _sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, t
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
+def _staged(force, p, row, x0, x1, x2, x3, ds, du, a_s, a_u, c, rate_in, rate_out, road_z,
+            road_v):  # fmt: skip
+    """The car at an RK4 stage c [s] along the previous stage's rates, evaluated: positions
+    along its velocities (ds, du), velocities along its accelerations (a_s, a_u), the damper
+    states along their rates at row[rate_in:], their new rates to row[rate_out:]. Returns the
+    stage's velocities and the evaluation (:func:`evaluate`)."""
+    k, z, _, _, _, _, zt = rk4.offsets(p)
+    vs, vu = x1 + c * a_s, x3 + c * a_u
+    rk4.along(row, zt, z, c, rate_in, k)
+    forces = evaluate(force, p, row, x0 + c * ds, vs, x2 + c * du, vu, zt, rate_out, road_z,
+                      road_v)  # fmt: skip
+    return vs, vu, forces
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
 def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
               x0, x1, x2, x3, first):  # fmt: skip
     """One RK4 step r of nominal step s (split into m) of car n, from the state x0..x3 whose
     evaluation ``first`` (from :func:`evaluate`) wrote the damper states' first rates; returns
     the state at the step's end and the current, road and time there."""
-    k, z, r1, r2, r3, r4, zt = rk4.offsets(p)
+    _, _, r1, r2, r3, r4, _ = rk4.offsets(p)
     h = p[P.h] / m
     h_half = 0.5 * h
     j = 2 * (s * m + r)
@@ -162,23 +177,17 @@ def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, 
     middle = rk4.stage_offset(p, s, r, m, rk4.MIDDLE)
     i, zh, vh, _ = _stage(p, state, keys, road_in, n, j + 1, middle, t, cmd, i0)
     prepare(p, row, i)
-    v2s, v2u = x1 + h_half * a1, x3 + h_half * b1
-    rk4.along(row, zt, z, h_half, r1, k)
-    forces = evaluate(force, p, row, x0 + h_half * x1, v2s, x2 + h_half * x3, v2u, zt, r2,
-                      zh, vh)  # fmt: skip
+    v2s, v2u, forces = _staged(force, p, row, x0, x1, x2, x3, x1, x3, a1, b1, h_half, r1, r2,
+                               zh, vh)  # fmt: skip
     a2, b2 = forces[0], forces[1]
-    v3s, v3u = x1 + h_half * a2, x3 + h_half * b2
-    rk4.along(row, zt, z, h_half, r2, k)
-    forces = evaluate(force, p, row, x0 + h_half * v2s, v3s, x2 + h_half * v2u, v3u,
-                      zt, r3, zh, vh)  # fmt: skip
+    v3s, v3u, forces = _staged(force, p, row, x0, x1, x2, x3, v2s, v2u, a2, b2, h_half, r2, r3,
+                               zh, vh)  # fmt: skip
     a3, b3 = forces[0], forces[1]
     end = rk4.stage_offset(p, s, r, m, rk4.END)
     i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, j + 2, end, t, cmd, i0)
     prepare(p, row, i)
-    v4s, v4u = x1 + h * a3, x3 + h * b3
-    rk4.along(row, zt, z, h, r3, k)
-    forces = evaluate(force, p, row, x0 + h * v3s, v4s, x2 + h * v3u, v4u, zt, r4,
-                      road_z, road_v)  # fmt: skip
+    v4s, v4u, forces = _staged(force, p, row, x0, x1, x2, x3, v3s, v3u, a3, b3, h, r3, r4,
+                               road_z, road_v)  # fmt: skip
     a4, b4 = forces[0], forces[1]
     y0 = rk4.combine(x0, h, x1, v2s, v3s, v4s)
     y2 = rk4.combine(x2, h, x3, v2u, v3u, v4u)
