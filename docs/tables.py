@@ -177,8 +177,7 @@ def copy(spec: str) -> str:
         text = _section(text, heading)
     elif text.startswith("# "):
         text = text.partition("\n")[2]
-    # a '|' inside a cell would split it: results.md's header "peak |a_s|"
-    return text.replace("|a_s|", r"\|a_s\|").strip("\n")
+    return text.strip("\n")
 
 
 def evaluations(spec: str) -> str:
