@@ -9,7 +9,6 @@ import argparse
 import sys
 
 from mr_suspension_env.agents import ALGOS
-
 from mr_suspension_env.base.arguments import count
 from mr_suspension_env.envs.spec import make_config
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+
 from mr_suspension_env.controllers.evaluate import Policy
 
 

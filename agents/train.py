@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+
 from mr_suspension_env.agents.config import (
     action_noise,
     load_hyperparams,
@@ -72,8 +73,9 @@ def make_envs(
 ):
     """The training and the evaluation environment: VecMonitor over NativeVecEnv, and
     VecNormalize if ``normalize`` (loaded from ``stats`` when resuming)."""
-    from mr_suspension_env.agents.vec_env import NativeVecEnv
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from mr_suspension_env.agents.vec_env import NativeVecEnv
 
     if not (0 <= seed and seed + n_envs <= VALIDATION_SEEDS_FROM):
         raise ValueError(

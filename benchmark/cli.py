@@ -14,7 +14,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
+
 from mr_suspension_env.agents import shipped_agents
+from mr_suspension_env.base.arguments import count, names, positive
 from mr_suspension_env.benchmark.protocol import (
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
@@ -27,9 +30,6 @@ from mr_suspension_env.benchmark.protocol import (
 from mr_suspension_env.benchmark.report import text, write
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
-from tqdm import tqdm
-
-from mr_suspension_env.base.arguments import count, names, positive
 from mr_suspension_env.envs.spec import make_config
 
 #: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
 from mr_suspension_env.benchmark.protocol import COMFORT, DEFLECTION, METRICS, TYRE
 
 if TYPE_CHECKING:

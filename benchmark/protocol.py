@@ -42,9 +42,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from mr_suspension_env.controllers.evaluate import Policy
-
 from mr_suspension_env import controllers
+from mr_suspension_env.controllers.evaluate import Policy
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 
 #: The first evaluation road seed; tuning and training seeds lie below it.

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from mr_suspension_env.benchmark.figures import draw_all
 from mr_suspension_env.benchmark.protocol import (
     BUMP_METRICS,
@@ -19,11 +20,8 @@ from mr_suspension_env.benchmark.protocol import (
     METRICS,
     TYRE,
 )
-from mr_suspension_env.benchmark.results import (
-    Result,
-)
+from mr_suspension_env.benchmark.results import Result
 from mr_suspension_env.controllers.evaluate import Policy
-
 from mr_suspension_env.envs.spec import make_config
 
 #: The columns of the terminal summary (the Markdown file has every metric).

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
 from mr_suspension_env.benchmark.protocol import (
     BUMP_METRICS,
     COMFORT,

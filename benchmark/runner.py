@@ -8,17 +8,15 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+
 from mr_suspension_env.benchmark.protocol import (
     EVALUATION_SEEDS_FROM,
     SETTLE_FRACTION,
     SINE_SCHEDULE,
     Scenario,
 )
-from mr_suspension_env.benchmark.results import (
-    Result,
-)
+from mr_suspension_env.benchmark.results import Result
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
-
 from mr_suspension_env.frequency import sine_schedule, transmissibility_at
 from mr_suspension_env.roads import Road, make_road
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from mr_suspension_env.controllers.base import Controller
 
+from mr_suspension_env.controllers.base import Controller
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 from mr_suspension_env.metrics import FIGURES
 

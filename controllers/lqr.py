@@ -31,8 +31,8 @@ import math
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
-from mr_suspension_env.controllers.base import Controller, Readings
 
+from mr_suspension_env.controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force
 from mr_suspension_env.estimation import WkStates, wk_state_space

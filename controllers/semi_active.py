@@ -17,8 +17,8 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
-from mr_suspension_env.controllers.base import Controller, Readings
 
+from mr_suspension_env.controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
 
 

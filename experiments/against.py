@@ -17,6 +17,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+
 from mr_suspension_env.benchmark.protocol import parse_scenario
 from mr_suspension_env.benchmark.stats import paired_change
 

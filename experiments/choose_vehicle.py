@@ -23,9 +23,9 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-from mr_suspension_env.controllers.evaluate import rollout
 
 from mr_suspension_env import controllers
+from mr_suspension_env.controllers.evaluate import rollout
 from mr_suspension_env.frequency import body_mode_damping, sine_response
 from mr_suspension_env.vehicle import VEHICLES, QuarterCarParams
 

@@ -20,8 +20,9 @@ import itertools
 import math
 from pathlib import Path
 
-import mr_suspension_env.controllers as c
 import numpy as np
+
+import mr_suspension_env.controllers as c
 from mr_suspension_env.controllers.evaluate import rollout
 
 RESULTS = Path(__file__).resolve().parent / "results"

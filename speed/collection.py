@@ -26,13 +26,13 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from mr_suspension_env.agents.config import load_hyperparams, read_schedules
-from mr_suspension_env.agents.vec_env import NativeVecEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 import mr_suspension_env  # noqa: F401
+from mr_suspension_env.agents.config import load_hyperparams, read_schedules
+from mr_suspension_env.agents.vec_env import NativeVecEnv
 
 
 class CollectionTimer(BaseCallback):

@@ -15,14 +15,14 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from mr_suspension_env.agents import policy as agent_policy
-from mr_suspension_env.agents.config import load_hyperparams
-from mr_suspension_env.agents.train import train
-from mr_suspension_env.agents.vec_env import NativeVecEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan
 
 import mr_suspension_env  # noqa: F401
+from mr_suspension_env.agents import policy as agent_policy
+from mr_suspension_env.agents.config import load_hyperparams
+from mr_suspension_env.agents.train import train
+from mr_suspension_env.agents.vec_env import NativeVecEnv
 from mr_suspension_env.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -103,8 +103,9 @@ def test_hyperparameter_files_read_in_rl_zoo3_format(tmp_path):
 
 def test_linear_schedules_follow_rl_zoo3():
     """``lin_<value>`` means what rl-zoo3's own linear_schedule makes of it."""
-    from mr_suspension_env.agents.config import read_schedules
     from rl_zoo3.utils import linear_schedule as zoo_schedule
+
+    from mr_suspension_env.agents.config import read_schedules
 
     ours = read_schedules({"learning_rate": "lin_3e-4", "clip_range": "lin_0.2", "gamma": 0.99})
     for progress in (1.0, 0.7, 0.0):

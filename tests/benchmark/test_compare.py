@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy import stats
+
 from mr_suspension_env.benchmark.protocol import (
     BUMP_METRICS,
     EVALUATION_SEEDS_FROM,
@@ -22,10 +24,8 @@ from mr_suspension_env.benchmark.protocol import (
 from mr_suspension_env.benchmark.report import SUMMARY
 from mr_suspension_env.benchmark.runner import ride, transmissibility
 from mr_suspension_env.benchmark.stats import frontier_gains, interval, paired_change
-from mr_suspension_env.controllers.evaluate import Policy
-from scipy import stats
-
 from mr_suspension_env.cli import main
+from mr_suspension_env.controllers.evaluate import Policy
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.frequency import sine_response
 from mr_suspension_env.metrics import FIGURES

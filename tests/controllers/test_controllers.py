@@ -6,12 +6,12 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
-import mr_suspension_env.controllers as c
 import numpy as np
 import pytest
 from scipy import signal
 
 import mr_suspension_env  # noqa: F401
+import mr_suspension_env.controllers as c
 from mr_suspension_env.envs.spec import observation_table
 from mr_suspension_env.vehicle import QuarterCarParams
 

@@ -87,12 +87,11 @@ def test_random_actions_stay_finite_for_1e5_steps(damper: str, road_class: str) 
     random_action_rollout(damper, road_class, n_cars=50, steps=2000)  # 100,000 car-steps
 
 
-def test_every_damper_stays_bounded_on_every_road_class_at_any_speed() -> None:
-    """Issue 16: 10^6 car-steps (about 15 s) of random currents, three dampers, ISO classes
-    A-H at 10-40 m/s: every state finite (the step raises otherwise), and the LuGre damper's
-    peak body acceleration of the same order as the ANFIS one's on the same roads (it reached
-    6e9 m/s^2 on class G at 30 m/s when the refinement was chosen once per period)."""
-    cars, steps = 64, 163  # x 32 roads x 3 dampers: 1.0e6 car-steps
+def bounded_everywhere(cars: int, steps: int = 163) -> None:
+    """Random currents for ``steps`` periods on ``cars`` cars of each of three dampers, ISO
+    classes A-H at 10-40 m/s: every state finite (the step raises otherwise), and the LuGre
+    damper's peak body acceleration of the same order as the ANFIS one's on the same roads (it
+    reached 6e9 m/s^2 on class G at 30 m/s with the refinement chosen once per period)."""
     peaks: dict[str, list[float]] = {}
     for damper in ("anfis", "lugre", "linear"):
         for road_class in "ABCDEFGH":
@@ -111,3 +110,12 @@ def test_every_damper_stays_bounded_on_every_road_class_at_any_speed() -> None:
                 peaks.setdefault(damper, []).append(peak)
     ratio = np.array(peaks["lugre"]) / np.array(peaks["anfis"])
     assert np.all((ratio > 1 / 3) & (ratio < 3)), ratio
+
+
+def test_every_damper_stays_bounded_on_every_road_class_at_any_speed() -> None:
+    bounded_everywhere(cars=8)  # x 163 steps x 32 roads x 3 dampers: 1.25e5 car-steps
+
+
+@pytest.mark.slow
+def test_every_damper_stays_bounded_for_1e6_car_steps() -> None:
+    bounded_everywhere(cars=64)  # 1.0e6 car-steps
