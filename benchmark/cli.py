@@ -143,9 +143,13 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.set_defaults(run=compare)
 
 
-def _agents(paths: list[Path], env_kwargs: dict[str, str]) -> list:
-    """The trained agents at ``paths`` as policies, refused if trained on another damper or
-    vehicle than ``env_kwargs`` name."""
+#: The damper and vehicle of an agent whose configuration names neither: the environment's.
+TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv"}
+
+
+def _agents(paths: list[Path], env_kwargs: dict[str, str], shipped: bool = False) -> list:
+    """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
+    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note."""
     if not paths:
         return []
     from mr_suspension_env.agents.policy import agent_policy
@@ -153,14 +157,19 @@ def _agents(paths: list[Path], env_kwargs: dict[str, str]) -> list:
     agents = []
     for path in paths:
         agent = agent_policy(path)
-        trained = agent.parameters["env_kwargs"]
-        for key in ("damper", "vehicle"):
-            if trained.get(key, env_kwargs[key]) != env_kwargs[key]:
-                raise ValueError(
-                    f"{path} was trained with {key}={trained[key]!r}; "
-                    f"compare runs {key}={env_kwargs[key]!r}"
-                )
-        agents.append(agent)
+        trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
+                   for key in TRAINED_DEFAULTS}  # fmt: skip
+        wrong = [key for key in trained if trained[key] != env_kwargs[key]]
+        if not wrong:
+            agents.append(agent)
+            continue
+        what = ", ".join(f"{key}={trained[key]!r}" for key in wrong)
+        if shipped:
+            print(f"note: the shipped agent {agent.name} (trained with {what}) is left out",
+                  file=sys.stderr)  # fmt: skip
+            continue
+        ran = ", ".join(f"{key}={env_kwargs[key]!r}" for key in wrong)
+        raise ValueError(f"{path} was trained with {what}; compare runs {ran}")
     return agents
 
 
@@ -178,8 +187,9 @@ def compare(args: argparse.Namespace) -> int:
         )
         policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
         policies += controller_policies(chosen, reference=not args.no_reference)
-        shipped = [] if args.no_shipped else shipped_agents()
-        policies += _agents([*args.agent, *shipped], env_kwargs)
+        policies += _agents(args.agent, env_kwargs)
+        if not args.no_shipped:
+            policies += _agents(shipped_agents(), env_kwargs, shipped=True)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -188,6 +188,3 @@ def controller_policies(names: Iterable[str], reference: bool = True) -> list[Po
             )
         )
     return out
-
-
-# ---------------------------------------------------------------------- running the policies

@@ -110,9 +110,6 @@ def transmissibility(
     return out
 
 
-# ------------------------------------------------------------------------------ statistics
-
-
 def compare(
     scenarios: Sequence[Scenario],
     policies: Sequence[Policy],
@@ -173,6 +170,3 @@ def work(
         longest = max(sine_schedule(f, control_period, *SINE_SCHEDULE)[0] for f in frequencies)
         steps += longest * len(frequencies) * len(policies)
     return steps
-
-
-# ------------------------------------------------------------------------------ the outputs

@@ -12,7 +12,7 @@ from scipy import stats
 
 
 def interval(x: np.ndarray) -> tuple[float, float]:
-    """Mean and the half-width of its 95 % Student-t interval (0 for one sample or no
+    """Mean and the half-width of its 95 % Student-t interval (NaN for one sample, 0 for no
     spread)."""
     x = np.asarray(x, dtype=float)
     mean = float(x.mean())
@@ -35,7 +35,7 @@ def frontier_gains(
     passive: Sequence[tuple[float, float, float]], point: tuple[float, float, float]
 ) -> dict[str, Any]:
     """Frontier gains of a policy with means ``point`` = (C, D, T) against the passive
-    points (C, D, T) (see the module docstring)."""
+    points (C, D, T) (see :mod:`mr_suspension_env.benchmark.protocol` for the definitions)."""
     c, d, t = (np.asarray(v, dtype=float) for v in zip(*passive, strict=True))
     by_c, by_d = np.argsort(c), np.argsort(d)
     pc, pd, pt = point

@@ -5,7 +5,7 @@ A controller is built for one environment (single or vector, wrapped or not): it
 environment's configuration (vehicle, damper, observation mode, action mode) and from then on
 sees only observations, never the simulator's state. It declares the quantities it needs;
 :meth:`Controller.predict` turns each observation row back into physical values through the
-observation mode's table (``mr_suspension_env.envs.spec.OBSERVATIONS``), computes the coil
+observation mode's table (``mr_suspension_env.engine.outputs.OBSERVATIONS``), computes the coil
 current in numpy for the whole batch at once, and returns the action in the environment's
 action mode.
 

@@ -19,8 +19,8 @@ A generated block is everything between a line ``<!-- generated: SPEC -->`` and 
 * ``collection``: ``speed/results/collection.json``;
 * ``anfis-speed``: ``speed/results/anfis.json``.
 
-The script reads files of the repository only (JSON, CSV, Markdown) and imports nothing of the
-package, so it runs in well under a second.
+The script reads files of the repository only (JSON, CSV, Markdown); of the package it uses
+the benchmark's scenario names and paired statistics.
 """
 
 from __future__ import annotations
@@ -33,6 +33,11 @@ import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
+
+import numpy as np
+
+from mr_suspension_env.benchmark.protocol import parse_scenario
+from mr_suspension_env.benchmark.stats import paired_change
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The files whose generated blocks are kept up to date.
@@ -93,42 +98,12 @@ def headline(_: str) -> str:
     return caption + "\n\n" + _table(header, body)
 
 
-def _t975(dof: int) -> float:
-    """The two-sided 95 % point of Student's t with ``dof`` degrees of freedom: A(t | dof) =
-    0.95, with A in closed form for integer dof (Abramowitz and Stegun 26.7.3-4), by
-    bisection."""
-
-    def inside(t: float) -> float:
-        theta = math.atan(t / math.sqrt(dof))
-        s, c = math.sin(theta), math.cos(theta)
-        if dof % 2:
-            term = total = c if dof > 1 else 0.0
-            for k in range(3, dof - 1, 2):
-                term *= c * c * (k - 1) / k
-                total += term
-            return 2 / math.pi * (theta + s * total)
-        term = total = 1.0
-        for k in range(2, dof - 1, 2):
-            term *= c * c * (k - 1) / k
-            total += term
-        return s * total
-
-    low, high = 0.0, 1e3
-    for _ in range(100):
-        mid = (low + high) / 2
-        low, high = (mid, high) if inside(mid) < 0.95 else (low, mid)
-    return (low + high) / 2
-
-
 def _paired(x: list[float], base: list[float]) -> tuple[float, float]:
-    """Mean of the seed-by-seed difference and its 95 % half-width, both in % of base's mean
-    (as experiments/against.py computes them)."""
-    n = len(x)
-    diff = [a - b for a, b in zip(x, base, strict=True)]
-    mean = sum(diff) / n
-    sd = math.sqrt(sum((d - mean) ** 2 for d in diff) / (n - 1))
-    scale = 100 / (sum(base) / n)
-    return mean * scale, _t975(n - 1) * sd / math.sqrt(n) * scale
+    """The benchmark's paired change of x against base and its 95 % half-width, both in % of
+    base's mean (as experiments/against.py gives them)."""
+    change, half = paired_change(np.asarray(x), np.asarray(base))
+    scale = 100 / float(np.mean(base))
+    return change * scale, half * scale
 
 
 def against(spec: str) -> str:
@@ -138,7 +113,7 @@ def against(spec: str) -> str:
     body = []
     for policy in policies:
         for scenario, table in result["per_seed"].items():
-            if scenario.split("@")[0] not in "ABCDEFGH":  # the bump has its own metrics
+            if not parse_scenario(scenario).random:  # the bump has its own metrics
                 continue
             cells = [policy, labels[scenario]]
             for metric, _, _, _ in METRICS:

@@ -7,7 +7,7 @@ mean, with its 95 % interval (:func:`mr_suspension_env.benchmark.stats.paired_ch
     python experiments/against.py experiments/results/compare/results.json \\
         lqr-continuous agent:ppo-kalman skyhook
 
-is how the README compares the shipped agent with the best classical controller.
+compares the shipped agent with the best classical controller on the recorded run.
 """
 
 from __future__ import annotations

@@ -368,7 +368,7 @@ def _columns(mode: str) -> dict[str, int]:
 def kalman_observation(
     x: FloatArray, sensors: FloatArray, wk: FloatArray | None = None
 ) -> FloatArray:
-    """The "kalman" observations (N, 7) (spec.ESTIMATED_OBSERVATIONS) from estimates ``x``
+    """The "kalman" observations (N, 7) (outputs.ESTIMATED_OBSERVATIONS) from estimates ``x``
     (N, 8, or N, 4: the states the mode shows) and "sensors" observations (N, 5): each entry
     of the mode's table from the readings or the estimate of that name; with the Wk states
     ``wk`` (N, 6) of :class:`WkStates`, the "kalman-wk" observations (N, 13)."""

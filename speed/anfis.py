@@ -4,8 +4,9 @@
 
 Training: the paper-sized problem (5-6-3 MFs, 90 rules, 9000 samples: 45 loops of 200
 samples), hybrid rule, 10 epochs per repetition. Evaluation: the damper force (domain
-strategy included) at 100,000 random points, numpy path, published network against a network
-of the same size fitted here. Prints the median and the spread (min-max) of the repetitions.
+strategy included) at 100,000 random points through the numpy interface (which runs the
+compiled form, compiled before the timing), published network against a network of the same
+size fitted here. Prints the median and the spread (min-max) of the repetitions.
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     n = 100_000
     d, v, i = rng.uniform(-0.04, 0.04, n), rng.uniform(-0.5, 0.5, n), rng.uniform(0, 0.8, n)
+    published.force(d[:1], v[:1], i[:1])  # compiles the numpy interface's loop
     published_s = timed(lambda: published.force(d, v, i), args.repeats)
     fitted_s = timed(lambda: fitted.force(d, v, i), args.repeats)
     rows = {

@@ -70,10 +70,13 @@ MODULES = modules()
 
 
 def layer(name: str) -> int:
+    """The layer of the longest prefix listed; the package itself matches only its own
+    ``__init__``, so a module missing from LAYERS fails rather than landing on top."""
     best, rank = -1, None
     for k, prefixes in enumerate(LAYERS):
         for prefix in prefixes:
-            if (name == prefix or name.startswith(prefix + ".")) and len(prefix) > best:
+            below = name.startswith(prefix + ".") and prefix != "mr_suspension_env"
+            if (name == prefix or below) and len(prefix) > best:
                 best, rank = len(prefix), k
     assert rank is not None, f"{name} is in no layer: add it to LAYERS"
     return rank
@@ -151,3 +154,15 @@ def test_the_import_graph_has_no_cycle() -> None:
 
     for name in sorted(graph):
         visit(name)
+
+
+def test_the_wheel_lists_every_package() -> None:
+    """pyproject's hand-kept package list names every folder with an ``__init__.py``: one it
+    misses would import in an editable install and be missing from a wheel."""
+    tomllib = pytest.importorskip("tomllib")
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = {name for name, path in MODULES.items() if path.name == "__init__.py"}
+    assert set(config["packages"]) == found
+    assert {f"mr_suspension_env.{k}" for k in ("controllers", "benchmark", "agents")} == {
+        name for name in config["package-dir"]
+    }

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import sys
+import time
+from pathlib import Path
+
 import numba
 
 
@@ -32,3 +36,36 @@ def called(function):
     arrays handed to the function, and in the parallel kernel both threads update the same
     arrays' counts, so they contend for them."""
     return jit(function, inline="never", _nrt=False)
+
+
+#: Kernels known to be compiled in this process (cheaper to look up than numba's signatures).
+_READY: set = set()
+
+
+def compile_announced(kernel, *args):
+    """Call ``kernel(*args)``; if numba has to compile it (no cached version for these argument
+    types), say so on stderr first and how long it took after."""
+    if kernel in _READY:
+        return kernel(*args)
+    if _cached(kernel):
+        _READY.add(kernel)
+        return kernel(*args)
+    name = kernel.py_func.__name__
+    print(
+        f"mr_suspension_env: compiling the simulation core ({name}; once per install or edit "
+        "of the core: up to about 30 s a kernel on a two-core machine) ...",
+        file=sys.stderr,
+    )
+    start = time.perf_counter()
+    result = kernel(*args)
+    _READY.add(kernel)
+    print(f"mr_suspension_env: compiled in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    return result
+
+
+def _cached(kernel) -> bool:
+    """Whether ``kernel`` is compiled in this process or has an entry in numba's cache."""
+    if kernel.signatures:
+        return True
+    folder = Path(kernel.py_func.__code__.co_filename).parent / "__pycache__"
+    return any(folder.glob(f"*.{kernel.py_func.__name__}-*.nbi"))

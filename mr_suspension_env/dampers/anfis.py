@@ -59,6 +59,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mr_suspension_env.base.jit import compile_announced
 from mr_suspension_env.dampers import anfis_form
 from mr_suspension_env.dampers.anfis_domain import TrainedDomain, beyond_ring, ring_excess
 from mr_suspension_env.dampers.anfis_network import (
@@ -210,7 +211,9 @@ class AnfisDamper(DamperModel):
         params, scratch = anfis_form.pack(self)
         shape, out = d.shape, np.empty(d.size)
         d, v, i = (np.ascontiguousarray(a, dtype=float).ravel() for a in (d, v, i))
-        anfis_form.forces_at(parameter_vector(params), np.zeros(scratch), d, v, i, out)
+        compile_announced(
+            anfis_form.forces_at, parameter_vector(params), np.zeros(scratch), d, v, i, out
+        )
         return out.reshape(shape)
 
     def passivity_margin(self, angles: int = 361, radii: int = 11, currents: int = 17) -> float:

@@ -28,11 +28,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.jit import compile_announced, jit
 from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, broadcast_inputs
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import rk4
-from mr_suspension_env.engine.kernels import compile_announced, kernels
+from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.params import damper_vector
 
 #: Regula falsi iterations after the grid at most, and the force error [relative] they stop at.
@@ -48,7 +48,6 @@ class CompiledForce:
         self.damper = damper
         self.p, self.work = damper_vector(damper)
         self.kernel = kernels(form_name(damper)).forces
-        self.announced = compile_announced
 
     def __call__(
         self, d: FloatArray, v: FloatArray, currents: FloatArray, state: FloatArray | None
@@ -61,7 +60,7 @@ class CompiledForce:
             states = np.broadcast_to(state[:, None, :], (m, j, k))
         out = np.empty((m, j))
         states = np.ascontiguousarray(states, dtype=float).reshape(m, j, k)
-        self.announced(self.kernel, self.p, d, v, currents, states, out, self.work)
+        compile_announced(self.kernel, self.p, d, v, currents, states, out, self.work)
         return out
 
 

@@ -22,7 +22,6 @@ import hashlib
 import importlib.util
 import os
 import sys
-import time
 from pathlib import Path
 from types import ModuleType
 
@@ -104,36 +103,3 @@ def kernels(module_name: str) -> ModuleType:
     spec.loader.exec_module(module)
     _LOADED[module_name] = module
     return module
-
-
-#: Kernels known to be compiled in this process (checking numba's signatures costs ~50 us).
-_READY: set = set()
-
-
-def compile_announced(kernel, *args):
-    """Call ``kernel(*args)``; if numba has to compile it (no cached version for these argument
-    types), say so on stderr first and how long it took after."""
-    if kernel in _READY:
-        return kernel(*args)
-    if _cached(kernel):
-        _READY.add(kernel)
-        return kernel(*args)
-    name = kernel.py_func.__name__
-    print(
-        f"mr_suspension_env: compiling the simulation core ({name}; once per install or edit "
-        "of the core: up to about 30 s a kernel on a two-core machine) ...",
-        file=sys.stderr,
-    )
-    start = time.perf_counter()
-    result = kernel(*args)
-    _READY.add(kernel)
-    print(f"mr_suspension_env: compiled in {time.perf_counter() - start:.0f} s", file=sys.stderr)
-    return result
-
-
-def _cached(kernel) -> bool:
-    """Whether ``kernel`` is compiled in this process or has an entry in numba's cache."""
-    if kernel.signatures:
-        return True
-    folder = Path(kernel.py_func.__code__.co_filename).parent / "__pycache__"
-    return any(folder.glob(f"*.{kernel.py_func.__name__}-*.nbi"))

@@ -2,7 +2,7 @@
 terms and the info values are drawn.
 
 :data:`QUANTITIES` names them in the order :func:`quantities` writes them. The tables of
-:mod:`mr_suspension_env.envs.spec` (observation modes, reward terms, info keys) refer to
+:mod:`mr_suspension_env.engine.outputs` (observation modes, reward terms, info keys) refer to
 these names; :func:`mr_suspension_env.engine.params.pack` turns the tables into index arrays,
 and the kernels gather from the quantities. A new observation entry, reward term or info key
 made of these quantities is an edit of a table only; a new quantity is a name here and one

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.random import Generator
 
 from mr_suspension_env import sensors
+from mr_suspension_env.base.jit import compile_announced
 from mr_suspension_env.base.records import (
     K_NODE,
     K_READINGS,
@@ -31,7 +32,7 @@ from mr_suspension_env.base.records import (
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import rk4
-from mr_suspension_env.engine.kernels import compile_announced, kernels
+from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import BOUNDS
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout

@@ -31,7 +31,7 @@ class BumpRoad(SpatialRoad):
         self.start = float(start)
 
     def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return _on_arrays(bump, self.height, self.length, self.start, x)
+        return bump.py_func(self.height, self.length, self.start, np.asarray(x, dtype=float))
 
 
 class PotholeRoad(BumpRoad):
@@ -55,10 +55,10 @@ class SineRoad(Road):
         self.frequency = _positive("frequency [Hz]", frequency)
 
     def elevation(self, t: ArrayLike) -> FloatArray:
-        return _on_arrays(sine, self.amplitude, self.frequency, _times(t))[0]
+        return sine.py_func(self.amplitude, self.frequency, _times(t))[0]
 
     def velocity(self, t: ArrayLike) -> FloatArray:
-        return _on_arrays(sine, self.amplitude, self.frequency, _times(t))[1]
+        return sine.py_func(self.amplitude, self.frequency, _times(t))[1]
 
 
 class ChirpRoad(Road):
@@ -75,7 +75,7 @@ class ChirpRoad(Road):
         self.duration = _positive("duration [s]", duration)
 
     def _shape(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        return _on_arrays(chirp, self.amplitude, self.f0, self.f1, self.duration, _times(t))
+        return chirp.py_func(self.amplitude, self.f0, self.f1, self.duration, _times(t))
 
     def elevation(self, t: ArrayLike) -> FloatArray:
         return self._shape(t)[0]
@@ -140,29 +140,24 @@ class ProfileRoad(SpatialRoad):
 
 
 # ------------------------------------------------------------------ the formulas
-# Each shape is one function of scalars, compiled into the kernels; the classes above run the
-# same code (``.py_func``) on arrays.
-def _on_arrays(formula, *args) -> tuple[FloatArray, FloatArray]:
-    """``formula``'s two outputs over arrays of its arguments (broadcast)."""
-    first, second = np.vectorize(formula.py_func, otypes=[float, float])(*args)
-    return first, second
-
-
+# Each shape is one function of arithmetic and numpy ufuncs, without branches, so that the
+# kernels compile it for scalars and the classes above run the same code (``.py_func``) on
+# arrays. A condition enters as a 0/1 factor: 1 * v and 0 * v + w are exact.
 @jit
 def sine(amplitude, frequency, t):
     """Elevation [m] and velocity [m/s] of amplitude * sin(2 pi f t) at time t [s]."""
     omega = 2 * math.pi * frequency
-    return amplitude * math.sin(omega * t), amplitude * omega * math.cos(omega * t)
+    return amplitude * np.sin(omega * t), amplitude * omega * np.cos(omega * t)
 
 
 @jit
 def bump(height, length, start, x):
     """Elevation [m] and slope of a (1 - cos) bump at distance x [m]: zero before ``start``
     and after ``start + length``."""
-    if x < start or x > start + length:
-        return 0.0, 0.0
+    inside = (x >= start) & (x <= start + length)
     phase = 2 * math.pi * (x - start) / length
-    return 0.5 * height * (1 - math.cos(phase)), math.pi * height / length * math.sin(phase)
+    z = inside * (0.5 * height * (1 - np.cos(phase)))
+    return z, inside * (math.pi * height / length * np.sin(phase))
 
 
 @jit
@@ -170,10 +165,11 @@ def chirp(amplitude, f0, f1, duration, t):
     """Elevation [m] and velocity [m/s] of the linear chirp from f0 to f1 [Hz] over
     ``duration`` [s], then at f1, at time t [s]."""
     rate = (f1 - f0) / duration
-    tc = min(t, duration)
+    tc = np.minimum(t, duration)
     phase = 2 * math.pi * (f0 * tc + 0.5 * rate * tc**2 + f1 * (t - tc))
-    frequency = f0 + rate * tc if t < duration else f1
-    return amplitude * math.sin(phase), amplitude * 2 * math.pi * frequency * math.cos(phase)
+    after = t >= duration
+    frequency = after * f1 + (1 - after) * (f0 + rate * tc)
+    return amplitude * np.sin(phase), amplitude * 2 * math.pi * frequency * np.cos(phase)
 
 
 # ------------------------------------------------------------------ kernel forms

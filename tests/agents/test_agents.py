@@ -20,9 +20,11 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan
 
 import mr_suspension_env  # noqa: F401
 from mr_suspension_env.agents import policy as agent_policy
+from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.agents.config import load_hyperparams
 from mr_suspension_env.agents.train import train
 from mr_suspension_env.agents.vec_env import NativeVecEnv
+from mr_suspension_env.benchmark.cli import _agents
 from mr_suspension_env.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -259,3 +261,14 @@ def test_the_shipped_agent_loads_and_drives_one_episode():
     recorded = json.loads((ROOT / "experiments/results/compare/results.json").read_text())
     figure = recorded["per_seed"]["C@20"]["agent:ppo-kalman"]["weighted_rms"][0]
     assert metrics["weighted_rms"] == pytest.approx(figure, rel=1e-4)
+
+
+def test_an_agent_runs_only_on_the_damper_and_vehicle_it_was_trained_on(capsys):
+    """The shipped agent's config names neither damper nor vehicle: trained on the defaults."""
+    shipped = shipped_agents()
+    assert [path.name for path in shipped] == ["ppo-kalman"]
+    assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv"})) == 1
+    assert _agents(shipped, {"damper": "lugre", "vehicle": "suv"}, shipped=True) == []
+    assert "left out" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="damper='anfis'"):
+        _agents(shipped, {"damper": "lugre", "vehicle": "suv"})
