@@ -78,8 +78,8 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.add_argument(
         "--seeds",
         type=count("--seeds", 2),
-        default=16,
-        help="road seeds per scenario (default 16)",
+        default=None,
+        help="road seeds per scenario (default 16; --quick 4)",
     )
     cmp.add_argument(
         "--first-seed",
@@ -90,8 +90,8 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.add_argument(
         "--episode-length",
         type=positive("--episode-length"),
-        default=20.0,
-        help="seconds per random-road episode (default 20; a bump runs 4 s)",
+        default=None,
+        help="seconds per random-road episode (default 20; --quick 4; a bump runs 4 s)",
     )
     cmp.add_argument(
         "--damper", default="anfis", help="anfis, lugre, linear or a parameter file (default anfis)"
@@ -121,9 +121,9 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.add_argument(
         "--frequencies",
         type=count("--frequencies", 0),
-        default=10,
+        default=None,
         help=f"sine frequencies of the transmissibility, log-spaced {LOWEST:g}-"
-        f"{HIGHEST:g} Hz (default 10; 0 leaves it out)",
+        f"{HIGHEST:g} Hz (default 10; --quick 0; 0 leaves it out)",
     )
     cmp.add_argument(
         "--amplitude",
@@ -137,10 +137,34 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.add_argument(
         "--quick",
         action="store_true",
-        help="a first look in about 30 s: 4 seeds, 4 s episodes, no transmissibility",
+        help="a first look: 4 seeds, 4 s episodes, no transmissibility (options given explicitly "
+        "take precedence)",
     )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
+
+
+#: The run's size by default and with --quick; options given explicitly take precedence.
+FULL = {"seeds": 16, "episode_length": 20.0, "frequencies": 10}
+QUICK = {"seeds": 4, "episode_length": 4.0, "frequencies": 0}
+
+
+def _output_folder(text: str) -> Path:
+    """The folder ``--out`` names, created and written to once as a probe, so that a folder
+    the results cannot be written to fails before the work starts."""
+    if not text.strip():
+        raise ValueError("--out needs a folder name; got an empty one")
+    folder = Path(text)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--out {text}: a file of that name exists; name a folder")
+    probe = folder / ".mr-suspension-probe"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise ValueError(f"--out {text}: the results cannot be written there ({error})") from None
+    return folder
 
 
 #: The damper and vehicle of an agent whose configuration names neither: the environment's.
@@ -175,8 +199,10 @@ def _agents(paths: list[Path], env_kwargs: dict[str, str], shipped: bool = False
 
 def compare(args: argparse.Namespace) -> int:
     try:
-        if args.quick:
-            args.seeds, args.episode_length, args.frequencies = 4, 4.0, 0
+        preset = QUICK if args.quick else FULL
+        for key, value in preset.items():  # what the user gave explicitly stays
+            if getattr(args, key) is None:
+                setattr(args, key, value)
         scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
         if not scenarios:
             raise ValueError("--scenarios needs at least one ROAD@SPEED")
@@ -190,6 +216,7 @@ def compare(args: argparse.Namespace) -> int:
         policies += _agents(args.agent, env_kwargs)
         if not args.no_shipped:
             policies += _agents(shipped_agents(), env_kwargs, shipped=True)
+        out = _output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -226,7 +253,7 @@ def compare(args: argparse.Namespace) -> int:
         **result.settings,
         "seconds": round(time.perf_counter() - start, 1),
     }
-    paths = write(result, Path(args.out))
+    paths = write(result, out)
     print(text(result))
     print(
         f"took {result.settings['seconds']:.0f} s; wrote "

@@ -44,12 +44,15 @@ from typing import Any
 
 from mr_suspension_env import controllers
 from mr_suspension_env.controllers.evaluate import Policy
+from mr_suspension_env.roads import make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 
 #: The first evaluation road seed; tuning and training seeds lie below it.
 EVALUATION_SEEDS_FROM = 1_000_000
 #: The passive frontier's constant currents [A].
 PASSIVE_CURRENTS = tuple(round(0.1 * k, 1) for k in range(9))
+#: The length [s] of a bump or pothole run, and the time at least left after the event.
+EVENT_EPISODE, SETTLE_TIME = 4.0, 1.0
 #: The settling band on the bump: a fraction of the peak body acceleration.
 SETTLE_FRACTION = 0.05
 #: The metrics of the table, in order, with a short label and the unit they are shown in
@@ -127,7 +130,15 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
     if road in ISO8608_CLASSES:
         return Scenario(road, speed, episode_length)
     if road in ("bump", "pothole"):
-        return Scenario(road, speed, 4.0)
+        event = make_road(road)  # the default event: where it starts and how long it is
+        slowest = (event.start + event.length) / (EVENT_EPISODE - SETTLE_TIME)
+        if speed < slowest:
+            raise ValueError(
+                f"a {road} scenario needs a speed of at least {slowest:.2f} m/s, so that the "
+                f"wheel passes the {road} ({event.start:g} m ahead) with {SETTLE_TIME:g} s of "
+                f"the {EVENT_EPISODE:g} s run left to settle; got {text!r}"
+            )
+        return Scenario(road, speed, EVENT_EPISODE)
     raise ValueError(
         f"unknown road {road!r} in scenario {text!r}; choose an ISO 8608 class "
         f"{'/'.join(ISO8608_CLASSES)} or bump or pothole"

@@ -55,11 +55,14 @@ def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``mr-suspension`` command with ``argv`` (default: the process's arguments)."""
     parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND")
     add_compare(commands)
     add_train(commands)
     add_fit_anfis(commands)
     args = parser.parse_args(argv)
+    if args.command is None:  # no command: say which there are
+        parser.print_help(sys.stderr)
+        return 2
     return args.run(args)
 
 

@@ -229,3 +229,45 @@ def test_the_tables_show_episode_figures() -> None:
     """Every metric a table shows is an episode figure of the metrics, or one of the bump's."""
     assert set(METRICS) <= set(FIGURES)
     assert set(SUMMARY) <= set(METRICS) | set(BUMP_METRICS)
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--scenarios", "bump@0.01"], "at least 1.83 m/s"),
+        (["--out", ""], "--out needs a folder"),
+        (["--out", "{file}"], "a file of that name exists"),
+        (["--out", "{file}/sub"], "cannot be written there"),
+        (["--out", "/proc/results"], "cannot be written there"),
+    ],
+)
+def test_compare_checks_its_options_before_any_simulation(args, words, tmp_path, capsys,
+                                                         monkeypatch):  # fmt: skip
+    """The checks run before the runner: a runner that fails when called is never reached."""
+    import mr_suspension_env.benchmark.cli as cli
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("the simulation started")
+
+    monkeypatch.setattr(cli, "run_compare", no_run)
+    file = tmp_path / "taken"
+    file.write_text("")
+    args = [a.format(file=file) for a in args]
+    assert main(["compare", "--no-progress", "--no-shipped", *args]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_quick_is_a_preset_that_explicit_options_override(tmp_path):
+    run = ["compare", "--quick", "--scenarios", "C@20", "--controllers", "none", "--currents",
+           "0,0.8", "--no-reference", "--no-shipped", "--no-progress"]  # fmt: skip
+    assert main([*run, "--seeds", "2", "--episode-length", "0.5", "--out", str(tmp_path)]) == 0
+    recorded = json.loads((tmp_path / "results.json").read_text())
+    assert recorded["seeds"] == SEEDS
+    assert recorded["settings"]["episode_length_s"] == 0.5
+    assert recorded["frequencies"] == []
+
+
+def test_the_command_alone_lists_its_commands(capsys):
+    assert main([]) == 2
+    listed = capsys.readouterr().err
+    assert all(command in listed for command in ("compare", "train", "fit-anfis"))
