@@ -30,9 +30,11 @@ saved (``--save-replay-buffer``; without it the buffer starts empty and the run 
 
 from __future__ import annotations
 
+import json
 import platform
 import re
 import sys
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -101,21 +103,28 @@ def make_envs(
     return train, evaluation
 
 
+def saved_steps(model: Path) -> int:
+    """The environment steps a saved Stable-Baselines3 model had trained (its ``data``)."""
+    with zipfile.ZipFile(model) as archive:
+        return int(json.loads(archive.read("data"))["num_timesteps"])
+
+
 def _latest_checkpoint(run: Path) -> tuple[Path, Path | None, Path | None]:
-    """The newest model of a run and its normalisation statistics and replay buffer."""
-    checkpoints = sorted(
-        (run / "checkpoints").glob("rl_model_*_steps.zip"),
-        key=lambda p: int(re.findall(r"_(\d+)_steps", p.name)[0]),
-    )
-    if checkpoints:
-        model = checkpoints[-1]
+    """The newest model of a run by its step count, the checkpoints' and the final model
+    alike (a resumed run's final model is newer than its last checkpoint), with its
+    normalisation statistics and replay buffer where they were saved."""
+    found = []
+    for model in (run / "checkpoints").glob("rl_model_*_steps.zip"):
         steps = re.findall(r"_(\d+)_steps", model.name)[0]
         stats = run / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl"
         buffer = run / "checkpoints" / f"rl_model_replay_buffer_{steps}_steps.pkl"
-    else:
-        model, stats, buffer = run / "model.zip", run / "vecnormalize.pkl", None
-    if not model.exists():
+        found.append((int(steps), 0, model, stats, buffer))
+    final = run / "model.zip"
+    if final.exists():  # preferred at equal steps: it is what the run ended with
+        found.append((saved_steps(final), 1, final, run / "vecnormalize.pkl", None))
+    if not found:
         raise FileNotFoundError(f"{run} holds no checkpoint and no model.zip to resume from")
+    _, _, model, stats, buffer = max(found, key=lambda entry: entry[:2])
     return model, stats if stats.exists() else None, buffer if buffer and buffer.exists() else None
 
 
@@ -179,6 +188,11 @@ def train(
     }
     run.mkdir(parents=True, exist_ok=True)
     checkpoint = _latest_checkpoint(run) if resume is not None else (None, None, None)
+    if checkpoint[0] is not None and normalize is not None and checkpoint[1] is None:
+        raise FileNotFoundError(
+            f"{checkpoint[0]} has no normalisation statistics beside it: resuming would start "
+            "them afresh and train on differently scaled observations"
+        )
     train_env, eval_env = make_envs(n_envs, seed, env_kwargs, normalize, n_eval, checkpoint[1])
     model = _model(algo, policy, params, train_env, seed, run, checkpoint, noise)
     if resume is None:

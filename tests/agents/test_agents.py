@@ -272,3 +272,28 @@ def test_an_agent_runs_only_on_the_damper_and_vehicle_it_was_trained_on(capsys):
     assert "left out" in capsys.readouterr().err
     with pytest.raises(ValueError, match="damper='anfis'"):
         _agents(shipped, {"damper": "lugre", "vehicle": "suv"})
+
+
+def test_a_second_resume_continues_from_the_first_resumes_model(tmp_path):
+    """Checkpoints at 64 and 128 steps; the first resume ends at 256 without a checkpoint
+    (its model.zip is the newest), the second must continue from there, not from 128."""
+    import pickle
+
+    run = _tiny_run("ppo", tmp_path, timesteps=128)
+    again = {"eval_freq": 64, "n_eval": 2, "checkpoint_freq": 10_000, "progress_bar": False}
+    train("ppo", 256, resume=run, **again)
+    with (run / "vecnormalize.pkl").open("rb") as handle:
+        before = pickle.load(handle).obs_rms.count
+    train("ppo", 320, resume=run, **again)
+    assert PPO.load(run / "model.zip").num_timesteps == 320
+    with (run / "vecnormalize.pkl").open("rb") as handle:
+        after = pickle.load(handle).obs_rms.count
+    assert after == pytest.approx(before + 2 * 32 + 2)  # 64 more steps of 2 cars, one reset
+
+
+def test_a_resume_without_its_normalisation_statistics_is_refused(tmp_path):
+    run = _tiny_run("ppo", tmp_path, timesteps=64)
+    for stats in [run / "vecnormalize.pkl", *(run / "checkpoints").glob("*vecnormalize*")]:
+        stats.unlink()
+    with pytest.raises(FileNotFoundError, match="normalisation statistics"):
+        train("ppo", 128, resume=run, eval_freq=64, n_eval=2, progress_bar=False)
