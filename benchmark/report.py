@@ -3,12 +3,20 @@ figures."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
+import os
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX
+    fcntl = None
 
 import numpy as np
 
@@ -162,11 +170,53 @@ def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
     return {**policy.parameters, **own}
 
 
+#: Every file a run writes; a run replaces all of them, so a folder holds one run's files.
+RESULT_FILES = (
+    "results.csv",
+    "results.md",
+    "results.json",
+    "bars.png",
+    "frontier.png",
+    "transmissibility.png",
+    "bump.png",
+)
+
+
 def write(result: Result, folder: str | Path) -> dict[str, Path]:
-    """Write results.csv, results.md, results.json and the figures into ``folder``; return
-    the paths by name."""
+    """Write results.csv, results.md, results.json and the figures into ``folder`` and return
+    the paths by name. The files are written into a staging folder beside it first, then,
+    holding a lock on ``folder``, the previous run's files are removed and the new ones moved
+    in: two runs into one folder leave the files of one of them, not a mix (other files in
+    the folder are left alone)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".staging-", dir=folder) as staging:
+        written = _write_files(result, Path(staging))
+        with _locked(folder):
+            for name in RESULT_FILES:
+                (folder / name).unlink(missing_ok=True)
+            for path in written.values():
+                os.replace(path, folder / path.name)
+    return {key: folder / path.name for key, path in written.items()}
+
+
+@contextlib.contextmanager
+def _locked(folder: Path):
+    """An exclusive lock on the folder itself, waiting for another holder (POSIX; where there
+    is no ``fcntl`` the files are still staged, without the lock)."""
+    if fcntl is None:  # pragma: no cover - not POSIX
+        yield
+        return
+    handle = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(handle)  # releases the lock
+
+
+def _write_files(result: Result, folder: Path) -> dict[str, Path]:
+    """Every result file of ``result`` into ``folder``, by name."""
     paths = {
         "csv": folder / "results.csv",
         "markdown": folder / "results.md",

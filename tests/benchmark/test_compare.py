@@ -22,6 +22,7 @@ from mr_suspension_env.benchmark.protocol import (
     passive_policies,
 )
 from mr_suspension_env.benchmark.report import SUMMARY
+from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import ride, transmissibility
 from mr_suspension_env.benchmark.stats import frontier_gains, interval, paired_change
 from mr_suspension_env.cli import main
@@ -271,3 +272,36 @@ def test_the_command_alone_lists_its_commands(capsys):
     assert main([]) == 2
     listed = capsys.readouterr().err
     assert all(command in listed for command in ("compare", "train", "fit-anfis"))
+
+
+def _small_result(frequencies: list[float]):
+    """A result of two constant currents on two short roads (and sine runs at
+    ``frequencies``)."""
+    scenarios = [parse_scenario("C@20", 0.3), parse_scenario("bump@10")]
+    return run_compare(scenarios, passive_policies([0.0, 0.8]), SEEDS, frequencies)
+
+
+def test_a_folder_holds_the_files_of_one_run(tmp_path):
+    """Two writers into one folder at once leave one run's complete set of files; a later run
+    with fewer figures leaves none of the earlier run's behind; other files stay."""
+    import threading
+
+    from mr_suspension_env.benchmark import report
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    with_sines, without = _small_result([2.0]), _small_result([])
+    writers = [threading.Thread(target=report.write, args=(r, out)) for r in (with_sines, without)]
+    for writer in writers:
+        writer.start()
+    for writer in writers:
+        writer.join()
+    names = {p.name for p in out.iterdir()}
+    every = {*report.RESULT_FILES, "notes.txt"}
+    assert names in (every, every - {"transmissibility.png"})
+    recorded = json.loads((out / "results.json").read_text())
+    assert bool(recorded["frequencies"]) == ("transmissibility.png" in names)
+    report.write(without, out)
+    assert {p.name for p in out.iterdir()} == every - {"transmissibility.png"}
+    assert (out / "notes.txt").read_text() == "mine"
