@@ -54,10 +54,21 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
         raise FileNotFoundError(
             f"{path} is not a run of mr-suspension train: need {model_file} and {config_file}"
         )
-    config = yaml.safe_load(config_file.read_text())
-    model = algorithm_class(config["algo"]).load(model_file, device="cpu")
+    try:
+        config = yaml.safe_load(config_file.read_text())
+        algo = config["algo"]
+    except (yaml.YAMLError, TypeError, KeyError) as error:
+        raise ValueError(
+            f"{config_file} is not a run configuration with an algo ({error})"
+        ) from None
+    model = algorithm_class(algo).load(model_file, device="cpu")
     normalizer = None
     stats = run / "vecnormalize.pkl"
+    if (config.get("hyperparams") or {}).get("normalize") is not None and not stats.exists():
+        raise FileNotFoundError(
+            f"{run} was trained with normalised observations but holds no vecnormalize.pkl: "
+            "without its statistics the agent would see observations it was not trained on"
+        )
     if stats.exists():
         with stats.open("rb") as handle:
             normalizer = pickle.load(handle)  # a VecNormalize without its venv: statistics only

@@ -297,3 +297,13 @@ def test_a_resume_without_its_normalisation_statistics_is_refused(tmp_path):
         stats.unlink()
     with pytest.raises(FileNotFoundError, match="normalisation statistics"):
         train("ppo", 128, resume=run, eval_freq=64, n_eval=2, progress_bar=False)
+
+
+def test_an_agent_without_its_normalisation_statistics_is_refused(tmp_path):
+    run = _tiny_run("ppo", tmp_path)
+    (run / "vecnormalize.pkl").unlink()
+    with pytest.raises(FileNotFoundError, match="vecnormalize.pkl"):
+        agent_policy.load(run)
+    (run / "config.yaml").write_text("hyperparams: {}\n")
+    with pytest.raises(ValueError, match="algo"):
+        agent_policy.load(run)
