@@ -23,6 +23,8 @@ subclass may change the force, so it registers its own form.
 from __future__ import annotations
 
 import importlib
+import json
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -77,11 +79,34 @@ _FACTORIES: dict[str, Any] = {
 }
 
 
+#: The damper class of each parameter file format (the file's "format" entry).
+_FILE_FORMATS: dict[str, Any] = {
+    "mr_suspension_env.anfis": AnfisDamper.from_file,
+    "mr_suspension_env.lugre": LuGreDamper.from_file,
+}
+
+
 def make_damper(name: str | DamperModel, **params: Any) -> DamperModel:
-    """Resolve a damper by short name (or pass an instance through unchanged).
+    """Resolve a damper by short name or parameter file (or pass an instance through).
 
     ``"anfis"``: :meth:`AnfisDamper.from_paper`; ``"lugre"``: :meth:`LuGreDamper.identified`;
     ``"lugre-paper"``: :meth:`LuGreDamper.from_paper` (Table 3 as printed); ``"linear"``:
-    :class:`LinearDamper`. ``params`` go to that constructor.
+    :class:`LinearDamper`; a ``.json`` path: the ANFIS or LuGre parameter file it holds (what
+    ``mr-suspension fit-anfis`` writes), by its ``format``. ``params`` go to that constructor.
     """
+    if isinstance(name, str) and name not in _FACTORIES and name.endswith(".json"):
+        return _from_file(Path(name), **params)
     return resolve("damper", name, _FACTORIES, DamperModel, **params)
+
+
+def _from_file(path: Path, **params: Any) -> DamperModel:
+    try:
+        kind = json.loads(path.read_text()).get("format")
+    except (OSError, ValueError, AttributeError) as error:
+        raise ValueError(f"cannot read the damper parameter file {path}: {error}") from None
+    if kind not in _FILE_FORMATS:
+        raise ValueError(
+            f"{path} is not a damper parameter file: its format is {kind!r}, not one of "
+            f"{sorted(_FILE_FORMATS)}"
+        )
+    return _FILE_FORMATS[kind](path, **params)

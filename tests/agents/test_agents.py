@@ -302,7 +302,7 @@ def test_a_resume_without_its_normalisation_statistics_is_refused(tmp_path):
 def test_an_agent_without_its_normalisation_statistics_is_refused(tmp_path):
     run = _tiny_run("ppo", tmp_path)
     (run / "vecnormalize.pkl").unlink()
-    with pytest.raises(FileNotFoundError, match="vecnormalize.pkl"):
+    with pytest.raises(FileNotFoundError, match=r"vecnormalize\.pkl"):
         agent_policy.load(run)
     (run / "config.yaml").write_text("hyperparams: {}\n")
     with pytest.raises(ValueError, match="algo"):

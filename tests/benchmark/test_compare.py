@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+import mr_suspension_env
 from mr_suspension_env.benchmark.protocol import (
     BUMP_METRICS,
     EVALUATION_SEEDS_FROM,
@@ -305,3 +306,16 @@ def test_a_folder_holds_the_files_of_one_run(tmp_path):
     report.write(without, out)
     assert {p.name for p in out.iterdir()} == every - {"transmissibility.png"}
     assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_compare_takes_a_damper_parameter_file(tmp_path):
+    """What fit-anfis writes can be benchmarked from the command line."""
+    data = Path(mr_suspension_env.__file__).parent / "dampers" / "data" / "anfis_paper.json"
+    tiny = ["compare", "--scenarios", "C@20", "--seeds", "2", "--episode-length", "0.3",
+            "--controllers", "skyhook", "--currents", "0,0.8", "--frequencies", "0",
+            "--no-reference", "--no-shipped", "--no-progress"]  # fmt: skip
+    assert main([*tiny, "--damper", str(data), "--out", str(tmp_path / "file")]) == 0
+    assert main([*tiny, "--out", str(tmp_path / "name")]) == 0
+    by_file = json.loads((tmp_path / "file" / "results.json").read_text())["rows"]
+    by_name = json.loads((tmp_path / "name" / "results.json").read_text())["rows"]
+    assert by_file == by_name  # the packaged file is the paper's network

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import mr_suspension_env
 from mr_suspension_env.dampers import (
     AnfisDamper,
     LinearDamper,
@@ -90,3 +92,19 @@ def test_drive_refuses_bad_input(lugre: LuGreDamper) -> None:
         drive(lugre, d, v, np.full(d.size, 0.81), dt=0.001)
     with pytest.raises(ValueError, match="velocity_m_s must be finite"):
         drive(lugre, d, np.full(d.size, np.nan), 0.4, dt=0.001)
+
+
+def test_a_damper_parameter_file_resolves_by_its_format(tmp_path) -> None:
+    data = Path(mr_suspension_env.__file__).parent / "dampers" / "data"
+    anfis = make_damper(str(data / "anfis_paper.json"))
+    assert isinstance(anfis, AnfisDamper)
+    np.testing.assert_array_equal(
+        anfis.force(0.01, 0.1, 0.4), AnfisDamper.from_paper().force(0.01, 0.1, 0.4)
+    )
+    assert isinstance(make_damper(str(data / "lugre_identified.json")), LuGreDamper)
+    other = tmp_path / "other.json"
+    other.write_text('{"format": "something else"}')
+    with pytest.raises(ValueError, match="not a damper parameter file"):
+        make_damper(str(other))
+    with pytest.raises(ValueError, match="cannot read"):
+        make_damper(str(tmp_path / "missing.json"))
