@@ -247,6 +247,11 @@ def fit_damper(
     if out is not None:
         check_writable(out)
     result = train_anfis(data.inputs, data.force, **options)
+    if not np.all(np.isfinite(result.rmse)) or not _finite_network(result.network):
+        raise DamperDataError(
+            "the training diverged (a non-finite membership or consequent, or RMSE): nothing "
+            "written; try a smaller --learning-rate, fewer MFs or the hybrid method"
+        )
     document = result.network.to_dict() | {
         "source": "trained by mr_suspension_env.dampers.anfis_training",
         "training_domain": domain,
@@ -263,10 +268,21 @@ def fit_damper(
     return damper, result
 
 
+def _finite_network(network) -> bool:
+    """Whether every membership parameter and consequent of ``network`` is finite."""
+    values = [np.asarray(network.consequents, dtype=float)]
+    values += [np.asarray(x.center, dtype=float) for x in network.inputs]
+    values += [np.asarray(x.sigma, dtype=float) for x in network.inputs]
+    return all(np.all(np.isfinite(v)) for v in values)
+
+
 def check_writable(path: str | Path) -> None:
     """DamperDataError unless a file can be written at ``path`` (its folder exists and is
     writable)."""
-    folder = Path(path).expanduser().resolve().parent
+    target = Path(path).expanduser().resolve()
+    if target.is_dir():
+        raise DamperDataError(f"cannot write {path}: it is a folder; name the file to write")
+    folder = target.parent
     if not folder.is_dir():
         raise DamperDataError(f"cannot write {path}: the folder {folder} does not exist")
     if not os.access(folder, os.W_OK):

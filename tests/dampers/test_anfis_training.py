@@ -234,3 +234,19 @@ def test_an_unwritable_output_is_refused_before_training(tmp_path, capsys) -> No
     err = capsys.readouterr().err
     assert "cannot write" in err and "does not exist" in err
     assert not missing.exists()
+
+
+def test_a_folder_as_output_is_refused_before_training(tmp_path, capsys) -> None:
+    data = tmp_path / "data.csv"
+    write_csv(data, sinusoid_rows(samples=60))
+    assert cli.main(["fit-anfis", str(data), "--out", str(tmp_path), "--epochs", "5"]) == 2
+    assert "it is a folder" in capsys.readouterr().err
+
+
+def test_a_diverged_training_writes_nothing(tmp_path) -> None:
+    data = tmp_path / "data.csv"
+    write_csv(data, sinusoid_rows(samples=60))
+    out = tmp_path / "m.json"
+    with pytest.raises(DamperDataError, match="diverged"):
+        fit_damper(read_test_data(data), out, epochs=3, method="gradient", learning_rate=1e30)
+    assert not out.exists()
