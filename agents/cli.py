@@ -81,7 +81,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
 def train_command(args: argparse.Namespace) -> int:
     try:
         from mr_suspension_env.agents.config import parse_env_kwargs
-        from mr_suspension_env.agents.train import train
+        from mr_suspension_env.agents.train import TrainingInterrupted, train
     except ImportError as error:
         print(f"train needs Stable-Baselines3: pip install -e '.[rl]' ({error})", file=sys.stderr)
         return 2
@@ -107,5 +107,8 @@ def train_command(args: argparse.Namespace) -> int:
     except (ValueError, TypeError, FileNotFoundError, FileExistsError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except TrainingInterrupted as stop:
+        print(stop, file=sys.stderr)
+        return 130  # the shell's code for an interrupted command
     print(f"wrote {run}")
     return 0

@@ -30,10 +30,13 @@ saved (``--save-replay-buffer``; without it the buffer starts empty and the run 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import platform
 import re
+import signal
 import sys
+import threading
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -162,7 +165,7 @@ def train(
         timesteps = int(timesteps or params["n_timesteps"])
         env_kwargs = dict(env_kwargs or {})
         run = Path(out) / f"{algo}-seed{seed}"
-        if (run / "config.yaml").exists():
+        if (run / "config.yaml").exists() and _has_model(run):
             raise FileExistsError(f"{run} exists: resume it with --resume {run} or choose --out")
     n_envs = int(params.pop("n_envs", 16))
     params.pop("n_timesteps", None)
@@ -201,13 +204,23 @@ def train(
                            save_replay_buffer)  # fmt: skip
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
-        model.learn(
-            remaining,
-            callback=callbacks,
-            progress_bar=progress_bar and _has_progress_bar(),
-            reset_num_timesteps=resume is None,
-            tb_log_name=algo,
-        )
+        try:
+            with _interrupt_on_sigterm():
+                model.learn(
+                    remaining,
+                    callback=callbacks,
+                    progress_bar=progress_bar and _has_progress_bar(),
+                    reset_num_timesteps=resume is None,
+                    tb_log_name=algo,
+                )
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was trained, then stop
+            saved_at = _checkpoint(model, run)
+            train_env.close()
+            eval_env.close()
+            raise TrainingInterrupted(
+                f"interrupted at {model.num_timesteps} steps; saved {saved_at}: resume with "
+                f"--resume {run}"
+            ) from None
     _save(model, run)
     train_env.close()
     eval_env.close()
@@ -266,6 +279,48 @@ def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_rep
     return CallbackList([evaluation, checkpoints])
 
 
+class TrainingInterrupted(KeyboardInterrupt):
+    """Training stopped by Ctrl-C or SIGTERM after saving a checkpoint (the message says
+    where)."""
+
+
+def _has_model(run: Path) -> bool:
+    """Whether the run folder holds a model to resume from (a checkpoint or the final one)."""
+    return (run / "model.zip").exists() or any((run / "checkpoints").glob("rl_model_*_steps.zip"))
+
+
+@contextlib.contextmanager
+def _interrupt_on_sigterm():
+    """SIGTERM raises KeyboardInterrupt, as Ctrl-C does, while the block runs (in the main
+    thread; elsewhere signals cannot be handled and nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    before = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def _checkpoint(model, run: Path) -> Path:
+    """A checkpoint of the model and its normalisation statistics at its step count, named as
+    the checkpoints of training are (so that resume takes it)."""
+    steps = model.num_timesteps
+    folder = run / "checkpoints"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"rl_model_{steps}_steps.zip"
+    model.save(path)
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None:
+        normalizer.save(str(folder / f"rl_model_vecnormalize_{steps}_steps.pkl"))
+    return path
+
+
 def _save(model, run: Path) -> None:
     """The final model, its normalisation statistics and the learning curve."""
     model.save(run / "model.zip")
@@ -306,4 +361,4 @@ def _versions() -> dict[str, str]:
     }
 
 
-__all__ = ["algorithm_class", "make_envs", "train"]
+__all__ = ["TrainingInterrupted", "algorithm_class", "make_envs", "train"]

@@ -307,3 +307,32 @@ def test_an_agent_without_its_normalisation_statistics_is_refused(tmp_path):
     (run / "config.yaml").write_text("hyperparams: {}\n")
     with pytest.raises(ValueError, match="algo"):
         agent_policy.load(run)
+
+
+def test_an_interrupted_training_saves_a_checkpoint_and_resumes_from_it(tmp_path, monkeypatch):
+    """Ctrl-C (or SIGTERM) in the middle of learning: a checkpoint with its statistics at the
+    steps reached, and resume continues from there; a folder with nothing saved restarts."""
+    from mr_suspension_env.agents import train as training
+
+    learn = PPO.learn
+
+    def interrupted(self, total_timesteps, **kwargs):
+        learn(self, 64, **kwargs)  # two rollouts of 2 cars x 32 steps, then Ctrl-C
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(PPO, "learn", interrupted)
+    rare = {"eval_freq": 64, "n_eval": 2, "checkpoint_freq": 10_000, "progress_bar": False}
+    tiny = {**TINY["ppo"], "policy_kwargs": {"net_arch": [8]}}
+    with pytest.raises(training.TrainingInterrupted, match="interrupted at 64 steps"):
+        train("ppo", 256, 0, {"episode_length": 0.3}, out=tmp_path, overrides=tiny, **rare)
+    run = tmp_path / "ppo-seed0"
+    assert (run / "checkpoints" / "rl_model_64_steps.zip").exists()
+    assert (run / "checkpoints" / "rl_model_vecnormalize_64_steps.pkl").exists()
+    monkeypatch.setattr(PPO, "learn", learn)
+    train("ppo", 128, resume=run, **rare)
+    assert PPO.load(run / "model.zip").num_timesteps == 128
+    # a run folder that holds a configuration but no model starts afresh
+    empty = tmp_path / "again"
+    (empty / "ppo-seed0").mkdir(parents=True)
+    (empty / "ppo-seed0" / "config.yaml").write_text((run / "config.yaml").read_text())
+    assert _tiny_run("ppo", empty, timesteps=64).name == "ppo-seed0"
