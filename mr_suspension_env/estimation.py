@@ -240,7 +240,13 @@ class GainSchedule:
     def __init__(self, model: KalmanModel) -> None:
         from filterpy.kalman import KalmanFilter
 
-        self.steady, self.steady_covariance = steady_state_gain(model)
+        try:
+            self.steady, self.steady_covariance = steady_state_gain(model)
+        except (np.linalg.LinAlgError, ValueError):
+            # scipy's Riccati solver fails for nearly exact sensors on rough roads (its
+            # pencil's eigenvalues near the unit circle); the table then runs filterpy's
+            # iteration until its gain stops changing, the same fixed point reached directly
+            self.steady = self.steady_covariance = None
         self._kf = KalmanFilter(dim_x=len(STATES), dim_z=3)
         self._kf.F, self._kf.H, self._kf.Q, self._kf.R = model.f, model.h, model.q, model.r
         self._kf.P = model.p0.copy()
@@ -250,14 +256,21 @@ class GainSchedule:
 
     def _grow(self) -> None:
         kf, zero = self._kf, np.zeros((3, 1))
-        scale = np.abs(self.steady).max()
         gains, covariances = [], []
         for _ in range(self.BLOCK):
+            previous = kf.K.copy() if len(self.gains) or gains else None
             kf.predict()
             kf.update(zero)
             gains.append(kf.K.copy())
             covariances.append(kf.S.copy())
-            if np.abs(kf.K - self.steady).max() <= self.CONVERGED * scale:
+            # the end: near the Riccati solution, or, without one, where the gain stops moving
+            target = self.steady if self.steady is not None else previous
+            if (
+                target is not None
+                and np.abs(kf.K - target).max() <= self.CONVERGED * np.abs(kf.K).max()
+            ):
+                if self.steady is None:
+                    self.steady, self.steady_covariance = kf.K.copy(), kf.S.copy()
                 gains.append(self.steady)
                 covariances.append(self.steady_covariance)
                 self.complete = True

@@ -204,3 +204,39 @@ def test_the_kalman_wk_observation_carries_wk_of_the_measured_acceleration() -> 
             np.testing.assert_allclose(
                 weighted[start:stop, car], response.outputs[1:], rtol=1e-7, atol=1e-9
             )
+
+
+def _exact_kalman_steps(damper: str, road_class: str, speed: float, period: float = 0.01):
+    """Three steps of two cars with the Kalman observation and exact sensors: finite."""
+    env = gym.make_vec("MRQuarterCar-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       damper=damper, road_class=road_class, speed=speed, control_period=period,
+                       observation="kalman", sensor_noise=False)  # fmt: skip
+    env.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = env.step(np.zeros((2, 1), dtype=np.float32))
+    assert np.all(np.isfinite(obs)), (damper, road_class, speed, period)
+
+
+#: Where scipy's Riccati solver fails with exact sensors (its symplectic pencil's eigenvalues
+#: lie too near the unit circle), and the two ends of the range.
+EXACT_SENSOR_CASES = [
+    ("anfis", "F", 30.0, 0.01), ("anfis", "G", 30.0, 0.01), ("anfis", "H", 40.0, 0.01),
+    ("lugre", "G", 20.0, 0.01), ("lugre", "G", 30.0, 0.01), ("lugre", "H", 5.0, 0.01),
+    ("linear", "F", 20.0, 0.01), ("linear", "G", 5.0, 0.01), ("anfis", "C", 20.0, 0.02),
+    ("anfis", "A", 5.0, 0.01), ("linear", "H", 40.0, 0.01),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("damper", "road_class", "speed", "period"), EXACT_SENSOR_CASES)
+def test_the_filter_builds_for_exact_sensors(damper, road_class, speed, period) -> None:
+    """The gain table then ends where filterpy's own iteration stops changing."""
+    _exact_kalman_steps(damper, road_class, speed, period)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("damper", ["anfis", "lugre", "linear"])
+def test_the_filter_builds_for_exact_sensors_on_every_road(damper: str) -> None:
+    """Every ISO class at 5-40 m/s."""
+    for road_class in "ABCDEFGH":
+        for speed in (5.0, 10.0, 20.0, 30.0, 40.0):
+            _exact_kalman_steps(damper, road_class, speed)
