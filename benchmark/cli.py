@@ -171,9 +171,16 @@ def _output_folder(text: str) -> Path:
 TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv"}
 
 
-def _agents(paths: list[Path], env_kwargs: dict[str, str], shipped: bool = False) -> list:
+def _agents(
+    paths: list[Path],
+    env_kwargs: dict[str, str],
+    taken: dict[str, Path | None],
+    shipped: bool = False,
+) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
-    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note."""
+    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note.
+    Names are unique: ``taken`` maps the names in use to their run folders (None for other
+    policies) and gains the new ones."""
     if not paths:
         return []
     from mr_suspension_env.agents.policy import agent_policy
@@ -181,6 +188,12 @@ def _agents(paths: list[Path], env_kwargs: dict[str, str], shipped: bool = False
     agents = []
     for path in paths:
         agent = agent_policy(path)
+        run = Path(agent.parameters["run"]).resolve()
+        if run in taken.values():
+            raise ValueError(f"the agent {path} is given twice")
+        if agent.name in taken:  # two run folders of one name: the parent folder tells them apart
+            agent = agent_policy(path, name=f"agent:{run.parent.name}/{run.name}")
+        taken[agent.name] = run
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         wrong = [key for key in trained if trained[key] != env_kwargs[key]]
@@ -213,9 +226,12 @@ def compare(args: argparse.Namespace) -> int:
         )
         policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
         policies += controller_policies(chosen, reference=not args.no_reference)
-        policies += _agents(args.agent, env_kwargs)
-        if not args.no_shipped:
-            policies += _agents(shipped_agents(), env_kwargs, shipped=True)
+        taken: dict[str, Path | None] = {policy.name: None for policy in policies}
+        given = [p.resolve() if p.is_dir() else p.resolve().parent for p in map(Path, args.agent)]
+        policies += _agents(args.agent, env_kwargs, taken)
+        if not args.no_shipped:  # a shipped agent also given with --agent runs once
+            shipped = [p for p in shipped_agents() if p.resolve() not in given]
+            policies += _agents(shipped, env_kwargs, taken, shipped=True)
         out = _output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)

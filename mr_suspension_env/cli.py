@@ -18,6 +18,7 @@ import time
 from collections.abc import Sequence
 
 from mr_suspension_env.agents.cli import add_train
+from mr_suspension_env.base.arguments import count
 from mr_suspension_env.benchmark.cli import add_compare
 
 
@@ -43,7 +44,7 @@ def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
     fit.add_argument("data", help="CSV of damper test data")
     fit.add_argument("--out", required=True, help="parameter file to write (JSON)")
     fit.add_argument("--mfs", type=_mf_counts, default=(5, 6, 3), help="MFs per input (5,6,3)")
-    fit.add_argument("--epochs", type=int, default=3500)
+    fit.add_argument("--epochs", type=count("--epochs", 1), default=3500)
     fit.add_argument("--method", choices=("hybrid", "gradient"), default="hybrid")
     fit.add_argument("--learning-rate", type=float, default=0.01)
     fit.add_argument("--seed", type=int, default=0)

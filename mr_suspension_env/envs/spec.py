@@ -124,7 +124,7 @@ def _road(
     if isinstance(road, str):
         iso = road in ("iso8608", "iso8608_harmonic")
         if iso:
-            road_params.setdefault("road_class", road_class or "C")
+            road_params.setdefault("road_class", "C" if road_class is None else road_class)
         elif road_class is not None:
             raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
         if iso or road in ("bump", "pothole", "profile"):

@@ -78,6 +78,8 @@ class MRQuarterCarVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._rngs:
+            raise RuntimeError("call reset() before step()")
         out = self.batch.step(check_action(actions, ((self.num_envs, 1),)))
         restart = self._autoreset.copy()
         self._steps += 1

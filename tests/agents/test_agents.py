@@ -267,11 +267,11 @@ def test_an_agent_runs_only_on_the_damper_and_vehicle_it_was_trained_on(capsys):
     """The shipped agent's config names neither damper nor vehicle: trained on the defaults."""
     shipped = shipped_agents()
     assert [path.name for path in shipped] == ["ppo-kalman"]
-    assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv"})) == 1
-    assert _agents(shipped, {"damper": "lugre", "vehicle": "suv"}, shipped=True) == []
+    assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv"}, {})) == 1
+    assert _agents(shipped, {"damper": "lugre", "vehicle": "suv"}, {}, shipped=True) == []
     assert "left out" in capsys.readouterr().err
     with pytest.raises(ValueError, match="damper='anfis'"):
-        _agents(shipped, {"damper": "lugre", "vehicle": "suv"})
+        _agents(shipped, {"damper": "lugre", "vehicle": "suv"}, {})
 
 
 def test_a_second_resume_continues_from_the_first_resumes_model(tmp_path):
@@ -336,3 +336,15 @@ def test_an_interrupted_training_saves_a_checkpoint_and_resumes_from_it(tmp_path
     (empty / "ppo-seed0").mkdir(parents=True)
     (empty / "ppo-seed0" / "config.yaml").write_text((run / "config.yaml").read_text())
     assert _tiny_run("ppo", empty, timesteps=64).name == "ppo-seed0"
+
+
+def test_agent_names_are_unique_by_construction(tmp_path):
+    """Two runs whose folders share a name are told apart by their parents; the shipped agent
+    given again by path runs once."""
+    first = _tiny_run("ppo", tmp_path / "a")
+    second = _tiny_run("ppo", tmp_path / "b")
+    taken: dict = {}
+    names = [a.name for a in _agents([first, second], {"damper": "anfis", "vehicle": "suv"}, taken)]
+    assert names == ["agent:ppo-seed0", "agent:b/ppo-seed0"]
+    with pytest.raises(ValueError, match="given twice"):
+        _agents([first], {"damper": "anfis", "vehicle": "suv"}, taken)

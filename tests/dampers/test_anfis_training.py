@@ -250,3 +250,9 @@ def test_a_diverged_training_writes_nothing(tmp_path) -> None:
     with pytest.raises(DamperDataError, match="diverged"):
         fit_damper(read_test_data(data), out, epochs=3, method="gradient", learning_rate=1e30)
     assert not out.exists()
+
+
+def test_zero_epochs_is_refused_by_the_command_line(tmp_path, capsys) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["fit-anfis", "data.csv", "--out", str(tmp_path / "m.json"), "--epochs", "0"])
+    assert "--epochs takes an integer >= 1" in capsys.readouterr().err

@@ -58,3 +58,14 @@ def test_vector_env_spaces_and_bad_actions() -> None:
     bad[2] = np.inf
     with pytest.raises(ValueError, match="finite"):
         vec.step(bad)
+
+
+def test_the_vector_env_refuses_a_step_before_reset() -> None:
+    envs = gym.make_vec("MRQuarterCar-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(RuntimeError, match="reset"):
+        envs.step(np.zeros((2, 1), dtype=np.float32))
+
+
+def test_an_empty_road_class_is_refused() -> None:
+    with pytest.raises(ValueError, match="road class"):
+        gym.make("MRQuarterCar-v0", road_class="")
