@@ -27,7 +27,6 @@ a dict of its fields changes them.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
@@ -35,6 +34,10 @@ from typing import Any
 import numpy as np
 
 from mr_suspension_env.base.records import P
+
+#: The largest noise or offset standard deviation a sensor may have [SI units]: beyond it the
+#: reading is noise alone (and a huge one overflows the readings).
+MAX_SPREAD = 1e3
 
 
 @dataclass(frozen=True)
@@ -51,8 +54,13 @@ class SensorSpec:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"SensorSpec.{f.name} must be finite and >= 0; got {value!r}")
+            number = isinstance(value, int | float | np.integer | np.floating)
+            if isinstance(value, bool) or not (number and 0 <= value <= MAX_SPREAD):
+                raise ValueError(
+                    f"SensorSpec.{f.name} must be a number from 0 to {MAX_SPREAD:g} (SI units); "
+                    f"got {value!r}"
+                )
+            object.__setattr__(self, f.name, float(value))
 
     @property
     def noise(self) -> np.ndarray:

@@ -58,7 +58,7 @@ def test_the_road_does_not_depend_on_the_sensors() -> None:
 def test_bad_sensor_specs_are_refused() -> None:
     with pytest.raises(ValueError, match=r"unknown sensor field\(s\) \['noise'\]"):
         make_sensors({"noise": 1.0})
-    with pytest.raises(ValueError, match="body_noise must be finite and >= 0"):
+    with pytest.raises(ValueError, match="body_noise must be a number from 0 to 1000"):
         SensorSpec(body_noise=-1.0)
     with pytest.raises(TypeError, match="sensor_noise must be"):
         make_sensors("loud")

@@ -34,6 +34,9 @@ from mr_suspension_env.sensors import SensorSpec, make_sensors
 from mr_suspension_env.vehicle import QuarterCarParams, make_vehicle
 
 ACTION_MODES = ("normalized", "physical")
+#: Settings beyond these could not finish: the shortest control period [s], the most control
+#: periods an episode and RK4 steps a period.
+MIN_CONTROL_PERIOD, MAX_STEPS, MAX_SUBSTEPS = 1e-4, 10**7, 1000
 
 
 @dataclass(frozen=True)
@@ -75,6 +78,9 @@ def make_config(
     speed = _number("speed [m/s]", speed)
     episode_length = _number("episode_length [s]", episode_length)
     control_period = _number("control_period [s]", control_period)
+    for name, value in (("road_kwargs", road_kwargs), ("reward_weights", reward_weights)):
+        if value is not None and not isinstance(value, Mapping):
+            raise TypeError(f"{name} must be a dict (name: value); got {value!r}")
     resolved_road = _road(road, road_class, speed, road_kwargs, episode_length)
     if observation not in OBSERVATIONS and observation not in ESTIMATED_OBSERVATIONS:
         modes = sorted(OBSERVATIONS) + sorted(ESTIMATED_OBSERVATIONS)
@@ -85,17 +91,28 @@ def make_config(
     for name, value in (reward_weights or {}).items():
         if name not in REWARD_TERMS:
             raise ValueError(f"unknown reward term {name!r}; the terms are {sorted(REWARD_TERMS)}")
-        if not math.isfinite(value):
+        if not math.isfinite(_number(f"reward weight {name}", value)):
             raise ValueError(f"reward weight {name} must be finite; got {value}")
         weights[name] = float(value)
     if not (episode_length > 0 and control_period > 0 and episode_length >= control_period):
         raise ValueError(
             f"need 0 < control_period <= episode_length [s]; got {control_period}, {episode_length}"
         )
+    if control_period < MIN_CONTROL_PERIOD or episode_length / control_period > MAX_STEPS:
+        raise ValueError(
+            f"need control_period >= {MIN_CONTROL_PERIOD:g} s and at most {MAX_STEPS:.0e} steps "
+            f"an episode; got control_period={control_period}, episode_length={episode_length}"
+        )
     if substeps is None:
         substeps = max(1, math.ceil(control_period / 2e-3 - 1e-9))  # RK4 steps <= 2 ms
-    if int(substeps) != substeps or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer; got {substeps}")
+    if (
+        isinstance(substeps, bool)
+        or not isinstance(substeps, int | float | np.integer | np.floating)
+        or not math.isfinite(substeps)
+        or int(substeps) != substeps
+        or not 1 <= substeps <= MAX_SUBSTEPS
+    ):
+        raise ValueError(f"substeps must be an integer from 1 to {MAX_SUBSTEPS}; got {substeps!r}")
     resolved_damper = make_damper(damper)
     _warn_if_active(resolved_damper)
     return EnvConfig(
@@ -152,9 +169,12 @@ def check_action(action: Any, shapes: tuple[tuple[int, ...], ...]) -> np.ndarray
 
 
 def _number(name: str, value: Any) -> float:
-    """``value`` as a float, or TypeError naming the argument."""
+    """``value`` as a finite float, or TypeError (not a number) or ValueError (not finite)
+    naming the argument."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise TypeError(f"{name} must be a number; got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite; got {value!r}")
     return float(value)
 
 

@@ -188,6 +188,14 @@ def test_bad_actions_fail_or_are_clipped_and_counted() -> None:
         ({"control_period": 0.0}, ValueError, "control_period"),
         ({"wheelbase": 2.7}, TypeError, "wheelbase"),
         ({"road": "sine", "road_class": "B"}, TypeError, "road_class applies"),
+        ({"episode_length": float("inf")}, ValueError, "episode_length .s. must be finite"),
+        ({"substeps": float("nan")}, ValueError, "substeps must be an integer"),
+        ({"substeps": 10**7}, ValueError, "substeps must be an integer from 1 to 1000"),
+        ({"control_period": 1e-12}, ValueError, "control_period >= 0.0001 s"),
+        ({"reward_weights": [1.0]}, TypeError, "reward_weights must be a dict"),
+        ({"road_kwargs": 5}, TypeError, "road_kwargs must be a dict"),
+        ({"sensor_noise": {"body_noise": 1e300}}, ValueError, "from 0 to 1000"),
+        ({"sensor_noise": {"body_noise": True}}, ValueError, "from 0 to 1000"),
     ],
 )
 def test_bad_arguments_fail_clearly(kwargs, error, message) -> None:
@@ -271,3 +279,9 @@ def test_an_active_anfis_damper_is_warned_about_when_an_environment_is_made() ->
     assert active.passivity_margin() < 0  # the fine check agrees
     with pytest.warns(UserWarning, match=r"passivity margin is -\d+ N s/m"):
         gym.make("MRQuarterCar-v0", damper=active)
+
+
+def test_numpy_numbers_are_numbers() -> None:
+    env = gym.make("MRQuarterCar-v0", sensor_noise={"body_noise": np.float32(0.02)},
+                   substeps=np.int64(5))  # fmt: skip
+    assert env.unwrapped.config.sensors.body_noise == pytest.approx(0.02)
