@@ -70,8 +70,13 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
             "without its statistics the agent would see observations it was not trained on"
         )
     if stats.exists():
-        with stats.open("rb") as handle:
-            normalizer = pickle.load(handle)  # a VecNormalize without its venv: statistics only
+        try:
+            with stats.open("rb") as handle:
+                normalizer = pickle.load(handle)  # a VecNormalize without its venv: statistics
+        except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as error:
+            raise ValueError(
+                f"{stats} is not readable normalisation statistics ({error})"
+            ) from None
         normalizer.training = False
     return AgentPredictor(model, normalizer), config
 

@@ -247,6 +247,8 @@ def _model(algo, policy, params, train_env, seed, run, checkpoint, noise):
 
 def _resumed(run: Path, algo: str, timesteps: int | None):
     """(run, hyper-parameters, environment arguments, seed, total steps) of the run to resume."""
+    if not (run / "config.yaml").is_file():
+        raise FileNotFoundError(f"--resume {run}: not a run folder of mr-suspension train")
     config = yaml.safe_load((run / "config.yaml").read_text())
     if config["algo"] != algo:
         raise ValueError(f"{run} was trained with {config['algo']}, not {algo}")

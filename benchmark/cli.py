@@ -220,7 +220,8 @@ def compare(args: argparse.Namespace) -> int:
         if not scenarios:
             raise ValueError("--scenarios needs at least one ROAD@SPEED")
         env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
-        make_config(**env_kwargs)  # a bad damper or vehicle name fails before anything loads
+        for scenario in scenarios:  # a bad name or length fails before anything loads
+            make_config(**env_kwargs, **scenario.env_kwargs())
         chosen = {"all": list(CONTROLLERS), "none": []}.get(
             args.controllers, names(args.controllers)
         )

@@ -95,8 +95,8 @@ def read_test_data(path: str | Path, velocity_cutoff_hz: float = 10.0) -> Damper
             reader = csv.DictReader(handle)
             names = reader.fieldnames or []
             rows = list(reader)
-    except OSError as error:
-        raise fail(f"cannot read ({error})") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as error:  # missing, binary or not CSV
+        raise fail(f"cannot read it as CSV text ({error})") from None
     columns = _unit_columns(names, fail)
     if not rows:
         raise fail("no data rows")

@@ -348,3 +348,12 @@ def test_agent_names_are_unique_by_construction(tmp_path):
     assert names == ["agent:ppo-seed0", "agent:b/ppo-seed0"]
     with pytest.raises(ValueError, match="given twice"):
         _agents([first], {"damper": "anfis", "vehicle": "suv"}, taken)
+
+
+def test_corrupt_statistics_and_a_file_to_resume_are_one_line_errors(tmp_path):
+    run = _tiny_run("ppo", tmp_path)
+    (run / "vecnormalize.pkl").write_bytes(b"not a pickle")
+    with pytest.raises(ValueError, match="not readable normalisation statistics"):
+        agent_policy.load(run)
+    with pytest.raises(FileNotFoundError, match="not a run folder"):
+        train("ppo", 256, resume=run / "model.zip", progress_bar=False)

@@ -237,6 +237,7 @@ def test_the_tables_show_episode_figures() -> None:
     ("args", "words"),
     [
         (["--scenarios", "bump@0.01"], "at least 1.83 m/s"),
+        (["--scenarios", "C@20", "--episode-length", "0.001"], "control_period <= episode_length"),
         (["--out", ""], "--out needs a folder"),
         (["--out", "{file}"], "a file of that name exists"),
         (["--out", "{file}/sub"], "cannot be written there"),

@@ -256,3 +256,10 @@ def test_zero_epochs_is_refused_by_the_command_line(tmp_path, capsys) -> None:
     with pytest.raises(SystemExit):
         cli.main(["fit-anfis", "data.csv", "--out", str(tmp_path / "m.json"), "--epochs", "0"])
     assert "--epochs takes an integer >= 1" in capsys.readouterr().err
+
+
+def test_a_binary_file_is_refused_as_test_data(tmp_path, capsys) -> None:
+    data = tmp_path / "data.csv"
+    data.write_bytes(b"\x00\x01\xff\xfe binary")
+    assert cli.main(["fit-anfis", str(data), "--out", str(tmp_path / "m.json")]) == 2
+    assert "cannot read it as CSV text" in capsys.readouterr().err
