@@ -88,14 +88,21 @@ def kernels(module_name: str) -> ModuleType:
         return _LOADED[module_name]
     form = importlib.import_module(module_name)
     folder = cache_root() / source_key((Path(form.__file__).resolve(),))
-    folder.mkdir(parents=True, exist_ok=True)
     stem = "kernels_" + module_name.replace(".", "_")
     path = folder / f"{stem}.py"
     text = _template().replace(_FORM_IMPORT, f"from {module_name} import force, prepare, stiffness")
-    if not path.exists() or path.read_text() != text:  # rewriting would invalidate the cache
-        partial = path.with_suffix(f".{os.getpid()}.tmp")
-        partial.write_text(text)
-        partial.replace(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if not path.exists() or path.read_text() != text:  # rewriting would invalidate the cache
+            partial = path.with_suffix(f".{os.getpid()}.tmp")
+            partial.write_text(text)
+            partial.replace(path)
+    except OSError as error:
+        raise OSError(
+            f"the compiled core's cache folder {folder} cannot be written ({error}); set "
+            "MR_SUSPENSION_ENV_CACHE to a writable folder (deleting the cache folder is always "
+            "safe)"
+        ) from None
     name = f"_mr_suspension_env_{stem}"  # registered: numba's cache imports it by name
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)

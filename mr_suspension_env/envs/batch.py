@@ -255,8 +255,15 @@ class QuarterCarBatch:
     def _fail(self, status: int, actions: FloatArray) -> None:
         if status < 0:
             raise ValueError(f"actions must be finite; got {actions[~np.isfinite(actions)][:5]}")
+        x = self.state[:, S.z_s : S.v_u + 1]
+        positions, velocities = x[:, [0, 2]], x[:, [1, 3]]
+        sane = np.isfinite(x).all(axis=1)
+        sane &= (np.abs(positions) < BOUNDS[0]).all(axis=1)
+        sane &= (np.abs(velocities) < BOUNDS[1]).all(axis=1)
+        cars = np.flatnonzero(~sane)
+        which = f" (cars {cars[:10].tolist()})" if cars.size else ""
         raise FloatingPointError(
-            f"the state of {status} car(s) became non-finite or left the physical bounds "
+            f"the state of {status} car(s){which} became non-finite or left the physical bounds "
             f"(|z| < {BOUNDS[0]:g} m, |v| < {BOUNDS[1]:g} m/s, |a| < {BOUNDS[2]:g} m/s^2) by "
             f"t = {self.time.max():.4f} s: the integration failed for this damper and road "
             "(a smaller control_period or more substeps may help)"

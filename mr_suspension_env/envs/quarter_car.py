@@ -143,7 +143,11 @@ class MRQuarterCarEnv(gym.Env):
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
-        row = self.batch.step(check_action(action, ((1,), ())))[0]
+        try:
+            row = self.batch.step(check_action(action, ((1,), ())))[0]
+        except FloatingPointError:
+            self._needs_reset = True  # the car's time has moved on, its step count not
+            raise
         values = row.tolist()
         info = self._layout.info_dict(values)
         reward = values[self._layout.reward]

@@ -42,6 +42,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = []
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._failed = False
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -54,6 +55,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
                 raise ValueError(f"need {self.num_envs} seeds; got {len(seeds)}")
         if seed is not None or not self._rngs:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._failed = False
         return self.reset_cars(np.arange(self.num_envs)), {}
 
     def reset_cars(self, cars: Any) -> FloatArray:
@@ -78,9 +80,13 @@ class MRQuarterCarVectorEnv(VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray, dict[str, Any]]:
-        if not self._rngs:
-            raise RuntimeError("call reset() before step()")
-        out = self.batch.step(check_action(actions, ((self.num_envs, 1),)))
+        if not self._rngs or self._failed:
+            raise RuntimeError("call reset() before step() (and after a failed step)")
+        try:
+            out = self.batch.step(check_action(actions, ((self.num_envs, 1),)))
+        except FloatingPointError:
+            self._failed = True  # the cars' times have moved on, their step counts not: reset
+            raise
         restart = self._autoreset.copy()
         self._steps += 1
         layout = self.batch.layout

@@ -69,3 +69,30 @@ def test_the_vector_env_refuses_a_step_before_reset() -> None:
 def test_an_empty_road_class_is_refused() -> None:
     with pytest.raises(ValueError, match="road class"):
         gym.make("MRQuarterCar-v0", road_class="")
+
+
+def test_a_failed_step_names_its_cars_and_asks_for_a_reset() -> None:
+    """A damper far too stiff for the step (10^9 N s/m, one RK4 step a period) diverges."""
+    from mr_suspension_env.dampers import LinearDamper
+
+    stiff = LinearDamper(c_min=1e9, c_max=1e9)
+    envs = gym.make_vec("MRQuarterCar-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                        damper=stiff, substeps=1)  # fmt: skip
+    envs.reset(seed=0)
+    with pytest.raises(FloatingPointError, match=r"\(cars \[0, 1, 2\]\)"):
+        envs.step(np.zeros((3, 1), dtype=np.float32))
+    with pytest.raises(RuntimeError, match="after a failed step"):
+        envs.step(np.zeros((3, 1), dtype=np.float32))
+    envs.reset(seed=0)  # and it runs again
+
+
+def test_an_unwritable_kernel_cache_says_what_to_set(tmp_path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    code = "import gymnasium as gym, mr_suspension_env; gym.make('MRQuarterCar-v0')"
+    env = dict(os.environ, MR_SUSPENSION_ENV_CACHE="/proc/no-such-cache")
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "set MR_SUSPENSION_ENV_CACHE to a writable folder" in done.stderr
