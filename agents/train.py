@@ -169,6 +169,18 @@ def train(
             raise FileExistsError(f"{run} exists: resume it with --resume {run} or choose --out")
     n_envs = int(params.pop("n_envs", 16))
     params.pop("n_timesteps", None)
+    # PPO learns in whole rollouts (n_steps per car), SAC and TD3 in steps of all cars
+    unit = n_envs * (int(params.get("n_steps", 2048)) if algo == "ppo" else 1)
+    if timesteps < unit:
+        raise ValueError(
+            f"--timesteps {timesteps} is less than one rollout of {algo} ({unit} steps: "
+            f"{n_envs} cars"
+            + (f" x n_steps {params.get('n_steps', 2048)})" if algo == "ppo" else ")")
+        )
+    if eval_freq > timesteps:
+        print(f"note: --eval-freq {eval_freq} exceeds the budget of {timesteps} steps: no "
+              "evaluation, so no evaluations.csv, learning_curve.png or best_model.zip",
+              file=sys.stderr)  # fmt: skip
     policy = params.pop("policy", "MlpPolicy")
     normalize = normalize_options(params.pop("normalize", None))
     noise = action_noise(params)
@@ -200,6 +212,13 @@ def train(
     model = _model(algo, policy, params, train_env, seed, run, checkpoint, noise)
     if resume is None:
         (run / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
+    else:  # the configuration stays the first run's; each resume is added to it
+        config = yaml.safe_load((run / "config.yaml").read_text())
+        config["timesteps"] = timesteps
+        config.setdefault("resumes", []).append(
+            {"command": command, "from_steps": int(model.num_timesteps), "to_steps": timesteps}
+        )
+        (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     callbacks = _callbacks(run, eval_env, train_env.num_envs, eval_freq, n_eval, checkpoint_freq,
                            save_replay_buffer)  # fmt: skip
     remaining = timesteps - model.num_timesteps
@@ -324,7 +343,11 @@ def _checkpoint(model, run: Path) -> Path:
 
 
 def _save(model, run: Path) -> None:
-    """The final model, its normalisation statistics and the learning curve."""
+    """The final model, its normalisation statistics and the learning curve; the steps it
+    trained, which a rollout may take past the budget, into the configuration."""
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config["timesteps_trained"] = int(model.num_timesteps)
+    (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     model.save(run / "model.zip")
     normalizer = model.get_vec_normalize_env()
     if normalizer is not None:

@@ -357,3 +357,21 @@ def test_corrupt_statistics_and_a_file_to_resume_are_one_line_errors(tmp_path):
         agent_policy.load(run)
     with pytest.raises(FileNotFoundError, match="not a run folder"):
         train("ppo", 256, resume=run / "model.zip", progress_bar=False)
+
+
+def test_the_budget_and_the_runs_configuration_say_what_ran(tmp_path, capsys):
+    """A budget under one PPO rollout (2 cars x 32 steps) is refused; one off the rollouts is
+    trained to the next rollout and recorded so; resumes are recorded; an evaluation interval
+    over the budget is reported."""
+    import yaml
+
+    with pytest.raises(ValueError, match="less than one rollout"):
+        _tiny_run("ppo", tmp_path / "short", timesteps=32)
+    run = _tiny_run("ppo", tmp_path, timesteps=96)  # one and a half rollouts
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    assert (config["timesteps"], config["timesteps_trained"]) == (96, 128)
+    train("ppo", 1024, resume=run, eval_freq=10_000, n_eval=2, progress_bar=False, command="again")
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    assert config["resumes"] == [{"command": "again", "from_steps": 128, "to_steps": 1024}]
+    assert config["timesteps_trained"] == 1024
+    assert "no evaluation" in capsys.readouterr().err
