@@ -31,6 +31,7 @@ from mr_suspension_env.benchmark.report import text, write
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
 from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
 #: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.
 LOWEST, HIGHEST = 0.5, 20.0
@@ -210,6 +211,17 @@ def _agents(
     return agents
 
 
+def _compile_first(env_kwargs: dict[str, str]) -> None:
+    """One step of two cars with the Kalman observation: whatever kernels the run needs and the
+    cache lacks compile now, announced on lines of their own, not under the progress bar
+    (whose first estimate of the time left would count the compilation)."""
+    env = MRQuarterCarVectorEnv(
+        num_envs=2, observation="kalman", **env_kwargs
+    )  # the parallel kernel
+    env.reset(seed=EVALUATION_SEEDS_FROM)
+    env.step(np.zeros((2, 1), dtype=np.float32))
+
+
 def compare(args: argparse.Namespace) -> int:
     try:
         preset = QUICK if args.quick else FULL
@@ -242,6 +254,7 @@ def compare(args: argparse.Namespace) -> int:
     if len(frequencies) == 1:
         frequencies = [LOWEST]
     steps = work(scenarios, policies, seeds, frequencies)
+    _compile_first(env_kwargs)
     start = time.perf_counter()
     with tqdm(
         total=steps,
