@@ -5,7 +5,7 @@ no display is needed)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,11 +43,20 @@ def _relative(result: Result, policy: str, metric: str) -> tuple[float, float]:
 
 
 def _colours(result: Result) -> dict[str, tuple]:
-    """One distinct colour per policy that is not passive."""
+    """One distinct colour per policy that is not passive, none of them grey (the passive
+    references and the frontier are drawn in greys)."""
     plt = _pyplot()
     others = [p.name for p in result.policies if p.kind != "passive"]
-    cmap = plt.get_cmap("tab10" if len(others) <= 10 else "tab20")
-    return {name: cmap(k % cmap.N) for k, name in enumerate(others)}
+    tab10, tab20 = plt.get_cmap("tab10"), plt.get_cmap("tab20")
+    palette = [tab10(k) for k in range(10) if k != 7]  # tab10's 8th colour is grey
+    palette += [tab20(k) for k in range(1, 20, 2) if k != 15]  # the light shades, grey left out
+    return {name: palette[k % len(palette)] for k, name in enumerate(others)}
+
+
+def _passive_style(result: Result, name: str) -> dict[str, Any]:
+    """Line style of a passive reference: 0 A dashed, the highest current dotted (black)."""
+    least = name == result.reference
+    return {"color": "0.1", "ls": "--" if least else ":", "lw": 1.6}
 
 
 def frontier(result: Result, path: Path) -> Path:
@@ -156,47 +165,46 @@ def transmissibility(result: Result, path: Path) -> Path:
     colours = _colours(result)
     fig, ax = plt.subplots(figsize=(8.5, 4.8))
     for p in _ends_and_others(result):
-        passive = p.kind == "passive"
-        ax.loglog(
-            result.frequencies,
-            result.transmissibility[p.name],
-            "--" if passive else "-",
-            marker=".",
-            color="0.6" if passive else colours[p.name],
-            lw=2 if passive else 1,
-            label=p.name,
-        )
+        style = _passive_style(result, p.name) if p.kind == "passive" else {
+            "color": colours[p.name], "ls": "-", "lw": 1
+        }  # fmt: skip
+        ax.loglog(result.frequencies, result.transmissibility[p.name], marker=".", label=p.name,
+                  **style)  # fmt: skip
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("body acceleration / road acceleration [-]")
     amplitude = result.settings.get("amplitude_m", float("nan"))
     ax.set_title(f"Transmissibility on sine roads of {1e3 * amplitude:g} mm")
     ax.grid(which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, path)
 
 
 def bump(result: Result, path: Path) -> Path:
-    """The body acceleration of every policy over the bump (first seed)."""
+    """The body acceleration of every policy over the bump (first seed): the whole run, and
+    the second around the event, the legend beside them."""
     plt = _pyplot()
     times, series = result.bump
     colours = _colours(result)
-    fig, ax = plt.subplots(figsize=(8.5, 4.4))
+    fig, (whole, zoom) = plt.subplots(1, 2, figsize=(12, 4.4), width_ratios=(3, 2))
     for p in _ends_and_others(result):
-        passive = p.kind == "passive"
-        ax.plot(
-            times,
-            series[p.name],
-            "--" if passive else "-",
-            lw=1.5 if passive else 1,
-            color=("0.3" if p.name == result.reference else "0.6") if passive else colours[p.name],
-            label=p.name,
-        )
+        style = _passive_style(result, p.name) if p.kind == "passive" else {
+            "color": colours[p.name], "ls": "-", "lw": 1
+        }  # fmt: skip
+        for ax in (whole, zoom):
+            ax.plot(times, series[p.name], label=p.name, **style)
     scenario = next(s for s in result.scenarios if not s.random)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("body acceleration [m/s²]")
-    ax.set_title(f"Body acceleration over {scenario.label}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    loud = np.flatnonzero(
+        np.abs(series[result.reference]) > 0.05 * np.abs(series[result.reference]).max()
+    )
+    start = times[loud[0]] if loud.size else times[0]
+    zoom.set_xlim(start - 0.1, start + 0.9)
+    whole.set_title(f"Body acceleration over {scenario.label}")
+    zoom.set_title("the first second from the event")
+    for ax in (whole, zoom):
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+    whole.set_ylabel("body acceleration [m/s²]")
+    zoom.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, path)
 
 
