@@ -53,8 +53,8 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     run.add_argument(
         "--eval-freq",
         type=count("--eval-freq", 1),
-        default=20_000,
-        help="environment steps between evaluations (default 20000)",
+        default=None,
+        help="environment steps between evaluations (default 20000; a resume keeps the run's)",
     )
     run.add_argument(
         "--eval-cars",
@@ -62,7 +62,12 @@ def add_train(commands: argparse._SubParsersAction) -> None:
         default=16,
         help="validation roads per evaluation (default 16)",
     )
-    run.add_argument("--checkpoint-freq", type=count("--checkpoint-freq", 1), default=100_000)
+    run.add_argument(
+        "--checkpoint-freq",
+        type=count("--checkpoint-freq", 1),
+        default=None,
+        help="environment steps between checkpoints (default 100000; a resume keeps the run's)",
+    )
     run.add_argument(
         "--save-replay-buffer",
         action="store_true",

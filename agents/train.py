@@ -68,6 +68,15 @@ def algorithm_class(algo: str):
     return classes[algo]
 
 
+def check_training_seeds(seed: int, n_envs: int) -> None:
+    """ValueError unless the cars' seeds ``seed .. seed + n_envs - 1`` lie below the
+    validation seeds."""
+    if not (0 <= seed and seed + n_envs <= VALIDATION_SEEDS_FROM):
+        raise ValueError(
+            f"training seeds {seed}..{seed + n_envs - 1} must lie in [0, {VALIDATION_SEEDS_FROM})"
+        )
+
+
 def make_envs(
     n_envs: int,
     seed: int,
@@ -82,10 +91,7 @@ def make_envs(
 
     from mr_suspension_env.agents.vec_env import NativeVecEnv
 
-    if not (0 <= seed and seed + n_envs <= VALIDATION_SEEDS_FROM):
-        raise ValueError(
-            f"training seeds {seed}..{seed + n_envs - 1} must lie in [0, {VALIDATION_SEEDS_FROM})"
-        )
+    check_training_seeds(seed, n_envs)
     train = NativeVecEnv(n_envs, **env_kwargs)
     train.seed(seed)
     train = VecMonitor(train)
@@ -139,9 +145,9 @@ def train(
     hyperparams: str | Path | None = None,
     out: str | Path = "runs",
     resume: str | Path | None = None,
-    eval_freq: int = 20_000,
+    eval_freq: int | None = None,
     n_eval: int = 16,
-    checkpoint_freq: int = 100_000,
+    checkpoint_freq: int | None = None,
     progress_bar: bool = True,
     save_replay_buffer: bool = False,
     overrides: Mapping[str, Any] | None = None,
@@ -149,7 +155,8 @@ def train(
     threads: int | None = 1,
 ) -> Path:
     """Train (or, with ``resume``, continue) an agent and return its run folder.
-    ``eval_freq`` and ``checkpoint_freq`` count environment steps (all cars);
+    ``eval_freq`` and ``checkpoint_freq`` count environment steps (all cars; by default
+    :data:`INTERVALS`, or for a resume the run's own);
     ``overrides`` replace hyper-parameters of the file (e.g. a tiny ``policy_kwargs``).
     ``threads`` is torch's thread count (rl-zoo3's ``--num-threads``; None leaves torch's
     default): one thread, the default, trains PPO's 64x64 networks faster on a two-core
@@ -158,8 +165,11 @@ def train(
 
     if threads is not None:
         torch.set_num_threads(threads)
+    intervals = dict(INTERVALS)
     if resume is not None:
         run, params, env_kwargs, seed, timesteps = _resumed(Path(resume), algo, timesteps)
+        config = yaml.safe_load((run / "config.yaml").read_text())
+        intervals |= {key: config[key] for key in INTERVALS if key in config}
     else:
         params = load_hyperparams(algo, hyperparams) | dict(overrides or {})
         timesteps = int(timesteps or params["n_timesteps"])
@@ -167,16 +177,18 @@ def train(
         run = Path(out) / f"{algo}-seed{seed}"
         if (run / "config.yaml").exists() and _has_model(run):
             raise FileExistsError(f"{run} exists: resume it with --resume {run} or choose --out")
+    eval_freq = intervals["eval_freq"] if eval_freq is None else eval_freq
+    checkpoint_freq = intervals["checkpoint_freq"] if checkpoint_freq is None else checkpoint_freq
     n_envs = int(params.pop("n_envs", 16))
     params.pop("n_timesteps", None)
     # PPO learns in whole rollouts (n_steps per car), SAC and TD3 in steps of all cars
-    unit = n_envs * (int(params.get("n_steps", 2048)) if algo == "ppo" else 1)
-    if timesteps < unit:
+    per_car = int(params.get("n_steps", 2048)) if algo == "ppo" else 1
+    if timesteps < n_envs * per_car:
         raise ValueError(
-            f"--timesteps {timesteps} is less than one rollout of {algo} ({unit} steps: "
-            f"{n_envs} cars"
-            + (f" x n_steps {params.get('n_steps', 2048)})" if algo == "ppo" else ")")
+            f"--timesteps {timesteps} is less than one rollout of {algo}: {n_envs * per_car} "
+            f"steps ({n_envs} cars x {per_car})"
         )
+    check_training_seeds(seed, n_envs)  # before the run folder exists
     if eval_freq > timesteps:
         print(f"note: --eval-freq {eval_freq} exceeds the budget of {timesteps} steps: no "
               "evaluation, so no evaluations.csv, learning_curve.png or best_model.zip",
@@ -198,6 +210,8 @@ def train(
         },
         "training_seeds": [seed, seed + n_envs - 1],
         "validation_seeds": [VALIDATION_SEEDS_FROM, VALIDATION_SEEDS_FROM + n_eval - 1],
+        "eval_freq": eval_freq,
+        "checkpoint_freq": checkpoint_freq,
         "versions": _versions(),
         "command": command,
     }
@@ -298,6 +312,10 @@ def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_rep
         save_replay_buffer=save_replay_buffer,
     )
     return CallbackList([evaluation, checkpoints])
+
+
+#: Environment steps between evaluations and between checkpoints, unless given.
+INTERVALS = {"eval_freq": 20_000, "checkpoint_freq": 100_000}
 
 
 class TrainingInterrupted(KeyboardInterrupt):

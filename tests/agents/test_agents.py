@@ -375,3 +375,16 @@ def test_the_budget_and_the_runs_configuration_say_what_ran(tmp_path, capsys):
     assert config["resumes"] == [{"command": "again", "from_steps": 128, "to_steps": 1024}]
     assert config["timesteps_trained"] == 1024
     assert "no evaluation" in capsys.readouterr().err
+
+
+def test_a_resume_keeps_the_runs_intervals_and_a_refused_seed_leaves_no_folder(tmp_path):
+    import yaml
+
+    run = _tiny_run("ppo", tmp_path, timesteps=128)  # evaluations and checkpoints every 64
+    train("ppo", 256, resume=run, n_eval=2, progress_bar=False)
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    assert (config["eval_freq"], config["checkpoint_freq"]) == (64, 64)
+    assert (run / "checkpoints" / "rl_model_256_steps.zip").exists()  # the run's own interval
+    with pytest.raises(ValueError, match="training seeds"):
+        train("ppo", 64, 899_999, out=tmp_path / "refused", overrides=TINY["ppo"])
+    assert not (tmp_path / "refused").exists()
