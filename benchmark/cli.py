@@ -120,6 +120,11 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     )
     cmp.add_argument("--no-shipped", action="store_true", help="leave out the shipped agents")
     cmp.add_argument(
+        "--allow-mismatch",
+        action="store_true",
+        help="run agents trained on another damper or vehicle too (their names say which)",
+    )
+    cmp.add_argument(
         "--frequencies",
         type=count("--frequencies", 0),
         default=None,
@@ -177,11 +182,13 @@ def _agents(
     env_kwargs: dict[str, str],
     taken: dict[str, Path | None],
     shipped: bool = False,
+    allow_mismatch: bool = False,
 ) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
-    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note.
-    Names are unique: ``taken`` maps the names in use to their run folders (None for other
-    policies) and gains the new ones."""
+    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note;
+    with ``allow_mismatch`` it runs, its name saying what it was trained on. Names are unique:
+    ``taken`` maps the names in use to their run folders (None for other policies) and gains
+    the new ones."""
     if not paths:
         return []
     from mr_suspension_env.agents.policy import agent_policy
@@ -192,13 +199,18 @@ def _agents(
         run = Path(agent.parameters["run"]).resolve()
         if run in taken.values():
             raise ValueError(f"the agent {path} is given twice")
-        if agent.name in taken:  # two run folders of one name: the parent folder tells them apart
-            agent = agent_policy(path, name=f"agent:{run.parent.name}/{run.name}")
-        taken[agent.name] = run
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         wrong = [key for key in trained if trained[key] != env_kwargs[key]]
-        if not wrong:
+        name = agent.name
+        if name in taken:  # two run folders of one name: the parent folder tells them apart
+            name = f"agent:{run.parent.name}/{run.name}"
+        if wrong and allow_mismatch:
+            name += " [trained on " + ", ".join(str(trained[key]) for key in wrong) + "]"
+        if name != agent.name:
+            agent = agent_policy(path, name=name)
+        taken[agent.name] = run
+        if not wrong or allow_mismatch:
             agents.append(agent)
             continue
         what = ", ".join(f"{key}={trained[key]!r}" for key in wrong)
@@ -207,7 +219,9 @@ def _agents(
                   file=sys.stderr)  # fmt: skip
             continue
         ran = ", ".join(f"{key}={env_kwargs[key]!r}" for key in wrong)
-        raise ValueError(f"{path} was trained with {what}; compare runs {ran}")
+        raise ValueError(
+            f"{path} was trained with {what}; compare runs {ran} (--allow-mismatch runs it)"
+        )
     return agents
 
 
@@ -241,10 +255,11 @@ def compare(args: argparse.Namespace) -> int:
         policies += controller_policies(chosen, reference=not args.no_reference)
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
         given = [p.resolve() if p.is_dir() else p.resolve().parent for p in map(Path, args.agent)]
-        policies += _agents(args.agent, env_kwargs, taken)
+        mismatch = args.allow_mismatch
+        policies += _agents(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
         if not args.no_shipped:  # a shipped agent also given with --agent runs once
             shipped = [p for p in shipped_agents() if p.resolve() not in given]
-            policies += _agents(shipped, env_kwargs, taken, shipped=True)
+            policies += _agents(shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch)
         out = _output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)

@@ -388,3 +388,10 @@ def test_a_resume_keeps_the_runs_intervals_and_a_refused_seed_leaves_no_folder(t
     with pytest.raises(ValueError, match="training seeds"):
         train("ppo", 64, 899_999, out=tmp_path / "refused", overrides=TINY["ppo"])
     assert not (tmp_path / "refused").exists()
+
+
+def test_a_mismatch_runs_only_when_asked_and_says_so():
+    shipped = shipped_agents()
+    lugre = {"damper": "lugre", "vehicle": "suv"}
+    (agent,) = _agents(shipped, lugre, {}, shipped=True, allow_mismatch=True)
+    assert agent.name == "agent:ppo-kalman [trained on anfis]"
