@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 import sys
 import time
 from pathlib import Path
@@ -48,8 +49,16 @@ def compile_announced(kernel, *args):
     if kernel in _READY:
         return kernel(*args)
     if _cached(kernel):
+        try:
+            result = kernel(*args)  # loads the compiled code from numba's cache
+        except (pickle.UnpicklingError, EOFError) as error:
+            folder = Path(kernel.py_func.__code__.co_filename).parent
+            raise RuntimeError(
+                f"numba's cache of the compiled core in {folder} is corrupt ({error}); deleting "
+                "that folder is always safe: the next run compiles the core again"
+            ) from None
         _READY.add(kernel)
-        return kernel(*args)
+        return result
     name = kernel.py_func.__name__
     print(
         f"mr_suspension_env: compiling the simulation core ({name}; once per install or edit "

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -96,3 +98,23 @@ def test_an_unwritable_kernel_cache_says_what_to_set(tmp_path) -> None:
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert done.returncode != 0
     assert "set MR_SUSPENSION_ENV_CACHE to a writable folder" in done.stderr
+
+
+def test_a_corrupt_kernel_cache_says_that_deleting_it_is_safe(tmp_path) -> None:
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    from mr_suspension_env.engine import kernels
+
+    gym.make("MRQuarterCar-v0").reset(seed=0)  # the look kernel is in this process's cache
+    folder = Path(kernels.kernels("mr_suspension_env.dampers.anfis_form").__file__).parent
+    shutil.copytree(folder, tmp_path / "cache" / folder.name)  # the default damper's kernels
+    for index in (tmp_path / "cache").rglob("*.nbi"):
+        index.write_bytes(b"garbage")
+    code = "import gymnasium as gym, mr_suspension_env; gym.make('MRQuarterCar-v0').reset(seed=0)"
+    env = dict(os.environ, MR_SUSPENSION_ENV_CACHE=str(tmp_path / "cache"))
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "is corrupt" in done.stderr and "deleting that folder is always safe" in done.stderr
