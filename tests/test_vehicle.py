@@ -14,6 +14,10 @@ def test_parameters_are_validated() -> None:
         QuarterCarParams(sprung_mass=-1.0)
     with pytest.raises(ValueError, match="tyre_damping must be finite and >= 0"):
         QuarterCarParams(tyre_damping=float("nan"))
+    with pytest.raises(TypeError, match="sprung_mass must be a number; got 'heavy'"):
+        QuarterCarParams(sprung_mass="heavy")
+    with pytest.raises(TypeError, match="motion_ratio must be a number; got True"):
+        QuarterCarParams(motion_ratio=True)
     assert QuarterCarParams().static_tyre_load == pytest.approx(500 * 9.81)
 
 

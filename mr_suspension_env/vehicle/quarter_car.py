@@ -75,6 +75,10 @@ class QuarterCarParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(
+                value, int | float | np.integer | np.floating
+            ):
+                raise TypeError(f"QuarterCarParams.{f.name} must be a number; got {value!r}")
             allowed_zero = f.name in ("tyre_damping", "coil_time_constant")
             if not math.isfinite(value) or value < 0 or (value == 0 and not allowed_zero):
                 rule = ">= 0" if allowed_zero else "> 0"
