@@ -31,13 +31,10 @@ saved (``--save-replay-buffer``; without it the buffer starts empty and the run 
 from __future__ import annotations
 
 import contextlib
-import json
 import platform
-import re
 import signal
 import sys
 import threading
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -45,6 +42,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from mr_suspension_env.agents.checkpoints import has_model, latest_checkpoint, save_checkpoint
 from mr_suspension_env.agents.config import (
     action_noise,
     load_hyperparams,
@@ -112,31 +110,6 @@ def make_envs(
     return train, evaluation
 
 
-def saved_steps(model: Path) -> int:
-    """The environment steps a saved Stable-Baselines3 model had trained (its ``data``)."""
-    with zipfile.ZipFile(model) as archive:
-        return int(json.loads(archive.read("data"))["num_timesteps"])
-
-
-def _latest_checkpoint(run: Path) -> tuple[Path, Path | None, Path | None]:
-    """The newest model of a run by its step count, the checkpoints' and the final model
-    alike (a resumed run's final model is newer than its last checkpoint), with its
-    normalisation statistics and replay buffer where they were saved."""
-    found = []
-    for model in (run / "checkpoints").glob("rl_model_*_steps.zip"):
-        steps = re.findall(r"_(\d+)_steps", model.name)[0]
-        stats = run / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl"
-        buffer = run / "checkpoints" / f"rl_model_replay_buffer_{steps}_steps.pkl"
-        found.append((int(steps), 0, model, stats, buffer))
-    final = run / "model.zip"
-    if final.exists():  # preferred at equal steps: it is what the run ended with
-        found.append((saved_steps(final), 1, final, run / "vecnormalize.pkl", None))
-    if not found:
-        raise FileNotFoundError(f"{run} holds no checkpoint and no model.zip to resume from")
-    _, _, model, stats, buffer = max(found, key=lambda entry: entry[:2])
-    return model, stats if stats.exists() else None, buffer if buffer and buffer.exists() else None
-
-
 def train(
     algo: str,
     timesteps: int | None = None,
@@ -175,7 +148,7 @@ def train(
         timesteps = int(timesteps or params["n_timesteps"])
         env_kwargs = dict(env_kwargs or {})
         run = Path(out) / f"{algo}-seed{seed}"
-        if (run / "config.yaml").exists() and _has_model(run):
+        if (run / "config.yaml").exists() and has_model(run):
             raise FileExistsError(f"{run} exists: resume it with --resume {run} or choose --out")
     eval_freq = intervals["eval_freq"] if eval_freq is None else eval_freq
     checkpoint_freq = intervals["checkpoint_freq"] if checkpoint_freq is None else checkpoint_freq
@@ -216,7 +189,7 @@ def train(
         "command": command,
     }
     run.mkdir(parents=True, exist_ok=True)
-    checkpoint = _latest_checkpoint(run) if resume is not None else (None, None, None)
+    checkpoint = latest_checkpoint(run) if resume is not None else (None, None, None)
     if checkpoint[0] is not None and normalize is not None and checkpoint[1] is None:
         raise FileNotFoundError(
             f"{checkpoint[0]} has no normalisation statistics beside it: resuming would start "
@@ -247,7 +220,7 @@ def train(
                     tb_log_name=algo,
                 )
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was trained, then stop
-            saved_at = _checkpoint(model, run)
+            saved_at = save_checkpoint(model, run)
             train_env.close()
             eval_env.close()
             raise TrainingInterrupted(
@@ -323,11 +296,6 @@ class TrainingInterrupted(KeyboardInterrupt):
     where)."""
 
 
-def _has_model(run: Path) -> bool:
-    """Whether the run folder holds a model to resume from (a checkpoint or the final one)."""
-    return (run / "model.zip").exists() or any((run / "checkpoints").glob("rl_model_*_steps.zip"))
-
-
 @contextlib.contextmanager
 def _interrupt_on_sigterm():
     """SIGTERM raises KeyboardInterrupt, as Ctrl-C does, while the block runs (in the main
@@ -344,20 +312,6 @@ def _interrupt_on_sigterm():
         yield
     finally:
         signal.signal(signal.SIGTERM, before)
-
-
-def _checkpoint(model, run: Path) -> Path:
-    """A checkpoint of the model and its normalisation statistics at its step count, named as
-    the checkpoints of training are (so that resume takes it)."""
-    steps = model.num_timesteps
-    folder = run / "checkpoints"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"rl_model_{steps}_steps.zip"
-    model.save(path)
-    normalizer = model.get_vec_normalize_env()
-    if normalizer is not None:
-        normalizer.save(str(folder / f"rl_model_vecnormalize_{steps}_steps.pkl"))
-    return path
 
 
 def _save(model, run: Path) -> None:

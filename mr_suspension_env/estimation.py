@@ -49,7 +49,6 @@ import numpy as np
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import CompiledForce
 from mr_suspension_env.engine.outputs import observation_table
-from mr_suspension_env.metrics import wk_analog
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES, ISO8608_N0, ISO8608Base
 from mr_suspension_env.vehicle import linear_state_space
 
@@ -321,51 +320,6 @@ class BatchEstimator:
         return self.x
 
 
-def wk_state_space() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """State space (A, B, C, D) of ISO 2631-1 Wk's high pass and weighting stages, without the
-    100 Hz band limit (it lies above the control rate's Nyquist frequency): scipy's
-    controllable canonical form of :func:`mr_suspension_env.metrics.wk_analog`."""
-    from scipy import signal
-
-    return signal.tf2ss(*wk_analog(low_pass=False))
-
-
-@functools.cache
-def _wk_discrete(period: float) -> tuple[FloatArray, FloatArray]:
-    """(A, b) of :func:`wk_state_space` over ``period`` [s], zero-order hold: computed once per
-    period (the shaped LQR makes new states at every reset), read-only as they are shared."""
-    from scipy import signal
-
-    a, b, _, _ = wk_state_space()
-    size = a.shape[0]
-    ad, bd, *_ = signal.cont2discrete(
-        (a, b, np.eye(size), np.zeros((size, 1))), period, method="zoh"
-    )
-    bd = bd[:, 0].copy()
-    ad.setflags(write=False)
-    bd.setflags(write=False)
-    return ad, bd
-
-
-class WkStates:
-    """The states of :func:`wk_state_space` run on the measured body acceleration of N cars,
-    discretised exactly over the control period with the reading held (zero-order hold):
-    a weighting a car can compute on board. The shaped LQR controller feeds back these states
-    and the "kalman-wk" observation carries them (both after the reading of the same step)."""
-
-    def __init__(self, period: float, n: int) -> None:
-        self.a, self.b = _wk_discrete(period)
-        self.x = np.zeros((n, self.a.shape[0]))
-
-    def reset(self, cars: np.ndarray | slice = slice(None)) -> None:
-        self.x[cars] = 0.0
-
-    def update(self, acceleration: FloatArray) -> FloatArray:
-        """Advance by one period with the body accelerations [m/s^2] (N,) just read."""
-        self.x = self.x @ self.a.T + np.asarray(acceleration, dtype=float)[:, None] * self.b
-        return self.x
-
-
 @functools.cache
 def _scales(mode: str) -> FloatArray:
     """The observation scales of ``mode``."""
@@ -384,7 +338,8 @@ def kalman_observation(
     """The "kalman" observations (N, 7) (outputs.ESTIMATED_OBSERVATIONS) from estimates ``x``
     (N, 8, or N, 4: the states the mode shows) and "sensors" observations (N, 5): each entry
     of the mode's table from the readings or the estimate of that name; with the Wk states
-    ``wk`` (N, 6) of :class:`WkStates`, the "kalman-wk" observations (N, 13)."""
+    ``wk`` (N, 6) of :class:`~mr_suspension_env.metrics.WkStates`, the "kalman-wk" observations
+    (N, 13)."""
     mode = "kalman" if wk is None else "kalman-wk"
     raw = sensors * _scales("sensors")
     read = _columns("sensors")

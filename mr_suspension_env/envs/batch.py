@@ -36,8 +36,8 @@ from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import BOUNDS
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
-from mr_suspension_env.estimation import BatchEstimator, WkStates, kalman_observation, readings
-from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
+from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
+from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics, WkStates
 from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
 from mr_suspension_env.roads import kernel as road_kernel
 
