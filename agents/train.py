@@ -154,18 +154,8 @@ def train(
     checkpoint_freq = intervals["checkpoint_freq"] if checkpoint_freq is None else checkpoint_freq
     n_envs = int(params.pop("n_envs", 16))
     params.pop("n_timesteps", None)
-    # PPO learns in whole rollouts (n_steps per car), SAC and TD3 in steps of all cars
-    per_car = int(params.get("n_steps", 2048)) if algo == "ppo" else 1
-    if timesteps < n_envs * per_car:
-        raise ValueError(
-            f"--timesteps {timesteps} is less than one rollout of {algo}: {n_envs * per_car} "
-            f"steps ({n_envs} cars x {per_car})"
-        )
+    _check_budget(algo, params, n_envs, timesteps, eval_freq)
     check_training_seeds(seed, n_envs)  # before the run folder exists
-    if eval_freq > timesteps:
-        print(f"note: --eval-freq {eval_freq} exceeds the budget of {timesteps} steps: no "
-              "evaluation, so no evaluations.csv, learning_curve.png or best_model.zip",
-              file=sys.stderr)  # fmt: skip
     policy = params.pop("policy", "MlpPolicy")
     normalize = normalize_options(params.pop("normalize", None))
     noise = action_noise(params)
@@ -199,15 +189,47 @@ def train(
     model = _model(algo, policy, params, train_env, seed, run, checkpoint, noise)
     if resume is None:
         (run / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
-    else:  # the configuration stays the first run's; each resume is added to it
-        config = yaml.safe_load((run / "config.yaml").read_text())
-        config["timesteps"] = timesteps
-        config.setdefault("resumes", []).append(
-            {"command": command, "from_steps": int(model.num_timesteps), "to_steps": timesteps}
-        )
-        (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    else:
+        _record_resume(run, command, int(model.num_timesteps), timesteps)
     callbacks = _callbacks(run, eval_env, train_env.num_envs, eval_freq, n_eval, checkpoint_freq,
                            save_replay_buffer)  # fmt: skip
+    try:
+        _learn(model, timesteps, callbacks, progress_bar, resume is None, algo, run)
+    finally:
+        train_env.close()
+        eval_env.close()
+    return run
+
+
+def _check_budget(algo: str, params: dict[str, Any], n_envs: int, timesteps: int,
+                  eval_freq: int) -> None:  # fmt: skip
+    """A budget under one rollout is refused; an evaluation interval beyond it is reported.
+    PPO learns in whole rollouts (n_steps per car), SAC and TD3 in steps of all cars."""
+    per_car = int(params.get("n_steps", 2048)) if algo == "ppo" else 1
+    if timesteps < n_envs * per_car:
+        raise ValueError(
+            f"--timesteps {timesteps} is less than one rollout of {algo}: {n_envs * per_car} "
+            f"steps ({n_envs} cars x {per_car})"
+        )
+    if eval_freq > timesteps:
+        print(f"note: --eval-freq {eval_freq} exceeds the budget of {timesteps} steps: no "
+              "evaluation, so no evaluations.csv, learning_curve.png or best_model.zip",
+              file=sys.stderr)  # fmt: skip
+
+
+def _record_resume(run: Path, command: str, start: int, timesteps: int) -> None:
+    """Add a resume to the run's configuration (which otherwise stays the first run's)."""
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config["timesteps"] = timesteps
+    config.setdefault("resumes", []).append(
+        {"command": command, "from_steps": start, "to_steps": timesteps}
+    )
+    (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+
+
+def _learn(model, timesteps, callbacks, progress_bar, new, algo, run: Path) -> None:
+    """Train ``model`` up to ``timesteps`` and save it; on Ctrl-C or SIGTERM save a checkpoint
+    at the steps reached and raise :class:`TrainingInterrupted`."""
     remaining = timesteps - model.num_timesteps
     if remaining > 0:
         try:
@@ -216,21 +238,16 @@ def train(
                     remaining,
                     callback=callbacks,
                     progress_bar=progress_bar and _has_progress_bar(),
-                    reset_num_timesteps=resume is None,
+                    reset_num_timesteps=new,
                     tb_log_name=algo,
                 )
-        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was trained, then stop
+        except KeyboardInterrupt:  # keep what was trained, then stop
             saved_at = save_checkpoint(model, run)
-            train_env.close()
-            eval_env.close()
             raise TrainingInterrupted(
                 f"interrupted at {model.num_timesteps} steps; saved {saved_at}: resume with "
                 f"--resume {run}"
             ) from None
     _save(model, run)
-    train_env.close()
-    eval_env.close()
-    return run
 
 
 def _model(algo, policy, params, train_env, seed, run, checkpoint, noise):
