@@ -38,7 +38,8 @@ class AgentPredictor:
         return self.model.predict(obs, state, episode_start, deterministic)
 
 
-def _run_folder(path: Path) -> tuple[Path, Path]:
+def run_folder(path: Path) -> tuple[Path, Path]:
+    """(run folder, model file) of a run folder or of its model file."""
     if path.is_dir():
         return path, path / "model.zip"
     return path.parent, path
@@ -48,7 +49,7 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
     """The predictor of a trained agent and its run's configuration."""
     from mr_suspension_env.agents.train import algorithm_class
 
-    run, model_file = _run_folder(Path(path))
+    run, model_file = run_folder(Path(path))
     config_file = run / "config.yaml"
     if not model_file.exists() or not config_file.exists():
         raise FileNotFoundError(
@@ -84,7 +85,7 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
 def agent_policy(path: str | Path, name: str | None = None) -> Policy:
     """The benchmark policy of a trained agent, named ``agent:<run folder>`` by default."""
     predictor, config = load(path)
-    run, _ = _run_folder(Path(path))
+    run, _ = run_folder(Path(path))
     observation = config.get("env_kwargs", {}).get("observation", "sensors")
     return Policy(
         name or f"agent:{run.name}",

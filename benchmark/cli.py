@@ -9,6 +9,7 @@ Stable-Baselines3, torch and PyYAML are imported for them alone.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -191,14 +192,16 @@ def _agents(
     the new ones."""
     if not paths:
         return []
-    from mr_suspension_env.agents.policy import agent_policy
+    from mr_suspension_env.agents.policy import agent_policy, run_folder
 
     agents = []
     for path in paths:
-        agent = agent_policy(path)
-        run = Path(agent.parameters["run"]).resolve()
+        run = run_folder(Path(path))[0].resolve()
         if run in taken.values():
+            if shipped:  # also given with --agent: it runs once
+                continue
             raise ValueError(f"the agent {path} is given twice")
+        agent = agent_policy(path)
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         wrong = [key for key in trained if trained[key] != env_kwargs[key]]
@@ -207,8 +210,7 @@ def _agents(
             name = f"agent:{run.parent.name}/{run.name}"
         if wrong and allow_mismatch:
             name += " [trained on " + ", ".join(str(trained[key]) for key in wrong) + "]"
-        if name != agent.name:
-            agent = agent_policy(path, name=name)
+        agent = dataclasses.replace(agent, name=name)
         taken[agent.name] = run
         if not wrong or allow_mismatch:
             agents.append(agent)
@@ -254,11 +256,10 @@ def compare(args: argparse.Namespace) -> int:
         policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
         policies += controller_policies(chosen, reference=not args.no_reference)
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
-        given = [p.resolve() if p.is_dir() else p.resolve().parent for p in map(Path, args.agent)]
         mismatch = args.allow_mismatch
         policies += _agents(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
-        if not args.no_shipped:  # a shipped agent also given with --agent runs once
-            shipped = [p for p in shipped_agents() if p.resolve() not in given]
+        if not args.no_shipped:
+            shipped = shipped_agents()
             policies += _agents(shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch)
         out = _output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:

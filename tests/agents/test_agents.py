@@ -348,6 +348,11 @@ def test_agent_names_are_unique_by_construction(tmp_path):
     assert names == ["agent:ppo-seed0", "agent:b/ppo-seed0"]
     with pytest.raises(ValueError, match="given twice"):
         _agents([first], {"damper": "anfis", "vehicle": "suv"}, taken)
+    shipped = shipped_agents()
+    suv = {"damper": "anfis", "vehicle": "suv"}
+    given = {}
+    assert len(_agents([shipped[0] / "model.zip"], suv, given)) == 1  # by path, as --agent
+    assert _agents(shipped, suv, given, shipped=True) == []  # then not again
 
 
 def test_corrupt_statistics_and_a_file_to_resume_are_one_line_errors(tmp_path):
