@@ -140,8 +140,11 @@ def train(
         torch.set_num_threads(threads)
     intervals = dict(INTERVALS)
     if resume is not None:
-        run, params, env_kwargs, seed, timesteps = _resumed(Path(resume), algo, timesteps)
-        config = yaml.safe_load((run / "config.yaml").read_text())
+        run, config = Path(resume), _resumed(Path(resume), algo)
+        params = dict(config["hyperparams"])
+        params["policy_kwargs"] = read_expression("policy_kwargs", params.get("policy_kwargs"))
+        env_kwargs, seed = config["env_kwargs"], config["seed"]
+        timesteps = int(timesteps or config["timesteps"])
         intervals |= {key: config[key] for key in INTERVALS if key in config}
     else:
         params = load_hyperparams(algo, hyperparams) | dict(overrides or {})
@@ -268,16 +271,14 @@ def _model(algo, policy, params, train_env, seed, run, checkpoint, noise):
     return model
 
 
-def _resumed(run: Path, algo: str, timesteps: int | None):
-    """(run, hyper-parameters, environment arguments, seed, total steps) of the run to resume."""
+def _resumed(run: Path, algo: str) -> dict[str, Any]:
+    """The configuration of the run to resume, checked."""
     if not (run / "config.yaml").is_file():
         raise FileNotFoundError(f"--resume {run}: not a run folder of mr-suspension train")
     config = yaml.safe_load((run / "config.yaml").read_text())
     if config["algo"] != algo:
         raise ValueError(f"{run} was trained with {config['algo']}, not {algo}")
-    params = dict(config["hyperparams"])
-    params["policy_kwargs"] = read_expression("policy_kwargs", params.get("policy_kwargs"))
-    return run, params, config["env_kwargs"], config["seed"], int(timesteps or config["timesteps"])
+    return config
 
 
 def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_replay_buffer):
