@@ -8,24 +8,85 @@ names the linear damper's form, so it imports and compiles as an ordinary module
 
 import numba
 
+from mr_suspension_env.base.records import M, P, S
 from mr_suspension_env.dampers.linear import force, prepare, stiffness  # the damper form
 from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
 from mr_suspension_env.engine import rig as _rig
+from mr_suspension_env.engine import rk4
+from mr_suspension_env.engine.observe import measure, quantities
+from mr_suspension_env.roads.kernel import road_at
 
 _OPTIONS = {"cache": True, "error_model": "numpy"}
 
 
-# One period of the cars first, ..., last - 1, compiled once and called by both stepping
-# kernels (inlined into each, and into numba's parallel loop, it took several times as long to
-# compile). Without reference counting, as base.jit.called: nothing in a period allocates.
+# The two compositions that call the damper form's functions: a period of one car (the named
+# steps of mr_suspension_env.engine.period in order) and a look at one car. They live here, where
+# the damper's functions are globals, so that each compiles once on its own and is called:
+# numba cannot cache a kernel that hands a compiled function to one it calls rather than
+# inlines, and inlining them (with everything inlined into them) took far longer to compile.
+# Without reference counting, as base.jit.called: nothing in them allocates.
+@numba.njit(_nrt=False, **_OPTIONS)
+def period(p, state, keys, road_in, action, refine, out, work, n):
+    """Advance car n by one control period and write its output row; returns 1 if its state
+    became non-finite or left its physical bounds (:data:`~mr_suspension_env.engine.period.
+    BOUNDS`), else 0.
+
+    ``refine`` 0 lets the car refine each nominal RK4 step from the state at its start, so
+    that a damper state that stiffens within the period is followed; a positive ``refine``
+    fixes the refinement for the whole period (roads sampled in numpy need their stage times
+    before the step)."""
+    row = work[n]
+    cmd, clipped = _period.command(p, action[n])
+    state[n, S.metrics + M.clips] += 1.0 if clipped else 0.0
+    _period.load_damper_states(p, state, row, n)
+    sums = int(p[P.work_terms])
+    for k in range(int(p[int(p[P.term_table])])):
+        row[sums + k] = 0.0
+    x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
+    i0, t = state[n, S.current], state[n, S.time]
+    i, road_z, road_v, ts = _period.stage(p, state, keys, road_in, n, 0, 0.0, t, cmd, i0)
+    prepare(p, row, i)
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
+    for s in range(int(p[P.substeps])):
+        m = refine if refine else _period.refined(stiffness, p, row, x0, x1, x2, x3)
+        for r in range(m):
+            forces = _period.evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
+            if r == 0:  # metrics and reward terms sample at the nominal step rate
+                _period.sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped,
+                               ts)  # fmt: skip
+            x0, x1, x2, x3, i, road_z, road_v, ts = _period.rk4_step(
+                prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
+                x0, x1, x2, x3, forces,
+            )  # fmt: skip
+    return _period.finish(force, p, state, keys, row, out, n, x0, x1, x2, x3, i, road_z, road_v,
+                          cmd, clipped)  # fmt: skip
+
+
+@numba.njit(_nrt=False, **_OPTIONS)
+def look_at(p, state, keys, road_in, out, work, n):
+    """Car n's observation and info values at its present state, without stepping (what a
+    reset returns); the reward columns are zero."""
+    row = work[n]
+    _period.load_damper_states(p, state, row, n)
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
+    x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
+    i, t = state[n, S.current], state[n, S.time]
+    road_z, road_v = road_at(p, state, keys, road_in, n, 0, t)
+    prepare(p, row, i)
+    forces = _period.evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
+    q = int(p[P.work_quantities])
+    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, i, False, t)
+    measure(row, q, p, state, keys, n, True)
+    _period.write_outputs(p, row, q, 0, 0, out, n)
+
+
+# The periods of the cars first, ..., last - 1, called by both stepping kernels.
 @numba.njit(_nrt=False, **_OPTIONS)
 def periods(p, state, keys, road_in, action, refine, out, work, first, last):
     bad = 0
     for n in range(first, last):
-        bad += _period.period(
-            prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, n
-        )
+        bad += period(p, state, keys, road_in, action, refine, out, work, n)
     return bad
 
 
@@ -58,7 +119,7 @@ def step_many(p, state, keys, road_in, action, refine, out, work):
 @numba.njit(**_OPTIONS)
 def look(p, state, keys, road_in, out, work, cars):
     for n in cars:
-        _period.look(prepare, force, p, state, keys, road_in, out, work, n)
+        look_at(p, state, keys, road_in, out, work, n)
 
 
 @numba.njit(**_OPTIONS)

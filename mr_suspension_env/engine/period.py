@@ -19,9 +19,11 @@ keep their nominal sample rate). Choosing at every nominal step, not once per pe
 a state that stiffens within the period (a LuGre damper on ISO class G-H roads). A state that
 becomes non-finite or leaves :data:`BOUNDS` makes the step fail with an error.
 
-The damper model comes in as its three compiled functions (``prepare``, ``force``,
-``stiffness``: the interface of :mod:`mr_suspension_env.dampers.forms`); the kernels of
-:mod:`mr_suspension_env.engine.kernels` name them.
+This module holds the period's named steps; the period itself, the sequence of them
+(``period`` in :mod:`mr_suspension_env.engine.kernel_template`), is compiled once per damper
+model beside the kernels that name the damper's three compiled functions (``prepare``,
+``force``, ``stiffness``: the interface of :mod:`mr_suspension_env.dampers.forms`); the steps
+that call them take them as arguments and are inlined there.
 """
 
 from __future__ import annotations
@@ -35,7 +37,6 @@ from mr_suspension_env.base.records import (
     S_SIZE,
     TERM_ENTRY,
     TERM_SIZE,
-    M,
     P,
     S,
 )
@@ -83,7 +84,7 @@ def evaluate(force, p, sc, z_s, v_s, z_u, v_u, z, rate, road_z, road_v):
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def _refined(stiffness, p, sc, z_s, v_s, z_u, v_u):
+def refined(stiffness, p, sc, z_s, v_s, z_u, v_u):
     """RK4 steps per nominal step at this car state, the damper prepared in ``sc``: keeps
     stiffness x step <= STIFF_STEP."""
     d, v = car.damper_motion(p, z_s, v_s, z_u, v_u)
@@ -95,12 +96,12 @@ def refinement(prepare, stiffness, p, state, work, n):
     """RK4 steps per nominal step for car n at the start of its next period."""
     sc = work[n]
     prepare(p, sc, state[n, S.current])
-    return _refined(stiffness, p, sc, state[n, S.z_s], state[n, S.v_s], state[n, S.z_u],
+    return refined(stiffness, p, sc, state[n, S.z_s], state[n, S.v_s], state[n, S.z_u],
                     state[n, S.v_u])  # fmt: skip
 
 
 @jit
-def _stage(p, state, keys, road_in, n, j, offset, t, cmd, i0):
+def stage(p, state, keys, road_in, n, j, offset, t, cmd, i0):
     """Coil current [A], road (elevation [m], velocity [m/s]) and time [s] at ``offset`` [s]
     from the period's start t; j is the stage's index on the period's grid
     (:func:`mr_suspension_env.engine.rk4.stage_offset`), which roads sampled in numpy are read
@@ -137,7 +138,7 @@ def _sample_terms(p, row, q, sums):
 
 
 @jit
-def _sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts):
+def sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts):
     """The nominal step's sample: the quantities at its start, the running episode metrics and
     the reward terms."""
     q, sums = int(p[P.work_quantities]), int(p[P.work_terms])
@@ -164,7 +165,7 @@ def _staged(force, p, row, x0, x1, x2, x3, ds, du, a_s, a_u, c, rate_in, rate_ou
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
+def rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
               x0, x1, x2, x3, first):  # fmt: skip
     """One RK4 step r of nominal step s (split into m) of car n, from the state x0..x3 whose
     evaluation ``first`` (from :func:`evaluate`) wrote the damper states' first rates; returns
@@ -175,7 +176,7 @@ def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, 
     j = 2 * (s * m + r)
     a1, b1 = first[0], first[1]
     middle = rk4.stage_offset(p, s, r, m, rk4.MIDDLE)
-    i, zh, vh, _ = _stage(p, state, keys, road_in, n, j + 1, middle, t, cmd, i0)
+    i, zh, vh, _ = stage(p, state, keys, road_in, n, j + 1, middle, t, cmd, i0)
     prepare(p, row, i)
     v2s, v2u, forces = _staged(force, p, row, x0, x1, x2, x3, x1, x3, a1, b1, h_half, r1, r2,
                                zh, vh)  # fmt: skip
@@ -184,7 +185,7 @@ def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, 
                                zh, vh)  # fmt: skip
     a3, b3 = forces[0], forces[1]
     end = rk4.stage_offset(p, s, r, m, rk4.END)
-    i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, j + 2, end, t, cmd, i0)
+    i, road_z, road_v, ts = stage(p, state, keys, road_in, n, j + 2, end, t, cmd, i0)
     prepare(p, row, i)
     v4s, v4u, forces = _staged(force, p, row, x0, x1, x2, x3, v3s, v3u, a3, b3, h, r3, r4,
                                road_z, road_v)  # fmt: skip
@@ -198,7 +199,7 @@ def _rk4_step(prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, 
 
 
 @jit
-def _load_damper_states(p, state, row, n):
+def load_damper_states(p, state, row, n):
     """Copy car n's damper states from its state row into the work row."""
     k, z = int(p[P.damper_states]), int(p[P.work_rk4])
     for m in range(k):
@@ -206,42 +207,7 @@ def _load_damper_states(p, state, row, n):
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def period(prepare, force, stiffness, p, state, keys, road_in, action, refine, out, work, n):
-    """Advance car n by one control period and write its output row; returns 1 if its state
-    became non-finite or left its physical bounds (:data:`BOUNDS`), else 0.
-
-    ``refine`` 0 lets the car refine each nominal RK4 step from the state at its start, so
-    that a damper state that stiffens within the period is followed; a positive ``refine``
-    fixes the refinement for the whole period (roads sampled in numpy need their stage times
-    before the step)."""
-    row = work[n]
-    cmd, clipped = command(p, action[n])
-    state[n, S.metrics + M.clips] += 1.0 if clipped else 0.0
-    _load_damper_states(p, state, row, n)
-    sums = int(p[P.work_terms])
-    for k in range(int(p[int(p[P.term_table])])):
-        row[sums + k] = 0.0
-    x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
-    i0, t = state[n, S.current], state[n, S.time]
-    i, road_z, road_v, ts = _stage(p, state, keys, road_in, n, 0, 0.0, t, cmd, i0)
-    prepare(p, row, i)
-    _, z, r1, _, _, _, _ = rk4.offsets(p)
-    for s in range(int(p[P.substeps])):
-        m = refine if refine else _refined(stiffness, p, row, x0, x1, x2, x3)
-        for r in range(m):
-            forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
-            if r == 0:  # metrics and reward terms sample at the nominal step rate
-                _sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts)
-            x0, x1, x2, x3, i, road_z, road_v, ts = _rk4_step(
-                prepare, force, p, state, keys, road_in, n, row, s, r, m, t, cmd, i0,
-                x0, x1, x2, x3, forces,
-            )  # fmt: skip
-    return _finish(force, p, state, keys, row, out, n, x0, x1, x2, x3, i, road_z, road_v, cmd,
-                   clipped)  # fmt: skip
-
-
-@jit(inline="always")  # takes the damper's functions: see base.jit
-def _finish(force, p, state, keys, row, out, n, x0, x1, x2, x3, i, road_z, road_v, cmd, clipped):
+def finish(force, p, state, keys, row, out, n, x0, x1, x2, x3, i, road_z, road_v, cmd, clipped):
     """Store car n's state at the period's end, evaluate it for the observation and the info
     values, write its output row; 1 if the state is not sane (:data:`BOUNDS`), else 0."""
     k, z, r1, _, _, _, _ = rk4.offsets(p)
@@ -269,24 +235,6 @@ def _within_bounds(z_s, v_s, z_u, v_u):
         abs(z_s) < BOUNDS[0] and abs(z_u) < BOUNDS[0] and abs(v_s) < BOUNDS[1]
         and abs(v_u) < BOUNDS[1]
     )  # fmt: skip
-
-
-@jit(inline="always")  # takes the damper's functions: see base.jit
-def look(prepare, force, p, state, keys, road_in, out, work, n):
-    """Car n's observation and info values at its present state, without stepping (what a
-    reset returns); the reward columns are zero."""
-    row = work[n]
-    _load_damper_states(p, state, row, n)
-    _, z, r1, _, _, _, _ = rk4.offsets(p)
-    x0, x1, x2, x3 = state[n, S.z_s], state[n, S.v_s], state[n, S.z_u], state[n, S.v_u]
-    i, t = state[n, S.current], state[n, S.time]
-    road_z, road_v = road_at(p, state, keys, road_in, n, 0, t)
-    prepare(p, row, i)
-    forces = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
-    q = int(p[P.work_quantities])
-    quantities(row, q, p, state, n, x0, x1, x2, x3, forces, road_z, i, i, False, t)
-    measure(row, q, p, state, keys, n, True)
-    write_outputs(p, row, q, 0, 0, out, n)
 
 
 @called
