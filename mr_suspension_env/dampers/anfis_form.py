@@ -216,6 +216,11 @@ def stiffness(p, sc, d, v):
     return 0.0
 
 
+@jit
+def sliding(p, sc, v, z):
+    """No internal states."""
+
+
 @jit(inline="never")
 def forces_at(p, sc, d, v, i, out):
     """out[k] = the force [N] of :func:`force` at d[k] [m], v[k] [m/s] and i[k] [A] (1-d

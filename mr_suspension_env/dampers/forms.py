@@ -13,9 +13,12 @@ A kernel form is a module beside the damper's numpy interface that defines (see
   into the scratch row) and their rates to be written to ``sc[rate:rate+k]``; ``outside``
   (bool) and ``excess`` describe the model's trusted domain;
 * ``stiffness(p, sc, d, v) -> float``: a bound [1/s] on d(rate)/d(state), for the step
-  refinement (0 for models without states).
+  refinement (0 for models without states);
+* ``sliding(p, sc, v, z)``: the internal states of steady motion at velocity v [m/s] (the
+  numpy interface's ``sliding_state``) to ``sc[z:z+k]``, after ``prepare``; what the inverse
+  model assumes when a controller does not know the states (nothing for models without).
 
-All four use only what numba compiles in nopython mode (the three functions decorated with
+All five use only what numba compiles in nopython mode (the four functions decorated with
 :func:`mr_suspension_env.base.jit.jit`). Forms are looked up by the damper's exact class: a
 subclass may change the force, so it registers its own form.
 """
@@ -34,6 +37,9 @@ from mr_suspension_env.dampers.base import DamperModel
 from mr_suspension_env.dampers.linear import LinearDamper
 from mr_suspension_env.dampers.lugre import LuGreDamper
 
+#: The compiled functions of a kernel form, as the kernels import them.
+FUNCTIONS = ("force", "prepare", "sliding", "stiffness")
+
 #: Damper class -> the module of its kernel form.
 COMPILED_FORMS: dict[type, str] = {
     AnfisDamper: "mr_suspension_env.dampers.anfis_form",
@@ -47,7 +53,7 @@ def register_compiled_form(damper_class: type, module: str) -> None:
     if not (isinstance(damper_class, type) and issubclass(damper_class, DamperModel)):
         raise TypeError(f"expected a DamperModel subclass; got {damper_class!r}")
     form = importlib.import_module(module)
-    missing = [f for f in ("pack", "prepare", "force", "stiffness") if not hasattr(form, f)]
+    missing = [f for f in ("pack", *FUNCTIONS) if not hasattr(form, f)]
     if missing:
         raise TypeError(f"{module} is not a kernel form: it lacks {missing}")
     COMPILED_FORMS[damper_class] = module

@@ -96,3 +96,8 @@ def force(p, sc, d, v, z, rate):
 @jit
 def stiffness(p, sc, d, v):
     return 0.0
+
+
+@jit
+def sliding(p, sc, v, z):
+    """No internal states."""

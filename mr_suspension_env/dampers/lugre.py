@@ -84,6 +84,13 @@ def friction_force(a, b, c, alpha, v, z, z_dot):
 
 
 @jit
+def sliding_z(a0, v):
+    """The state z [m] of steady motion at v [any unit], where eq. (7) gives dz/dt = 0:
+    sgn(v) / a0 (0 at rest), from a0 [1/mm]."""
+    return 1e-3 * np.sign(v) / a0
+
+
+@jit
 def rate_stiffness(a0, v):
     """|d(dz/dt)/dz| = a0 |v| [1/s] from a0 [1/mm] and v [mm/s]."""
     return a0 * np.abs(v)
@@ -244,7 +251,7 @@ class LuGreDamper(DamperModel):
         """z = sgn(v) / a0 [m], where dz/dt = 0 while moving at v (0 at rest)."""
         v = np.asarray(velocity, dtype=float)
         a0 = self.parameters(current)["a0"]
-        return (1e-3 * np.sign(v) / a0)[..., None]
+        return sliding_z.py_func(a0, v)[..., None]
 
     def steady_state(
         self, displacement: ArrayLike, velocity: ArrayLike, amplitude: float, current: ArrayLike
@@ -296,6 +303,12 @@ def force(p, sc, d, v, z, rate):
     f = friction_force(sc[SCRATCH.A], sc[SCRATCH.B], sc[SCRATCH.C], sc[SCRATCH.alpha], v_mm,
                        z_mm, z_dot)  # fmt: skip
     return 1e3 * f, False, 0.0
+
+
+@jit
+def sliding(p, sc, v, z):
+    """The state of steady motion at v [m/s] (LuGreDamper.sliding_state) to sc[z]."""
+    sc[z] = sliding_z(sc[SCRATCH.a0], v)
 
 
 @jit

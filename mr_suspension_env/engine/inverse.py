@@ -47,7 +47,8 @@ class CompiledForce:
     def __init__(self, damper: DamperModel) -> None:
         self.damper = damper
         self.p, self.work = damper_vector(damper)
-        self.kernel = kernels(form_name(damper)).forces
+        compiled = kernels(form_name(damper))
+        self.kernel, self.inverse = compiled.forces, compiled.inverse
 
     def __call__(
         self, d: FloatArray, v: FloatArray, currents: FloatArray, state: FloatArray | None
@@ -84,8 +85,9 @@ def current_for_force(
     grid: int = 17,
 ) -> FloatArray:
     """The current [A] in the damper's range whose force [N] at ``displacement`` [m] and
-    ``velocity`` [m/s] is nearest ``force`` (see the module docstring for how). Arguments
-    broadcast; ``state`` has shape ``broadcast shape + (state_size,)``."""
+    ``velocity`` [m/s] is nearest ``force`` (see the module docstring for how), for every point
+    at once in one compiled call. Arguments broadcast; ``state`` has shape ``broadcast shape +
+    (state_size,)``."""
     f, d, v = broadcast_inputs(
         force=as_finite("force", force),
         displacement=as_finite("displacement", displacement),
@@ -95,67 +97,85 @@ def current_for_force(
         raise ValueError(f"grid must be an integer >= 2; got {grid}")
     shape = f.shape
     f, d, v = (np.ascontiguousarray(a, dtype=float).ravel() for a in (f, d, v))
-    z = None
-    if state is not None and damper.state_size:
-        z = as_finite("state", state).reshape(-1, damper.state_size)
+    k = damper.state_size
+    known = state is not None and k > 0
+    if known:
+        z = as_finite("state", state).reshape(-1, k)
         if z.shape[0] != f.size:
-            raise ValueError(
-                f"state must have shape {(*shape, damper.state_size)}; got {np.shape(state)}"
-            )
-    forces = compiled_force(damper)
-
+            raise ValueError(f"state must have shape {(*shape, k)}; got {np.shape(state)}")
+    else:
+        z = np.zeros((f.size, k))
     lo, hi = damper.current_range
     currents = np.linspace(lo, hi, int(grid))
-    table = forces(d, v, np.broadcast_to(currents, (f.size, currents.size)).copy(), z)
-    gap = table - f[:, None]
-    # the lowest interval whose ends bracket the desired force
-    crosses = (gap[:, :-1] <= 0) != (gap[:, 1:] <= 0)
-    bracketed = crosses.any(axis=1)
-    first = np.argmax(crosses, axis=1)
-    nearest = currents[np.argmin(np.abs(gap), axis=1)]
-    far = np.flatnonzero(~bracketed)
-    if far.size:  # the nearest force between grid currents: a finer grid around the best
-        step = currents[1] - currents[0]
-        local = np.clip(nearest[far, None] + np.linspace(-step, step, 11), lo, hi)
-        zf = None if z is None else z[far]
-        near = np.abs(forces(d[far], v[far], local, zf) - f[far, None])
-        nearest[far] = local[np.arange(far.size), np.argmin(near, axis=1)]
-    rows = np.flatnonzero(bracketed)
-    out = nearest
-    if rows.size:
-        ends = currents[first[rows]], currents[first[rows] + 1]
-        gaps = gap[rows, first[rows]], gap[rows, first[rows] + 1]
-        tolerance = TOLERANCE * np.abs(f[rows]) + 1e-9 * np.ptp(table[rows], axis=1)
-        zr = None if z is None else z[rows]
-        out[rows] = _regula_falsi(
-            forces, f[rows], d[rows], v[rows], zr, ends, gaps, tolerance, (lo, hi)
-        )
+    step = currents[1] - currents[0]
+    finer = np.linspace(-step, step, 11)  # around the best grid current, where none brackets
+    forces = compiled_force(damper)
+    out = np.empty(f.size)
+    compile_announced(
+        forces.inverse, forces.p, f, d, v, np.ascontiguousarray(z, dtype=float), known,
+        currents, finer, out, forces.work,
+    )  # fmt: skip
     return out.reshape(shape)
 
 
-def _regula_falsi(forces, f, d, v, z, ends, gaps, tolerance, bounds) -> FloatArray:
-    """The currents inside the bracketing intervals ``ends`` (their force gaps ``gaps`` to the
-    desired forces f) where the force is within ``tolerance`` of f: regula falsi, Illinois
-    variant, each row on its own, at most :data:`ITERATIONS` steps."""
-    (a, b), (ga, gb), (lo, hi) = ends, gaps, bounds
-    best = np.where(np.abs(ga) < np.abs(gb), a, b)
-    open_ = np.ones(f.size, dtype=bool)  # rows still iterating
-    for _ in range(ITERATIONS):
-        k = np.flatnonzero(open_)
-        c = np.clip(a[k] - ga[k] * (b[k] - a[k]) / (gb[k] - ga[k]), lo, hi)
-        zk = None if z is None else z[k]
-        gc = forces(d[k], v[k], c[:, None], zk)[:, 0] - f[k]
-        best[k] = c
-        done = np.abs(gc) <= tolerance[k]
-        open_[k[done]] = False
-        if not open_.any():
-            break
-        keep = ~done
-        k, c, gc = k[keep], c[keep], gc[keep]
-        left = (gc <= 0) == (ga[k] <= 0)  # c replaces a; Illinois: halve the end that stays
-        a[k], ga[k] = np.where(left, c, a[k]), np.where(left, gc, ga[k] * 0.5)
-        b[k], gb[k] = np.where(left, b[k], c), np.where(left, gb[k] * 0.5, gc)
-    return best
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _force_at(prepare, force, sliding, p, work, d, v, i, states, known):
+    """The force [N] at d [m], v [m/s] and the current i [A], with the states ``states`` (k,)
+    if ``known``, else the sliding state at v."""
+    k, z, r1, _, _, _, _ = rk4.offsets(p)
+    prepare(p, work, i)
+    if known:
+        for c in range(k):
+            work[z + c] = states[c]
+    else:
+        sliding(p, work, v, z)
+    return force(p, work, d, v, z, r1)[0]
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def inverse_kernel(prepare, force, sliding, p, f, d, v, states, known, currents, finer, out, work):
+    """out[m]: the current [A] for the force f[m] [N] at d[m] [m], v[m] [m/s] (the compiled
+    part of :func:`current_for_force`): the grid ``currents``, then regula falsi inside the
+    lowest bracketing interval, or the nearest force on the grid and the offsets ``finer``
+    around its best current."""
+    lo, hi = currents[0], currents[-1]
+    gaps = np.empty(currents.size)
+    for m in range(f.size):
+        best, low, high = 0, np.inf, -np.inf  # the grid current nearest f[m]; the force range
+        first = -1  # the lowest interval whose ends bracket f[m]
+        for j in range(currents.size):
+            table = _force_at(prepare, force, sliding, p, work, d[m], v[m], currents[j],
+                              states[m], known)  # fmt: skip
+            gaps[j] = table - f[m]
+            low, high = min(low, table), max(high, table)
+            if abs(gaps[j]) < abs(gaps[best]):
+                best = j
+            if first < 0 and j > 0 and (gaps[j - 1] <= 0) != (gaps[j] <= 0):
+                first = j - 1
+        if first < 0:  # no current reaches f[m]: the nearest force, on a finer grid
+            out[m] = currents[best]
+            nearest = np.inf
+            for j in range(finer.size):
+                c = min(max(currents[best] + finer[j], lo), hi)
+                gap = abs(_force_at(prepare, force, sliding, p, work, d[m], v[m], c, states[m],
+                                    known) - f[m])  # fmt: skip
+                if gap < nearest:
+                    out[m], nearest = c, gap
+            continue
+        tolerance = TOLERANCE * abs(f[m]) + 1e-9 * (high - low)
+        a, b, ga, gb = currents[first], currents[first + 1], gaps[first], gaps[first + 1]
+        out[m] = a if abs(ga) < abs(gb) else b
+        for _ in range(ITERATIONS):  # regula falsi, Illinois variant
+            c = min(max(a - ga * (b - a) / (gb - ga), lo), hi)
+            gc = _force_at(prepare, force, sliding, p, work, d[m], v[m], c, states[m], known)
+            gc -= f[m]
+            out[m] = c
+            if abs(gc) <= tolerance:
+                break
+            if (gc <= 0) == (ga <= 0):  # c replaces a; halve the end that stays
+                a, ga, gb = c, gc, gb * 0.5
+            else:
+                b, gb, ga = c, gc, ga * 0.5
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit

@@ -1,7 +1,7 @@
 """The compiled entry points of the simulation core, for one damper form.
 
 :mod:`mr_suspension_env.engine.kernels` copies this file into its cache once per damper form,
-with the import of the form's functions (the line marked ``# the damper form``) naming that
+with the import of the form's functions (the line under ``# the damper form:``) naming that
 form, and numba caches the compiled kernels next to each copy. As it stands here the file
 names the linear damper's form, so it imports and compiles as an ordinary module.
 """
@@ -9,7 +9,9 @@ names the linear damper's form, so it imports and compiles as an ordinary module
 import numba
 
 from mr_suspension_env.base.records import M, P, S
-from mr_suspension_env.dampers.linear import force, prepare, stiffness  # the damper form
+
+# the damper form:
+from mr_suspension_env.dampers.linear import force, prepare, sliding, stiffness
 from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
 from mr_suspension_env.engine import rig as _rig
@@ -138,3 +140,9 @@ def drive(p, d, v, i, z, substeps, dt, forces, states, work):
 @numba.njit(**_OPTIONS)
 def forces(p, d, v, currents, states, out, work):
     _inverse.forces_kernel(prepare, force, p, d, v, currents, states, out, work)
+
+
+@numba.njit(**_OPTIONS)
+def inverse(p, f, d, v, states, known, currents, finer, out, work):
+    _inverse.inverse_kernel(prepare, force, sliding, p, f, d, v, states, known, currents, finer,
+                            out, work)  # fmt: skip

@@ -27,6 +27,8 @@ from types import ModuleType
 
 import numba
 
+from mr_suspension_env.dampers.forms import FUNCTIONS
+
 PACKAGE = Path(__file__).resolve().parents[1]
 #: The package's sources that the kernels compile (patterns relative to the package).
 SOURCES = (
@@ -40,9 +42,7 @@ SOURCES = (
 
 #: The kernels' module; its copy for a damper form imports that form's functions.
 TEMPLATE = Path(__file__).with_name("kernel_template.py")
-_FORM_IMPORT = (
-    "from mr_suspension_env.dampers.linear import force, prepare, stiffness  # the damper form"
-)
+_FORM_IMPORT = f"from mr_suspension_env.dampers.linear import {', '.join(FUNCTIONS)}"
 
 
 def cache_root() -> Path:
@@ -90,7 +90,7 @@ def kernels(module_name: str) -> ModuleType:
     folder = cache_root() / source_key((Path(form.__file__).resolve(),))
     stem = "kernels_" + module_name.replace(".", "_")
     path = folder / f"{stem}.py"
-    text = _template().replace(_FORM_IMPORT, f"from {module_name} import force, prepare, stiffness")
+    text = _template().replace(_FORM_IMPORT, f"from {module_name} import {', '.join(FUNCTIONS)}")
     try:
         folder.mkdir(parents=True, exist_ok=True)
         if not path.exists() or path.read_text() != text:  # rewriting would invalidate the cache

@@ -56,3 +56,11 @@ def test_bad_input_is_refused(anfis) -> None:
         current_for_force(anfis, np.nan, 0.0, 0.1)
     with pytest.raises(ValueError, match="broadcast"):
         current_for_force(anfis, np.zeros(3), np.zeros(2), 0.1)
+
+
+def test_an_unknown_lugre_state_is_the_sliding_state_of_each_candidate_current(lugre) -> None:
+    d, v, current = points(1000, seed=2)
+    wanted = lugre.force(d, v, current, lugre.sliding_state(v, current))
+    found = current_for_force(lugre, wanted, d, v)  # state=None: sliding at every candidate
+    reached = lugre.force(d, v, found, lugre.sliding_state(v, found))
+    np.testing.assert_array_less(np.abs(reached - wanted), 0.02 * np.abs(wanted) + 1e-6)
