@@ -4,51 +4,18 @@
 
 Prints ``gym.make`` step rates of ``MRQuarterCar-v0`` with the ANFIS, LuGre and linear
 dampers and of CartPole-v1, in alternating runs of 20,000 pre-sampled actions (medians of 5),
-the LuGre-to-ANFIS cost ratio, and the time to compile every kernel a user can reach (every
-damper, single and vector environment) with an empty cache, in a fresh process.
+the LuGre-to-ANFIS cost ratio, and the time to compile every kernel a user can reach with an
+empty cache, in a fresh process (:mod:`speed.compile`).
 """
 
 from __future__ import annotations
 
 import json
-import os
 import statistics
-import subprocess
-import sys
-import tempfile
 
 import mr_suspension_env  # noqa: F401
+from speed.compile import DAMPERS, cold_compile
 from speed.run import steps_per_second
-
-DAMPERS = ("anfis", "lugre", "linear")
-
-_COMPILE_ALL = """
-import time, numpy as np, gymnasium as gym, mr_suspension_env
-times = {}
-for damper in %r:
-    start = time.perf_counter()
-    env = gym.make("MRQuarterCar-v0", damper=damper)
-    env.reset(seed=0)
-    env.step(env.action_space.sample())
-    vec = gym.make_vec("MRQuarterCar-v0", num_envs=4, vectorization_mode="vector_entry_point",
-                       damper=damper)
-    vec.reset(seed=0)
-    vec.step(vec.action_space.sample())
-    times[damper] = time.perf_counter() - start
-print(times)
-"""
-
-
-def cold_compile() -> dict[str, float]:
-    """Seconds per damper to compile its kernels (single and vector) from an empty cache."""
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, MR_SUSPENSION_ENV_CACHE=cache)
-        done = subprocess.run(
-            [sys.executable, "-c", _COMPILE_ALL % (DAMPERS,)],
-            env=env, capture_output=True, text=True, check=True,
-        )  # fmt: skip
-    times = eval(done.stdout.strip().splitlines()[-1])  # a dict literal printed above
-    return {**times, "total": sum(times.values())}
 
 
 def main() -> None:
