@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.jit import called
 from mr_suspension_env.base.random import normal_pair
 from mr_suspension_env.base.records import K_READINGS, K_SENSOR, P, S, offsets
 from mr_suspension_env.metrics import wk_output
@@ -51,7 +51,7 @@ QUANTITIES: dict[str, str] = {
 Q, Q_SIZE = offsets("Quantities", *((name, 1) for name in QUANTITIES))
 
 
-@jit
+@called
 def quantities(row, q, p, state, n, z_s, v_s, z_u, v_u, forces, road_z, current, command,
                clipped, time):  # fmt: skip
     """Write every quantity of car n into row[q:] from its state (the car's ``z_s, v_s, z_u,
@@ -83,7 +83,7 @@ def quantities(row, q, p, state, n, z_s, v_s, z_u, v_u, forces, road_z, current,
     )
 
 
-@jit
+@called
 def measure(row, q, p, state, keys, n, first):
     """The sensors' readings of car n from the quantities at row[q:]: the true value, the
     episode's offset and white noise (two normal pairs of the car's sensor stream per

@@ -137,7 +137,7 @@ def _sample_terms(p, row, q, sums):
         row[sums + k] += value * value if p[e + TERM_ENTRY.squared] != 0.0 else value
 
 
-@jit
+@called
 def sample(p, state, row, n, x0, x1, x2, x3, forces, road_z, i, cmd, clipped, ts):
     """The nominal step's sample: the quantities at its start, the running episode metrics and
     the reward terms."""
