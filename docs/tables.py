@@ -17,7 +17,8 @@ A generated block is everything between a line ``<!-- generated: SPEC -->`` and 
   the same or a higher level);
 * ``evaluations PATH``: the last evaluation of a training run's ``evaluations.csv``;
 * ``collection``: ``speed/results/collection.json``;
-* ``anfis-speed``: ``speed/results/anfis.json``.
+* ``anfis-speed``: ``speed/results/anfis.json``;
+* ``speed``: the floors of ``speed/results/run.json`` (``python -m speed.run --record``).
 
 The script reads files of the repository only (JSON, CSV, Markdown); of the package it uses
 the benchmark's scenario names and paired statistics.
@@ -214,6 +215,22 @@ def anfis_speed(_: str) -> str:
     return caption + "\n\n" + _table(["measure", "median", "min-max"], body)
 
 
+def speed(_: str) -> str:
+    data = _read_json(ROOT / "speed/results/run.json")
+    body = []
+    for row in data["floors"]:
+        relation = ">=" if row["at least"] else "<="
+        value = "not measured" if row["value"] is None else _number(row["value"])
+        verdict = {True: "met", False: "**missed**", None: ""}[row["met"]]
+        body.append([row["floor"], value, f"{relation} {row['bound']:g}", verdict])
+    caption = (
+        f"`speed/results/run.json` ({data['machine']}; CartPole-v1 at "
+        f"{data['CartPole-v1 steps/s (this run)']:,.0f} steps/s through `gym.make` in the same "
+        "run); medians:"
+    )
+    return caption + "\n\n" + _table(["floor", "measured", "floor", ""], body)
+
+
 GENERATORS: dict[str, Callable[[str], str]] = {
     "headline": headline,
     "against": against,
@@ -221,6 +238,7 @@ GENERATORS: dict[str, Callable[[str], str]] = {
     "evaluations": evaluations,
     "collection": collection,
     "anfis-speed": anfis_speed,
+    "speed": speed,
 }
 
 

@@ -5,8 +5,11 @@ file, and a trained agent in the benchmark."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -309,16 +312,22 @@ def test_an_agent_without_its_normalisation_statistics_is_refused(tmp_path):
         agent_policy.load(run)
 
 
-def test_an_interrupted_training_saves_a_checkpoint_and_resumes_from_it(tmp_path, monkeypatch):
-    """Ctrl-C (or SIGTERM) in the middle of learning: a checkpoint with its statistics at the
-    steps reached, and resume continues from there; a folder with nothing saved restarts."""
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_an_interrupted_training_saves_a_checkpoint_and_resumes_from_it(how, tmp_path, monkeypatch):
+    """Ctrl-C or SIGTERM (a real signal to this process) in the middle of learning: a
+    checkpoint with its statistics at the steps reached, and resume continues from there; a
+    folder with nothing saved restarts."""
     from mr_suspension_env.agents import train as training
 
     learn = PPO.learn
 
     def interrupted(self, total_timesteps, **kwargs):
-        learn(self, 64, **kwargs)  # two rollouts of 2 cars x 32 steps, then Ctrl-C
-        raise KeyboardInterrupt
+        learn(self, 64, **kwargs)  # two rollouts of 2 cars x 32 steps, then the interruption
+        if how == "ctrl-c":
+            raise KeyboardInterrupt
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler raises KeyboardInterrupt ...
+        time.sleep(30)  # ... here at the latest; without it, SIGTERM would end pytest
+        raise AssertionError("SIGTERM did not interrupt the training")
 
     monkeypatch.setattr(PPO, "learn", interrupted)
     rare = {"eval_freq": 64, "n_eval": 2, "checkpoint_freq": 10_000, "progress_bar": False}
