@@ -110,7 +110,6 @@ def collection(cars: list[int], timesteps: int, repeats: int) -> dict:
 
     from speed.collection import measure
 
-    threads = torch.get_num_threads()
     torch.set_num_threads(1)  # as mr-suspension train
     measure("native", cars[0], 4096)  # warm
     out = {}
@@ -124,7 +123,6 @@ def collection(cars: list[int], timesteps: int, repeats: int) -> dict:
             "DummyVecEnv collection steps/s": spread(runs["dummy"]),
             "ratio": statistics.median(runs["native"]) / statistics.median(runs["dummy"]),
         }
-    torch.set_num_threads(threads)
     return out
 
 
@@ -298,16 +296,18 @@ def main() -> None:
         "single env": single,
         "vector env": vector_env(
             [64, 4096] if quick else [64, 256, 1024, 4096, 16384],
-            steps=20 if quick else 100,
-            repeats=1 if quick else 3,
+            steps=20 if quick else 200,
+            repeats=1 if quick else 5,
             cartpole=cartpole,
-        ),
-        "collection": collection(
-            [16, 64], timesteps=8192 if quick else 65_536, repeats=1 if quick else 2
         ),
         "ppo": ppo(timesteps=2048 if quick else 8192, repeats=1 if quick else 3),
         "startup": startup(repeats=2 if quick else 5),
         "compare": compare_times(quick_only=quick, repeats=1 if quick else 3),
+        # last in this process: torch back at two threads after numba's parallel loop ran
+        # beside one torch thread trained PPO about four times slower on a 2-core machine
+        "collection": collection(
+            [16, 64], timesteps=8192 if quick else 65_536, repeats=1 if quick else 2
+        ),
     }
     if not quick:
         from speed.compile import cold_compile
