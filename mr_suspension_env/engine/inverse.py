@@ -2,8 +2,9 @@
 
 Semi-active controllers decide a force and need the current that makes the damper produce
 it at the present displacement and velocity. :func:`current_for_force` finds it for any
-damper with a compiled form (the ANFIS, the LuGre and the linear model), vectorised, from the
-same compiled force the simulation runs:
+damper with a compiled form (the ANFIS, the LuGre and the linear model), for a whole batch of
+points in one compiled call (the kernel ``inverse``), from the same compiled force the
+simulation runs:
 
 1. the force at ``grid`` currents evenly spaced over the damper's range (0.05 A apart by
    default) at every point;
@@ -119,9 +120,29 @@ def current_for_force(
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def _force_at(prepare, force, sliding, p, work, d, v, i, states, known):
-    """The force [N] at d [m], v [m/s] and the current i [A], with the states ``states`` (k,)
-    if ``known``, else the sliding state at v."""
+def inverse_kernel(prepare, force, sliding, p, f, d, v, states, known, currents, finer, out, work):
+    """out[m]: the current [A] for the force f[m] [N] at d[m] [m], v[m] [m/s] (the compiled
+    part of :func:`current_for_force`): the grid ``currents``, then regula falsi inside the
+    lowest bracketing interval, or the nearest force on the grid and the offsets ``finer``
+    around its best grid current."""
+    gaps = np.empty(currents.size)
+    for m in range(f.size):
+        at = (d[m], v[m], states[m], known, f[m])
+        first, best, spread = _scan(prepare, force, sliding, p, work, at, currents, gaps)
+        if first < 0:  # no current reaches f[m]
+            candidates = currents[best] + finer
+            out[m] = _nearest(prepare, force, sliding, p, work, at, currents, candidates)
+        else:
+            tolerance = TOLERANCE * abs(f[m]) + 1e-9 * spread
+            out[m] = _regula_falsi(prepare, force, sliding, p, work, at, currents, first, gaps,
+                                   tolerance)  # fmt: skip
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _force(prepare, force, sliding, p, work, at, i):
+    """The force [N] at the current i [A] and the point ``at``: (d [m], v [m/s], the states
+    (k,), whether they are known (else the sliding state at v), the desired force)."""
+    d, v, states, known, _ = at
     k, z, r1, _, _, _, _ = rk4.offsets(p)
     prepare(p, work, i)
     if known:
@@ -133,49 +154,52 @@ def _force_at(prepare, force, sliding, p, work, d, v, i, states, known):
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def inverse_kernel(prepare, force, sliding, p, f, d, v, states, known, currents, finer, out, work):
-    """out[m]: the current [A] for the force f[m] [N] at d[m] [m], v[m] [m/s] (the compiled
-    part of :func:`current_for_force`): the grid ``currents``, then regula falsi inside the
-    lowest bracketing interval, or the nearest force on the grid and the offsets ``finer``
-    around its best current."""
+def _scan(prepare, force, sliding, p, work, at, currents, gaps):
+    """The force gaps at the grid currents into ``gaps``; (the lowest interval whose ends
+    bracket the desired force or -1, the grid current nearest it, the range of the forces)."""
+    best, low, high, first = 0, np.inf, -np.inf, -1
+    for j in range(currents.size):
+        table = _force(prepare, force, sliding, p, work, at, currents[j])
+        gaps[j] = table - at[4]
+        low, high = min(low, table), max(high, table)
+        if abs(gaps[j]) < abs(gaps[best]):
+            best = j
+        if first < 0 and j > 0 and (gaps[j - 1] <= 0) != (gaps[j] <= 0):
+            first = j - 1
+    return first, best, high - low
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _nearest(prepare, force, sliding, p, work, at, currents, candidates):
+    """The candidate current (clipped to the grid's range) whose force is nearest the desired
+    one; the first of equals."""
     lo, hi = currents[0], currents[-1]
-    gaps = np.empty(currents.size)
-    for m in range(f.size):
-        best, low, high = 0, np.inf, -np.inf  # the grid current nearest f[m]; the force range
-        first = -1  # the lowest interval whose ends bracket f[m]
-        for j in range(currents.size):
-            table = _force_at(prepare, force, sliding, p, work, d[m], v[m], currents[j],
-                              states[m], known)  # fmt: skip
-            gaps[j] = table - f[m]
-            low, high = min(low, table), max(high, table)
-            if abs(gaps[j]) < abs(gaps[best]):
-                best = j
-            if first < 0 and j > 0 and (gaps[j - 1] <= 0) != (gaps[j] <= 0):
-                first = j - 1
-        if first < 0:  # no current reaches f[m]: the nearest force, on a finer grid
-            out[m] = currents[best]
-            nearest = np.inf
-            for j in range(finer.size):
-                c = min(max(currents[best] + finer[j], lo), hi)
-                gap = abs(_force_at(prepare, force, sliding, p, work, d[m], v[m], c, states[m],
-                                    known) - f[m])  # fmt: skip
-                if gap < nearest:
-                    out[m], nearest = c, gap
-            continue
-        tolerance = TOLERANCE * abs(f[m]) + 1e-9 * (high - low)
-        a, b, ga, gb = currents[first], currents[first + 1], gaps[first], gaps[first + 1]
-        out[m] = a if abs(ga) < abs(gb) else b
-        for _ in range(ITERATIONS):  # regula falsi, Illinois variant
-            c = min(max(a - ga * (b - a) / (gb - ga), lo), hi)
-            gc = _force_at(prepare, force, sliding, p, work, d[m], v[m], c, states[m], known)
-            gc -= f[m]
-            out[m] = c
-            if abs(gc) <= tolerance:
-                break
-            if (gc <= 0) == (ga <= 0):  # c replaces a; halve the end that stays
-                a, ga, gb = c, gc, gb * 0.5
-            else:
-                b, gb, ga = c, gc, ga * 0.5
+    chosen, nearest = min(max(candidates[0], lo), hi), np.inf
+    for j in range(candidates.size):
+        c = min(max(candidates[j], lo), hi)
+        gap = abs(_force(prepare, force, sliding, p, work, at, c) - at[4])
+        if gap < nearest:
+            chosen, nearest = c, gap
+    return chosen
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _regula_falsi(prepare, force, sliding, p, work, at, currents, first, gaps, tolerance):
+    """The current inside the grid interval ``first`` where the force is within ``tolerance``
+    of the desired one: regula falsi (Illinois variant), at most :data:`ITERATIONS` steps."""
+    lo, hi = currents[0], currents[-1]
+    a, b, ga, gb = currents[first], currents[first + 1], gaps[first], gaps[first + 1]
+    c = a if abs(ga) < abs(gb) else b
+    for _ in range(ITERATIONS):
+        c = min(max(a - ga * (b - a) / (gb - ga), lo), hi)
+        gc = _force(prepare, force, sliding, p, work, at, c) - at[4]
+        if abs(gc) <= tolerance:
+            break
+        if (gc <= 0) == (ga <= 0):  # c replaces a; halve the end that stays
+            a, ga, gb = c, gc, gb * 0.5
+        else:
+            b, gb, ga = c, gc, ga * 0.5
+    return c
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
