@@ -143,3 +143,14 @@ def test_pack_record_refuses_missing_or_unknown_fields() -> None:
         pack_record(SCRATCH, SCRATCH_SIZE, A=1.0)
     with pytest.raises(ValueError, match=r"got \['A', 'B', 'C', 'a0', 'alpha', 'beta'\]"):
         pack_record(SCRATCH, SCRATCH_SIZE, A=1, B=2, C=3, alpha=4, a0=5, beta=6)
+
+
+def test_a_kernel_form_must_define_every_function() -> None:
+    """A module lacking the form's functions is refused, naming them (here all but pack)."""
+    from mr_suspension_env.dampers import register_compiled_form
+
+    class Custom(LinearDamper):
+        pass
+
+    with pytest.raises(TypeError, match=r"\['prepare', 'sliding', 'stiffness'\]"):
+        register_compiled_form(Custom, "tests.dampers.half_form")
