@@ -172,6 +172,7 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "sh-add": (controllers.SHADD, {}),
     "lqr": (controllers.LQR, {}),
     "lqr-continuous": (controllers.LQR, {"mapping": "continuous"}),
+    "mpc": (controllers.MPC, {}),
 }
 #: The reference on the true state (not what a car can measure).
 REFERENCE = "lqr"

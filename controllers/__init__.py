@@ -13,6 +13,7 @@ lacks them, it raises and names the modes that have them.
 
 from mr_suspension_env.controllers.base import Controller, Readings, env_config
 from mr_suspension_env.controllers.lqr import LQR
+from mr_suspension_env.controllers.mpc import MPC
 from mr_suspension_env.controllers.semi_active import (
     ADD,
     SHADD,
@@ -26,6 +27,7 @@ from mr_suspension_env.controllers.semi_active import (
 __all__ = [
     "ADD",
     "LQR",
+    "MPC",
     "SHADD",
     "Constant",
     "Controller",

@@ -141,15 +141,20 @@ class LQR(Controller):
         if self._wk is not None and cars.shape[0] == self._wk.x.shape[0]:
             self._wk.reset(cars)
 
-    def desired_force(self, x: Readings) -> FloatArray:
-        """F* = -K x [N, damper axis] for each car (advances the Wk filter states)."""
+    def state(self, x: Readings) -> FloatArray:
+        """The design's state (cars, n) of each car: :data:`STATE` and, shaped, the Wk states
+        run on the measured body acceleration (advanced by one period)."""
         state = np.stack([x[name] for name in STATE], axis=1)
         if self.shaped:
             accel = x["body_acceleration"]
             if self._wk is None or self._wk.x.shape[0] != accel.shape[0]:
                 self._wk = WkStates(self.config.control_period, accel.shape[0])
             state = np.hstack([state, self._wk.update(accel)])
-        return -(state @ self.gain)
+        return state
+
+    def desired_force(self, x: Readings) -> FloatArray:
+        """F* = -K x [N, damper axis] for each car (advances the Wk filter states)."""
+        return -(self.state(x) @ self.gain)
 
     def current(self, x: Readings) -> FloatArray:
         wanted = self.desired_force(x)

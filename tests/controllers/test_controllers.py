@@ -28,6 +28,7 @@ EVERY = [
     c.LQR,
     lambda env: c.LQR(env, mapping="continuous"),
     lambda env: c.LQR(env, shaped=False),
+    c.MPC,
 ]
 
 
