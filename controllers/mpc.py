@@ -58,10 +58,14 @@ class MPC(LQR):
         self.steps = round(horizon / dt) if math.isfinite(horizon) else 0
         if self.steps < 1:
             raise ValueError(f"horizon must be at least one control period ({dt} s); got {horizon}")
+        import osqp  # the control extra's; missing, fail here rather than in the first period
+
+        self._osqp = osqp
         self.hessian, self.linear = _condensed(self.design, dt, self.steps)
         self._solver: Any = None
-        self.solve_seconds = 0.0  # wall time spent in OSQP, over all periods so far
-        self.solves = 0
+        self._solver_cars = 0
+        #: Wall time [s] spent in OSQP and the number of its calls (one a period), so far.
+        self.solve_seconds, self.solves = 0.0, 0
 
     def reset(self) -> None:
         super().reset()
@@ -70,7 +74,6 @@ class MPC(LQR):
     def plan(self, state: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
         """The planned forces [N] (cars, H) from the states (cars, n) within the bands [lower,
         upper] [N] (cars,) held over the horizon."""
-        import osqp
         from scipy import sparse
 
         cars, h = state.shape[0], self.steps
@@ -79,21 +82,25 @@ class MPC(LQR):
         hi = np.repeat(upper / 1e3, h)
         if self._solver is None or self._solver_cars != cars:
             hessian = sparse.kron(sparse.identity(cars), sparse.csc_matrix(self.hessian))
-            self._solver = osqp.OSQP()
-            self._solver.setup(
+            solver = self._osqp.OSQP()
+            solver.setup(
                 sparse.triu(hessian, format="csc"), q, sparse.identity(cars * h, format="csc"),
                 lo, hi, eps_abs=TOLERANCE, eps_rel=TOLERANCE, verbose=False,
             )  # fmt: skip
-            self._solver_cars = cars
+            self._solver, self._solver_cars = solver, cars
         else:
             self._solver.update(q=q, l=lo, u=hi)
         start = time.perf_counter()
         result = self._solver.solve(raise_error=False)  # the status is checked below
         self.solve_seconds += time.perf_counter() - start
         self.solves += 1
-        if result.info.status_val not in (1, 2):  # solved, solved inaccurately
+        status = self._osqp.SolverStatus
+        done = (status.OSQP_SOLVED, status.OSQP_SOLVED_INACCURATE, status.OSQP_MAX_ITER_REACHED,
+                status.OSQP_TIME_LIMIT_REACHED)  # fmt: skip
+        if result.info.status_val not in done:  # the box is never empty: a solver failure
             raise RuntimeError(f"OSQP could not solve the MPC problem: {result.info.status}")
-        return 1e3 * result.x.reshape(cars, h)
+        # an iterate stopped early may stray from the box by the solver's tolerance
+        return 1e3 * np.clip(result.x, lo, hi).reshape(cars, h)
 
     def desired_force(self, x: Readings) -> FloatArray:
         """The first planned force [N, damper axis] of each car."""
@@ -110,8 +117,8 @@ class MPC(LQR):
 
 def _condensed(design, dt: float, steps: int) -> tuple[FloatArray, FloatArray]:
     """The QP of the horizon in the forces u [kN]: cost u' H u / 2 + (L x_0)' u + const, as
-    (H, L), from the ZOH discretisation of the LQR's plant and cost (Q dt, N dt, R dt) with
-    the discrete LQR's cost-to-go at the horizon's end."""
+    (H, L), from the ZOH discretisation of the LQR's plant, its cost summed period by period
+    (Q dt, N dt, R dt) and the discrete LQR's cost-to-go at the horizon's end."""
     import control
 
     system = control.c2d(control.ss(design.a, design.b, np.eye(design.a.shape[0]), 0.0), dt)

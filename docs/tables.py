@@ -228,7 +228,7 @@ def speed(_: str) -> str:
         f"{data['CartPole-v1 steps/s (this run)']:,.0f} steps/s through `gym.make` in the same "
         "run); medians:"
     )
-    return caption + "\n\n" + _table(["floor", "measured", "floor", ""], body)
+    return caption + "\n\n" + _table(["floor", "measured", "bound", ""], body)
 
 
 GENERATORS: dict[str, Callable[[str], str]] = {

@@ -303,8 +303,8 @@ def main() -> None:
         "ppo": ppo(timesteps=2048 if quick else 8192, repeats=1 if quick else 3),
         "startup": startup(repeats=2 if quick else 5),
         "compare": compare_times(quick_only=quick, repeats=1 if quick else 3),
-        # last in this process: torch back at two threads after numba's parallel loop ran
-        # beside one torch thread trained PPO about four times slower on a 2-core machine
+        # last: collection trains with one torch thread, and PPO at torch's default of two
+        # threads after that (and numba's parallel loop) ran four times slower on 2 cores
         "collection": collection(
             [16, 64], timesteps=8192 if quick else 65_536, repeats=1 if quick else 2
         ),

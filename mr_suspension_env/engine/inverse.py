@@ -14,14 +14,15 @@ simulation runs:
    current several currents may give the same force: the lowest is returned, the one that
    costs the least coil power;
 3. where no current reaches the desired force, the current whose force is nearest, from the
-   grid and a grid ten times finer around its best current: for a force beyond the reachable
+   grid and a grid five times finer around its best current: for a force beyond the reachable
    range the nearer end of it, and 0 A (as a rule) for a force that would have to push
    rather than resist the motion, which a semi-active damper cannot do.
 
 Models with internal states (LuGre) take their present state; when it is unknown, as for a
-controller that only measures the damper's motion, ``state=None`` uses
-:meth:`~mr_suspension_env.dampers.base.DamperModel.sliding_state`, the state of steady motion
-at the present velocity, for each candidate current.
+controller that only measures the damper's motion, ``state=None`` uses the state of steady
+motion at the present velocity for each candidate current: the kernel form's ``sliding``
+function (for the package's dampers the same formula as
+:meth:`~mr_suspension_env.dampers.base.DamperModel.sliding_state`).
 """
 
 from __future__ import annotations
@@ -43,7 +44,9 @@ TOLERANCE = 1e-2
 
 class CompiledForce:
     """The damper's compiled force [N] at displacements d (m,) [m], velocities v (m,) [m/s] and
-    currents (m, j) [A], with the states ``state`` (m, k) or, if None, the sliding state."""
+    currents (m, j) [A], with the states ``state`` (m, k) or, if None, the sliding state; its
+    ``p`` and ``work`` are what the damper's kernels take, ``inverse`` the compiled inverse
+    model (what :func:`current_for_force` calls)."""
 
     def __init__(self, damper: DamperModel) -> None:
         self.damper = damper
@@ -155,8 +158,9 @@ def _force(prepare, force, sliding, p, work, at, i):
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
 def _scan(prepare, force, sliding, p, work, at, currents, gaps):
-    """The force gaps at the grid currents into ``gaps``; (the lowest interval whose ends
-    bracket the desired force or -1, the grid current nearest it, the range of the forces)."""
+    """The force gaps at the grid currents into ``gaps``; (the index of the lowest interval
+    whose ends bracket the desired force or -1, the index of the grid current nearest it, the
+    range of the forces [N])."""
     best, low, high, first = 0, np.inf, -np.inf, -1
     for j in range(currents.size):
         table = _force(prepare, force, sliding, p, work, at, currents[j])
@@ -189,7 +193,7 @@ def _regula_falsi(prepare, force, sliding, p, work, at, currents, first, gaps, t
     of the desired one: regula falsi (Illinois variant), at most :data:`ITERATIONS` steps."""
     lo, hi = currents[0], currents[-1]
     a, b, ga, gb = currents[first], currents[first + 1], gaps[first], gaps[first + 1]
-    c = a if abs(ga) < abs(gb) else b
+    c = a
     for _ in range(ITERATIONS):
         c = min(max(a - ga * (b - a) / (gb - ga), lo), hi)
         gc = _force(prepare, force, sliding, p, work, at, c) - at[4]

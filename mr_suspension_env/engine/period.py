@@ -21,9 +21,9 @@ becomes non-finite or leaves :data:`BOUNDS` makes the step fail with an error.
 
 This module holds the period's named steps; the period itself, the sequence of them
 (``period`` in :mod:`mr_suspension_env.engine.kernel_template`), is compiled once per damper
-model beside the kernels that name the damper's three compiled functions (``prepare``,
-``force``, ``stiffness``: the interface of :mod:`mr_suspension_env.dampers.forms`); the steps
-that call them take them as arguments and are inlined there.
+form beside the kernels that name the form's compiled functions (the interface of
+:mod:`mr_suspension_env.dampers.forms`; the period uses ``prepare``, ``force`` and
+``stiffness``); the steps that call them take them as arguments and are inlined there.
 """
 
 from __future__ import annotations

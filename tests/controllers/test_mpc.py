@@ -41,6 +41,8 @@ def test_unconstrained_mpc_plans_the_discrete_lqr_force(shaped: bool) -> None:
     planned = mpc.plan(x, np.full(6, -np.inf), np.full(6, np.inf))[:, 0]
     expected = _discrete_lqr_force(mpc, x)
     np.testing.assert_allclose(planned, expected, rtol=1e-4, atol=1e-3 * np.abs(expected).max())
+    fewer = mpc.plan(x[:3], np.full(3, -np.inf), np.full(3, np.inf))[:, 0]  # a new problem
+    np.testing.assert_allclose(fewer, expected[:3], rtol=1e-4, atol=1e-3 * np.abs(expected).max())
 
 
 def test_a_one_period_mpc_clips_the_lqr_force_to_the_band() -> None:
@@ -49,11 +51,10 @@ def test_a_one_period_mpc_clips_the_lqr_force_to_the_band() -> None:
     mpc = MPC(env, horizon=0.01)
     x = _states(mpc, 6)
     free = _discrete_lqr_force(mpc, x)
-    lower, upper = (
-        free - 100.0 * np.r_[1, -1, 1, -1, 1, 1],
-        free + 100.0 * np.r_[1, 1, -1, 1, -1, 1],
-    )
-    planned = mpc.plan(x, lower, upper)[:, 0]  # cars 1 and 3 above, 2 and 4 below their band
+    # the band: around the LQR force for cars 0 and 5, above it for 1 and 3, below for 2 and 4
+    lower = free + np.r_[-100.0, 100.0, -300.0, 100.0, -300.0, -100.0]
+    upper = free + np.r_[100.0, 300.0, -100.0, 300.0, -100.0, 100.0]
+    planned = mpc.plan(x, lower, upper)[:, 0]
     np.testing.assert_allclose(planned, np.clip(free, lower, upper), rtol=1e-5, atol=0.5)
 
 

@@ -7,6 +7,7 @@ import pytest
 
 from mr_suspension_env.dampers import LinearDamper
 from mr_suspension_env.engine.inverse import current_for_force
+from tests.engine import inverse_oracle
 
 
 def points(n: int, seed: int = 0):
@@ -64,3 +65,19 @@ def test_an_unknown_lugre_state_is_the_sliding_state_of_each_candidate_current(l
     found = current_for_force(lugre, wanted, d, v)  # state=None: sliding at every candidate
     reached = lugre.force(d, v, found, lugre.sliding_state(v, found))
     np.testing.assert_array_less(np.abs(reached - wanted), 0.02 * np.abs(wanted) + 1e-6)
+
+
+@pytest.mark.parametrize("name", ["anfis", "lugre", "linear"])
+def test_the_compiled_inverse_gives_the_numpy_algorithms_currents(name, anfis, lugre) -> None:
+    """Reachable, too hard and pushing forces, known and unknown LuGre states: the compiled
+    kernel and the numpy version of the same algorithm agree to the last bit."""
+    damper = {"anfis": anfis, "lugre": lugre, "linear": LinearDamper()}[name]
+    rng = np.random.default_rng(4)
+    d, v = rng.uniform(-0.03, 0.03, 3000), rng.uniform(-0.4, 0.4, 3000)
+    wanted = rng.uniform(-4000.0, 4000.0, 3000)
+    states = [None, damper.sliding_state(v, 0.3)] if damper.state_size else [None]
+    for state in states:
+        np.testing.assert_array_equal(
+            current_for_force(damper, wanted, d, v, state),
+            inverse_oracle.current_for_force(damper, wanted, d, v, state),
+        )
