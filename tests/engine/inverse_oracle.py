@@ -5,43 +5,20 @@ force: the tests' oracle for the compiled kernel, which must give the same curre
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from mr_suspension_env.dampers.base import DamperModel, FloatArray, as_finite, broadcast_inputs
+from mr_suspension_env.dampers.base import DamperModel, FloatArray
 from mr_suspension_env.engine.inverse import ITERATIONS, TOLERANCE, compiled_force
 
 
 def current_for_force(
-    damper: DamperModel,
-    force: ArrayLike,
-    displacement: ArrayLike,
-    velocity: ArrayLike,
-    state: ArrayLike | None = None,
-    grid: int = 17,
+    damper: DamperModel, f: FloatArray, d: FloatArray, v: FloatArray, z: FloatArray | None = None
 ) -> FloatArray:
-    """The current [A] in the damper's range whose force [N] at ``displacement`` [m] and
-    ``velocity`` [m/s] is nearest ``force`` (see the module docstring for how). Arguments
-    broadcast; ``state`` has shape ``broadcast shape + (state_size,)``."""
-    f, d, v = broadcast_inputs(
-        force=as_finite("force", force),
-        displacement=as_finite("displacement", displacement),
-        velocity=as_finite("velocity", velocity),
-    )
-    if int(grid) != grid or grid < 2:
-        raise ValueError(f"grid must be an integer >= 2; got {grid}")
-    shape = f.shape
-    f, d, v = (np.ascontiguousarray(a, dtype=float).ravel() for a in (f, d, v))
-    z = None
-    if state is not None and damper.state_size:
-        z = as_finite("state", state).reshape(-1, damper.state_size)
-        if z.shape[0] != f.size:
-            raise ValueError(
-                f"state must have shape {(*shape, damper.state_size)}; got {np.shape(state)}"
-            )
+    """The currents [A] for the forces f [N] at d [m] and v [m/s] (1-d, finite), with the
+    states z (n, k) or, if None, the sliding state; the grid of 17 currents."""
     forces = compiled_force(damper)
 
     lo, hi = damper.current_range
-    currents = np.linspace(lo, hi, int(grid))
+    currents = np.linspace(lo, hi, 17)
     table = forces(d, v, np.broadcast_to(currents, (f.size, currents.size)).copy(), z)
     gap = table - f[:, None]
     # the lowest interval whose ends bracket the desired force
@@ -66,7 +43,7 @@ def current_for_force(
         out[rows] = _regula_falsi(
             forces, f[rows], d[rows], v[rows], zr, ends, gaps, tolerance, (lo, hi)
         )
-    return out.reshape(shape)
+    return out
 
 
 def _regula_falsi(forces, f, d, v, z, ends, gaps, tolerance, bounds) -> FloatArray:
