@@ -29,6 +29,7 @@ import time
 from typing import Any
 
 import numpy as np
+from scipy import sparse
 
 from mr_suspension_env.controllers.base import Readings
 from mr_suspension_env.controllers.lqr import LQR
@@ -74,8 +75,6 @@ class MPC(LQR):
     def plan(self, state: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
         """The planned forces [N] (cars, H) from the states (cars, n) within the bands [lower,
         upper] [N] (cars,) held over the horizon."""
-        from scipy import sparse
-
         cars, h = state.shape[0], self.steps
         q = (state @ self.linear.T).ravel()  # kN-scaled, per car
         lo = np.repeat(lower / 1e3, h)
