@@ -57,15 +57,11 @@ class CompiledForce:
     def __call__(
         self, d: FloatArray, v: FloatArray, currents: FloatArray, state: FloatArray | None
     ) -> FloatArray:
-        m, j = currents.shape
-        k = self.damper.state_size
-        if state is None:
-            states = self.damper.sliding_state(v[:, None], currents)
-        else:
-            states = np.broadcast_to(state[:, None, :], (m, j, k))
-        out = np.empty((m, j))
-        states = np.ascontiguousarray(states, dtype=float).reshape(m, j, k)
-        compile_announced(self.kernel, self.p, d, v, currents, states, out, self.work)
+        m, k = currents.shape[0], self.damper.state_size
+        known = state is not None and k > 0
+        states = np.ascontiguousarray(state if known else np.zeros((m, k)), dtype=float)
+        out = np.empty(currents.shape)
+        compile_announced(self.kernel, self.p, d, v, currents, states, known, out, self.work)
         return out
 
 
@@ -207,14 +203,11 @@ def _regula_falsi(prepare, force, sliding, p, work, at, currents, first, gaps, t
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def forces_kernel(prepare, force, p, d, v, currents, states, out, work):
+def forces_kernel(prepare, force, sliding, p, d, v, currents, states, known, out, work):
     """The damper force [N] at displacement d[m] [m], velocity v[m] [m/s] and each current
-    currents[m, j] [A], with the internal states states[m, j]: out[m, j] (the compiled part of
-    :class:`CompiledForce`)."""
-    k, z, r1, _, _, _, _ = rk4.offsets(p)
+    currents[m, j] [A], with the internal states states[m] if ``known``, else the sliding
+    state: out[m, j] (the compiled part of :class:`CompiledForce`)."""
     for m in range(d.shape[0]):
+        at = (d[m], v[m], states[m], known, 0.0)
         for j in range(currents.shape[1]):
-            for c in range(k):
-                work[z + c] = states[m, j, c]
-            prepare(p, work, currents[m, j])
-            out[m, j] = force(p, work, d[m], v[m], z, r1)[0]
+            out[m, j] = _force(prepare, force, sliding, p, work, at, currents[m, j])

@@ -138,8 +138,8 @@ def drive(p, d, v, i, z, substeps, dt, forces, states, work):
 
 
 @numba.njit(**_OPTIONS)
-def forces(p, d, v, currents, states, out, work):
-    _inverse.forces_kernel(prepare, force, p, d, v, currents, states, out, work)
+def forces(p, d, v, currents, states, known, out, work):
+    _inverse.forces_kernel(prepare, force, sliding, p, d, v, currents, states, known, out, work)
 
 
 @numba.njit(**_OPTIONS)
