@@ -126,22 +126,22 @@ def inverse_kernel(prepare, force, sliding, p, f, d, v, states, known, currents,
     around its best grid current."""
     gaps = np.empty(currents.size)
     for m in range(f.size):
-        at = (d[m], v[m], states[m], known, f[m])
-        first, best, spread = _scan(prepare, force, sliding, p, work, at, currents, gaps)
+        at = (d[m], v[m], states[m], known)
+        first, best, spread = _scan(prepare, force, sliding, p, work, at, f[m], currents, gaps)
         if first < 0:  # no current reaches f[m]
             candidates = currents[best] + finer
-            out[m] = _nearest(prepare, force, sliding, p, work, at, currents, candidates)
+            out[m] = _nearest(prepare, force, sliding, p, work, at, f[m], currents, candidates)
         else:
             tolerance = TOLERANCE * abs(f[m]) + 1e-9 * spread
-            out[m] = _regula_falsi(prepare, force, sliding, p, work, at, currents, first, gaps,
-                                   tolerance)  # fmt: skip
+            out[m] = _regula_falsi(prepare, force, sliding, p, work, at, f[m], currents, first,
+                                   gaps, tolerance)  # fmt: skip
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
 def _force(prepare, force, sliding, p, work, at, i):
     """The force [N] at the current i [A] and the point ``at``: (d [m], v [m/s], the states
-    (k,), whether they are known (else the sliding state at v), the desired force)."""
-    d, v, states, known, _ = at
+    (k,), whether they are known (else the sliding state at v))."""
+    d, v, states, known = at
     k, z, r1, _, _, _, _ = rk4.offsets(p)
     prepare(p, work, i)
     if known:
@@ -153,14 +153,14 @@ def _force(prepare, force, sliding, p, work, at, i):
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def _scan(prepare, force, sliding, p, work, at, currents, gaps):
-    """The force gaps at the grid currents into ``gaps``; (the index of the lowest interval
-    whose ends bracket the desired force or -1, the index of the grid current nearest it, the
-    range of the forces [N])."""
+def _scan(prepare, force, sliding, p, work, at, wanted, currents, gaps):
+    """The gaps to the desired force ``wanted`` [N] at the grid currents into ``gaps``; (the
+    index of the lowest interval whose ends bracket it or -1, the index of the grid current
+    nearest it, the range of the forces [N])."""
     best, low, high, first = 0, np.inf, -np.inf, -1
     for j in range(currents.size):
         table = _force(prepare, force, sliding, p, work, at, currents[j])
-        gaps[j] = table - at[4]
+        gaps[j] = table - wanted
         low, high = min(low, table), max(high, table)
         if abs(gaps[j]) < abs(gaps[best]):
             best = j
@@ -170,29 +170,29 @@ def _scan(prepare, force, sliding, p, work, at, currents, gaps):
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def _nearest(prepare, force, sliding, p, work, at, currents, candidates):
-    """The candidate current (clipped to the grid's range) whose force is nearest the desired
-    one; the first of equals."""
+def _nearest(prepare, force, sliding, p, work, at, wanted, currents, candidates):
+    """The candidate current (clipped to the grid's range) whose force is nearest ``wanted``
+    [N]; the first of equals."""
     lo, hi = currents[0], currents[-1]
     chosen, nearest = min(max(candidates[0], lo), hi), np.inf
     for j in range(candidates.size):
         c = min(max(candidates[j], lo), hi)
-        gap = abs(_force(prepare, force, sliding, p, work, at, c) - at[4])
+        gap = abs(_force(prepare, force, sliding, p, work, at, c) - wanted)
         if gap < nearest:
             chosen, nearest = c, gap
     return chosen
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def _regula_falsi(prepare, force, sliding, p, work, at, currents, first, gaps, tolerance):
+def _regula_falsi(prepare, force, sliding, p, work, at, wanted, currents, first, gaps, tolerance):
     """The current inside the grid interval ``first`` where the force is within ``tolerance``
-    of the desired one: regula falsi (Illinois variant), at most :data:`ITERATIONS` steps."""
+    of ``wanted`` [N]: regula falsi (Illinois variant), at most :data:`ITERATIONS` steps."""
     lo, hi = currents[0], currents[-1]
     a, b, ga, gb = currents[first], currents[first + 1], gaps[first], gaps[first + 1]
     c = a
     for _ in range(ITERATIONS):
         c = min(max(a - ga * (b - a) / (gb - ga), lo), hi)
-        gc = _force(prepare, force, sliding, p, work, at, c) - at[4]
+        gc = _force(prepare, force, sliding, p, work, at, c) - wanted
         if abs(gc) <= tolerance:
             break
         if (gc <= 0) == (ga <= 0):  # c replaces a; halve the end that stays
@@ -208,6 +208,6 @@ def forces_kernel(prepare, force, sliding, p, d, v, currents, states, known, out
     currents[m, j] [A], with the internal states states[m] if ``known``, else the sliding
     state: out[m, j] (the compiled part of :class:`CompiledForce`)."""
     for m in range(d.shape[0]):
-        at = (d[m], v[m], states[m], known, 0.0)
+        at = (d[m], v[m], states[m], known)
         for j in range(currents.shape[1]):
             out[m, j] = _force(prepare, force, sliding, p, work, at, currents[m, j])
