@@ -33,13 +33,16 @@ from mr_suspension_env.dampers import make_damper
 from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.engine.rig import drive
 
+clock = [time.perf_counter()]
+def lap():
+    # seconds since the previous lap
+    now = time.perf_counter()
+    seconds, clock[0] = now - clock[0], now
+    return seconds
+
 times, first = {}, None
 for name in sys.argv[1:]:
-    clock = [time.perf_counter()]
-    def lap():
-        now = time.perf_counter()
-        lap_time, clock[0] = now - clock[0], now
-        return lap_time
+    lap()
     env = gym.make("MRQuarterCar-v0", damper=name)
     env.reset(seed=0)
     kernels = {"look": lap()}
