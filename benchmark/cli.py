@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
 from mr_suspension_env.benchmark.protocol import (
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
@@ -147,6 +148,15 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         help="a first look: 4 seeds, 4 s episodes, no transmissibility (options given explicitly "
         "take precedence)",
     )
+    cmp.add_argument(
+        "--bounds",
+        type=Path,
+        default=RECORDED,
+        metavar="DIR",
+        help="where the clairvoyant bounds of the scenarios are (mr-suspension bound --out); "
+        "default: those recorded with the package, for the default run and --quick",
+    )
+    cmp.add_argument("--no-bound", action="store_true", help="leave out the clairvoyant bound")
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
 
@@ -266,10 +276,19 @@ def compare(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    bounds: dict = {}
+    if not args.no_bound:
+        period = make_config(**env_kwargs).control_period
+        bounds, missing = bound_policies(
+            args.bounds, scenarios, seeds, {**env_kwargs, "control_period": period}
+        )
+        for why in missing:
+            print(f"note: no bound rows: {why} (mr-suspension bound computes it)", file=sys.stderr)
     frequencies = list(np.geomspace(LOWEST, HIGHEST, args.frequencies)) if args.frequencies else []
     if len(frequencies) == 1:
         frequencies = [LOWEST]
-    steps = work(scenarios, policies, seeds, frequencies)
+    per_scenario = len(next(iter(bounds.values()), []))
+    steps = work(scenarios, policies, seeds, frequencies, bounds=per_scenario)
     _compile_first(env_kwargs)
     start = time.perf_counter()
     with tqdm(
@@ -287,6 +306,7 @@ def compare(args: argparse.Namespace) -> int:
             frequencies,
             progress=bar,
             amplitude=args.amplitude,
+            bounds=bounds,
             **env_kwargs,
         )
     result.settings = {

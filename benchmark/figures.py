@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from mr_suspension_env.benchmark.results import Result
 
 #: Marker of each kind of policy.
-MARKERS = {"controller": "o", "reference": "s", "agent": "*"}
+MARKERS = {"controller": "o", "reference": "s", "agent": "*", "bound": "D"}
 
 
 def _pyplot():
@@ -165,6 +165,8 @@ def transmissibility(result: Result, path: Path) -> Path:
     colours = _colours(result)
     fig, ax = plt.subplots(figsize=(8.5, 4.8))
     for p in _ends_and_others(result):
+        if p.name not in result.transmissibility:  # a bound: recorded for the scenarios only
+            continue
         style = _passive_style(result, p.name) if p.kind == "passive" else {
             "color": colours[p.name], "ls": "-", "lw": 1
         }  # fmt: skip

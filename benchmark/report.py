@@ -64,8 +64,10 @@ def tables(
     out = []
     for scenario in result.scenarios:
         names = [m for m in result.metric_names(scenario) if metrics is None or m in metrics]
-        body = [["policy", *(f"{units[m][0]} [{units[m][1]}]" for m in names)]]
+        shares = [f"{units[m][0]}: share of bound" for m in result.bounds]
+        body = [["policy", *(f"{units[m][0]} [{units[m][1]}]" for m in names), *shares]]
         for policy in result.policies:
+            share = result.share(scenario.name, policy.name)
             body.append(
                 [
                     policy.name,
@@ -77,6 +79,7 @@ def tables(
                         )
                         for m in names
                     ),
+                    *(f"{100 * s:.0f} %" if np.isfinite(s) else "-" for s in share.values()),
                 ]
             )
         out.append((f"{scenario.label} ({scenario.name}, {scenario.episode_length:g} s)", body))
@@ -111,8 +114,11 @@ def tables(
 
 PREAMBLE = (
     "mean ± 95 % interval over the seeds; in brackets the paired change against 0 A on the "
-    "same roads, in % of 0 A (± its 95 % interval). Frontier gains: positive is better than "
-    "the passive frontier (the constant currents) at the same comfort or deflection."
+    "same roads, in % of 0 A (± its 95 % interval). Share of bound: the mean change against "
+    "0 A as a share of the clairvoyant bound's (the commands that minimise a_w, or the "
+    "deflection, knowing the road, with the other figures no worse than 0 A's). Frontier "
+    "gains: positive is better than the passive frontier (the constant currents) at the same "
+    "comfort or deflection."
 )
 
 

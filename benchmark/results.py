@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from mr_suspension_env.benchmark.bounds import bound_name
 from mr_suspension_env.benchmark.protocol import (
     BUMP_METRICS,
     COMFORT,
@@ -59,6 +60,24 @@ class Result:
         base = table[self.reference][metric]
         change, half = paired_change(table[policy][metric], base)
         return change, half, float(np.mean(base))
+
+    @property
+    def bounds(self) -> dict[str, str]:
+        """The replayed clairvoyant bounds in the table: {figure: the bound's policy name} for
+        a_w (the comfort bound) and the deflection (the deflection bound)."""
+        names = {p.name for p in self.policies if p.kind == "bound"}
+        wanted = {COMFORT: bound_name("comfort"), DEFLECTION: bound_name("deflection")}
+        return {figure: name for figure, name in wanted.items() if name in names}
+
+    def share(self, scenario: str, policy: str) -> dict[str, float]:
+        """{figure: the policy's paired change against 0 A as a share of the bound's} for a_w
+        and the deflection, on the roads of ``scenario`` (empty without bounds)."""
+        out = {}
+        for figure, bound in self.bounds.items():
+            reached = self.change(scenario, policy, figure)[0]
+            best = self.change(scenario, bound, figure)[0]
+            out[figure] = reached / best if best < 0 else math.nan
+        return out
 
     def rows(self) -> list[dict[str, Any]]:
         """One row per (scenario, policy, metric): mean, its interval, the paired change

@@ -117,15 +117,22 @@ def compare(
     frequencies: Sequence[float] = (),
     amplitude: float = 0.002,
     progress: Any = None,
+    bounds: dict[str, list[Policy]] | None = None,
     **env_kwargs: Any,
 ) -> Result:
     """Run every policy on every scenario and seed, and the transmissibility at
     ``frequencies`` (sine roads of ``amplitude`` [m]); the bump time series is the first
-    deterministic scenario's, first seed.
+    deterministic scenario's, first seed. ``bounds`` holds each scenario's own replayed
+    bounds (:func:`mr_suspension_env.benchmark.bounds.bound_policies`): the same names for
+    every scenario, run beside the policies on the same roads, not on the sine roads.
     ``progress`` is a tqdm-like object (``update(n)``) or None."""
     if not scenarios:
         raise ValueError("need at least one scenario")
-    names = [p.name for p in policies]
+    bounds = bounds or {}
+    extra = [[p.name for p in bounds.get(s.name, [])] for s in scenarios]
+    if any(names != extra[0] for names in extra):
+        raise ValueError(f"every scenario needs the same bounds; got {extra}")
+    names = [p.name for p in policies] + extra[0]
     if len(set(names)) != len(names):
         raise ValueError(f"policy names must be unique; got {names}")
     low = [s for s in seeds if s < EVALUATION_SEEDS_FROM]
@@ -137,11 +144,12 @@ def compare(
     tick = progress.update if progress is not None else (lambda steps: None)
     metrics, bump = {}, None
     for scenario in scenarios:
-        metrics[scenario.name], series = ride(scenario, policies, seeds, tick, **env_kwargs)
+        riders = [*policies, *bounds.get(scenario.name, [])]
+        metrics[scenario.name], series = ride(scenario, riders, seeds, tick, **env_kwargs)
         bump = bump or series
     result = Result(
         list(scenarios),
-        list(policies),
+        [*policies, *bounds.get(scenarios[0].name, [])],
         [int(s) for s in seeds],
         metrics,
         bump=bump,
@@ -161,11 +169,12 @@ def work(
     seeds: Sequence[int],
     frequencies: Sequence[float],
     control_period: float = 0.01,
+    bounds: int = 0,
 ) -> int:
-    """The car-steps :func:`compare` takes (for a progress bar)."""
-    steps = sum(
-        round(s.episode_length / control_period) * len(policies) * len(seeds) for s in scenarios
-    )
+    """The car-steps :func:`compare` takes (for a progress bar), with ``bounds`` replayed bounds
+    per scenario."""
+    riders = len(policies) + bounds
+    steps = sum(round(s.episode_length / control_period) * riders * len(seeds) for s in scenarios)
     if frequencies:
         longest = max(sine_schedule(f, control_period, *SINE_SCHEDULE)[0] for f in frequencies)
         steps += longest * len(frequencies) * len(policies)

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 from mr_suspension_env.agents.cli import add_train
 from mr_suspension_env.base.arguments import count
+from mr_suspension_env.benchmark.bounds import add_bound
 from mr_suspension_env.benchmark.cli import add_compare
 
 
@@ -58,6 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
     commands = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND")
     add_compare(commands)
+    add_bound(commands)
     add_train(commands)
     add_fit_anfis(commands)
     args = parser.parse_args(argv)

@@ -12,6 +12,7 @@ from mr_suspension_env.base.records import M, P, S
 
 # the damper form:
 from mr_suspension_env.dampers.linear import force, prepare, sliding, stiffness
+from mr_suspension_env.engine import adjoint as _adjoint
 from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
 from mr_suspension_env.engine import rig as _rig
@@ -146,3 +147,9 @@ def forces(p, d, v, currents, states, known, out, work):
 def inverse(p, f, d, v, states, known, currents, finer, out, work):
     _inverse.inverse_kernel(prepare, force, sliding, p, f, d, v, states, known, currents, finer,
                             out, work)  # fmt: skip
+
+
+@numba.njit(parallel=True, **_OPTIONS)
+def ride(p, commands, road_z, road_v, samples, jac, work):
+    for n in numba.prange(commands.shape[0]):
+        _adjoint.forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n)

@@ -105,17 +105,22 @@ def stage(p, state, keys, road_in, n, j, offset, t, cmd, i0):
     """Coil current [A], road (elevation [m], velocity [m/s]) and time [s] at ``offset`` [s]
     from the period's start t; j is the stage's index on the period's grid
     (:func:`mr_suspension_env.engine.rk4.stage_offset`), which roads sampled in numpy are read
-    at. The current follows the command ``cmd`` from ``i0`` with the coil's first-order lag,
-    exactly."""
+    at. The current follows the command ``cmd`` from ``i0`` (:func:`coil_current`)."""
+    road_z, road_v = road_at(p, state, keys, road_in, n, j, t + offset)
+    return coil_current(p, cmd, i0, offset), road_z, road_v, t + offset
+
+
+@jit
+def coil_current(p, cmd, i0, offset):
+    """Coil current [A] ``offset`` [s] after the start of a period that began at ``i0`` [A]
+    under the command ``cmd`` [A]: the coil's first-order lag, integrated exactly. Plain
+    arithmetic in ``cmd`` and ``i0``, so that it also runs on arrays (``.py_func``)."""
     tau = p[P.coil_time_constant]
     if offset == 0.0:
-        i = i0
-    elif tau > 0:
-        i = cmd + (i0 - cmd) * math.exp(-offset / tau)
-    else:
-        i = cmd
-    road_z, road_v = road_at(p, state, keys, road_in, n, j, t + offset)
-    return i, road_z, road_v, t + offset
+        return i0
+    if tau > 0:
+        return cmd + (i0 - cmd) * math.exp(-offset / tau)
+    return cmd
 
 
 @jit

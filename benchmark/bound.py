@@ -1,0 +1,262 @@
+"""The clairvoyant bound: the best a policy could do on a road it knows in advance.
+
+For every road of a scenario the bound is the sequence of commands (one current per control
+period) that minimises, with the whole road known,
+
+* ``comfort``: a_w (the Wk-weighted RMS body acceleration) with the RMS deflection and the RMS
+  dynamic tyre load no worse than at 0 A on the same road;
+* ``deflection``: the RMS deflection with a_w and the tyre load no worse than at 0 A.
+
+The figures are the episode metrics over the whole episode, as ``compare`` scores them. The
+rides and their gradients come from the engine (:mod:`mr_suspension_env.engine.adjoint`: the
+environment's own period run forward, then its discrete adjoint), the Wk filter and its
+transpose from scipy; L-BFGS-B (scipy) optimises within the current range. The constraints
+enter as a quadratic penalty on their relative excess, in rounds of rising weight
+(:data:`PENALTIES`), each starting from the last; the roads of a scenario are optimised
+together (the objective is the sum of their separate problems). It is a local optimum: a
+lower bound on what the damper allows, not a proof of the least a_w.
+
+``compare`` replays the recorded commands (:class:`Replay`) in the environment with the other
+policies, on the same roads, so the bound's figures in its tables are the environment's.
+Dampers without internal states only (the ANFIS and the linear model).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium.utils import seeding
+from scipy import optimize, signal
+
+from mr_suspension_env.base.jit import compile_announced
+from mr_suspension_env.base.records import P
+from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.engine.adjoint import JACOBIAN, backward
+from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.outputs import OutputLayout
+from mr_suspension_env.engine.params import pack
+from mr_suspension_env.engine.period import coil_current
+from mr_suspension_env.engine.rk4 import END, MIDDLE, START, stage_offset
+from mr_suspension_env.envs.spec import EnvConfig
+from mr_suspension_env.metrics import wk_filter
+
+#: The problems: the figure each minimises; the other two are held at 0 A's.
+GOALS = {"comfort": "weighted_rms", "deflection": "deflection_rms"}
+#: The figures the problems read, in the order of :meth:`Ride.figures`.
+FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
+#: The penalty weights of the rounds, on the squared relative excess of a held figure.
+PENALTIES = (1e2, 1e4)
+#: L-BFGS-B iterations per round at most.
+ITERATIONS = 300
+
+
+class Ride:
+    """The episode figures of command sequences on the known roads of ``seeds`` (the roads
+    cars of an environment of ``config`` reset with those seeds drive), and their gradient
+    with respect to the commands."""
+
+    def __init__(self, config: EnvConfig, seeds: Sequence[int]) -> None:
+        self.check(config)
+        self.config, self.seeds = config, [int(s) for s in seeds]
+        self.sos = wk_filter(config.substeps / config.control_period)
+        self.p, work = pack(config, self.sos, OutputLayout(config))
+        self._work = np.zeros((len(self.seeds), work))
+        self.kernel = kernels(form_name(config.damper)).ride
+        offsets = stage_offsets(self.p)
+        self.road_z, self.road_v = road_stages(config, offsets, self.seeds)
+        # the coil lag is linear in the command and the period's first current
+        self.lag = np.array([[_affine(self.p, t) for t in row] for row in offsets])
+        self.carried = np.array(_affine(self.p, config.control_period))
+
+    @staticmethod
+    def check(config: EnvConfig) -> None:
+        """Refuse a configuration the bound cannot ride: a damper with internal states."""
+        if config.damper.state_size:
+            raise ValueError(
+                f"the clairvoyant bound needs a damper without internal states (the ANFIS or "
+                f"the linear model); {type(config.damper).__name__} has "
+                f"{config.damper.state_size}"
+            )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(roads, periods): the shape of a command array."""
+        return len(self.seeds), self.config.max_steps
+
+    def run(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The samples (roads, 3, steps: a_s, deflection, tyre load) and the stage derivatives
+        of ``commands`` (roads, periods) [A]."""
+        commands = np.ascontiguousarray(commands, dtype=float)
+        if commands.shape != self.shape:
+            raise ValueError(f"commands must have shape {self.shape}; got {commands.shape}")
+        steps = self.road_z.shape[1]
+        samples = np.empty((commands.shape[0], 3, steps))
+        jac = np.empty((commands.shape[0], steps, 4, JACOBIAN))
+        compile_announced(
+            self.kernel, self.p, commands, self.road_z, self.road_v, samples, jac, self._work
+        )
+        return samples, jac
+
+    def figures(self, commands: np.ndarray) -> np.ndarray:
+        """(roads, 3): :data:`FIGURES` of each road under ``commands``."""
+        return self._figures(self.run(commands)[0])[0]
+
+    def _figures(self, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        weighted = signal.sosfilt(self.sos, samples[:, 0], axis=1)
+        static = self.p[P.static_load]
+        figures = np.stack(
+            [
+                np.sqrt(np.mean(weighted**2, axis=1)),
+                np.sqrt(np.mean(samples[:, 1] ** 2, axis=1)),
+                np.sqrt(np.mean((samples[:, 2] - static) ** 2, axis=1)) / static,
+            ],
+            axis=1,
+        )
+        return figures, weighted
+
+    def value_and_gradient(
+        self, commands: np.ndarray, objective: Callable[[np.ndarray], tuple[float, np.ndarray]]
+    ) -> tuple[float, np.ndarray]:
+        """``objective(figures)`` -> (value, d value / d figures (roads, 3)) and the gradient of
+        the value with respect to ``commands`` (roads, periods)."""
+        samples, jac = self.run(commands)
+        figures, weighted = self._figures(samples)
+        value, d_figures = objective(figures)
+        count, static = samples.shape[2], self.p[P.static_load]
+        # d figure / d sample; the transpose of the causal Wk filter is the filter run backwards
+        d_aw = signal.sosfilt(self.sos, weighted[:, ::-1], axis=1)[:, ::-1] / figures[:, :1]
+        d_deflection = samples[:, 1] / figures[:, 1:2]
+        d_load = (samples[:, 2] - static) / (figures[:, 2:3] * static**2)
+        weights = np.stack([d_aw, d_deflection, d_load], axis=1) / count
+        weights *= d_figures[:, :, None]
+        grad = np.empty(commands.shape)
+        backward(jac, np.ascontiguousarray(weights), self.p[P.h], self.lag, self.carried, grad)
+        return value, grad
+
+
+def _affine(p: np.ndarray, offset: float) -> tuple[float, float]:
+    """(a, b) with coil_current(cmd, i0, offset) = a cmd + b i0."""
+    return coil_current.py_func(p, 1.0, 0.0, offset), coil_current.py_func(p, 0.0, 1.0, offset)
+
+
+def stage_offsets(p: np.ndarray) -> np.ndarray:
+    """(substeps, 3): the times [s] from a period's start of the start, middle and end of each
+    nominal RK4 step, on the engine's grid for the parameter vector ``p``."""
+    return np.array(
+        [
+            [stage_offset.py_func(p, s, 0, 1, stage) for stage in (START, MIDDLE, END)]
+            for s in range(int(p[P.substeps]))
+        ]
+    )
+
+
+def road_stages(
+    config: EnvConfig, offsets: np.ndarray, seeds: Sequence[int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Elevation [m] and velocity [m/s] of each seed's road at the stage times ``offsets``
+    (:func:`stage_offsets`) of every period, shape (seeds, steps, 3): the road a car of the
+    environment reset with that seed drives (its generator draws the road first)."""
+    t = (np.arange(config.max_steps)[:, None, None] * config.control_period + offsets).ravel()
+    z, v = [], []
+    road = config.road
+    for seed in seeds:
+        road.reset(seeding.np_random(int(seed))[0])
+        z.append(road.elevation(t))
+        v.append(road.velocity(t))
+    shape = (len(seeds), config.max_steps * config.substeps, 3)
+    return np.array(z).reshape(shape), np.array(v).reshape(shape)
+
+
+@dataclass
+class Bound:
+    """The optimised commands of one problem on the roads of ``seeds``, with the figures
+    (:data:`FIGURES`) the optimiser reached and those of 0 A on the same roads."""
+
+    goal: str
+    seeds: list[int]
+    commands: np.ndarray  # A, (roads, periods), float32 as the environment's actions
+    figures: np.ndarray  # (roads, 3)
+    passive: np.ndarray  # (roads, 3), at 0 A
+    evaluations: int
+    seconds: float
+
+    def change(self) -> np.ndarray:
+        """(roads, 3): each figure's relative change against 0 A."""
+        return self.figures / self.passive - 1.0
+
+    def summary(self) -> dict:
+        """What a bound file records of the optimisation: its cost and each road's changes."""
+        change = 100 * self.change()
+        return {
+            "evaluations": self.evaluations,
+            "seconds": round(self.seconds, 1),
+            "change_pct": {f: [round(c, 3) for c in change[:, k]] for k, f in enumerate(FIGURES)},
+        }
+
+
+def objective(goal: str, passive: np.ndarray, penalty: float):
+    """The penalised problem ``goal`` as a function of the figures (roads, 3): the sum over
+    roads of the goal's figure relative to 0 A's, plus ``penalty`` times the squared relative
+    excess of each held figure over 0 A's; returns (value, d value / d figures)."""
+    if goal not in GOALS:
+        raise ValueError(f"unknown goal {goal!r}; choose from {list(GOALS)}")
+    target = FIGURES.index(GOALS[goal])
+
+    def value(figures: np.ndarray) -> tuple[float, np.ndarray]:
+        ratio = figures / passive
+        excess = np.maximum(ratio - 1.0, 0.0)
+        excess[:, target] = 0.0
+        total = ratio[:, target].sum() + penalty * np.sum(excess**2)
+        grad = 2.0 * penalty * excess / passive
+        grad[:, target] = 1.0 / passive[:, target]
+        return float(total), grad
+
+    return value
+
+
+def optimise(
+    config: EnvConfig,
+    seeds: Sequence[int],
+    goal: str,
+    iterations: int = ITERATIONS,
+    penalties: Sequence[float] = PENALTIES,
+    ride: Ride | None = None,
+) -> Bound:
+    """The clairvoyant commands of problem ``goal`` (:data:`GOALS`) on the roads of ``seeds``:
+    L-BFGS-B from 0 A, one round of at most ``iterations`` per penalty weight."""
+    started = time.perf_counter()
+    ride = ride or Ride(config, seeds)
+    lo, hi = config.damper.current_range
+    commands = np.full(ride.shape, float(lo))
+    passive = ride.figures(commands)
+    evaluations = 0
+    for penalty in penalties:
+        problem = objective(goal, passive, penalty)
+
+        def fun(flat: np.ndarray, problem=problem) -> tuple[float, np.ndarray]:
+            value, grad = ride.value_and_gradient(flat.reshape(ride.shape), problem)
+            return value, grad.ravel()
+
+        result = optimize.minimize(
+            fun,
+            commands.ravel(),
+            jac=True,
+            method="L-BFGS-B",
+            bounds=[(lo, hi)] * commands.size,
+            options={"maxiter": iterations},
+        )
+        commands = result.x.reshape(ride.shape)
+        evaluations += result.nfev
+    commands = np.clip(commands, lo, hi).astype(np.float32)
+    return Bound(
+        goal,
+        ride.seeds,
+        commands,
+        ride.figures(commands.astype(float)),
+        passive,
+        evaluations,
+        time.perf_counter() - started,
+    )

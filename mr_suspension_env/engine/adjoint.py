@@ -1,0 +1,163 @@
+"""A ride driven by a known sequence of commands, and the gradient of its figures with respect
+to those commands: what the clairvoyant bound optimises (:mod:`mr_suspension_env.benchmark.
+bound`).
+
+:func:`forward` runs the period's own steps for one car on a road given at the stage times:
+the coil lag of :func:`~mr_suspension_env.engine.period.coil_current`, the classical RK4 steps
+of :mod:`~mr_suspension_env.engine.rk4` and the car and damper of
+:func:`~mr_suspension_env.engine.period.evaluate` (the same code the environment runs, so its
+figures equal the environment's to rounding). It writes the samples the episode metrics take
+at the start of each nominal step (body acceleration, deflection, tyre load) and, at every RK4
+stage, the derivatives of the accelerations with respect to the car's state and the coil
+current, by forward differences of that same evaluation (:data:`STEPS`).
+
+:func:`backward` is the discrete adjoint of those steps: from the derivatives of an objective
+with respect to each sample it returns the derivatives with respect to each period's command,
+through the RK4 stages, the samples and the coil current carried from period to period.
+
+Dampers without internal states only (the period's refinement of stiff damper states is not
+followed); a car's state starts at rest, coil off, as after a reset.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mr_suspension_env.base.jit import jit
+from mr_suspension_env.base.records import P
+from mr_suspension_env.engine import rk4
+from mr_suspension_env.engine.period import coil_current, evaluate
+
+#: Forward-difference steps of the state (z_s [m], v_s [m/s], z_u [m], v_u [m/s]) and of the
+#: current [A]: small against the scales the force changes over (about 1 mm/s near rest at
+#: 0.8 A), large against rounding.
+STEPS = (1e-7, 1e-6, 1e-7, 1e-6, 1e-6)
+#: Per stage: d a_s / d state (4), d a_u / d state (4), d a_s / d i, d a_u / d i; then at the
+#: first stage of a step only, d tyre load / d state (4).
+JACOBIAN = 14
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def _stage(prepare, force, p, row, x0, x1, x2, x3, i, road_z, road_v, jac, n, q, c):
+    """(a_s, a_u, tyre load) at one RK4 stage c of step q, current i, and their derivatives
+    into jac[n, q, c]."""
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
+    prepare(p, row, i)
+    base = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
+    for k in range(4):
+        e = STEPS[k]
+        moved = evaluate(force, p, row, x0 + (e if k == 0 else 0.0), x1 + (e if k == 1 else 0.0),
+                         x2 + (e if k == 2 else 0.0), x3 + (e if k == 3 else 0.0), z, r1, road_z,
+                         road_v)  # fmt: skip
+        jac[n, q, c, k] = (moved[0] - base[0]) / e
+        jac[n, q, c, 4 + k] = (moved[1] - base[1]) / e
+        if c == 0:
+            jac[n, q, c, 10 + k] = (moved[4] - base[4]) / e
+    e = STEPS[4]
+    prepare(p, row, i + e)
+    moved = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
+    jac[n, q, c, 8] = (moved[0] - base[0]) / e
+    jac[n, q, c, 9] = (moved[1] - base[1]) / e
+    return base[0], base[1], base[4]
+
+
+@jit(inline="always")  # takes the damper's functions: see base.jit
+def forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n):
+    """Car n driven by commands[n] [A], one per period, on the road road_z[n], road_v[n]
+    (elevation [m], velocity [m/s] at the start, middle and end of every nominal step, shape
+    (steps, 3)). Writes samples[n, 0:3, q] (a_s, deflection, tyre load at the start of step q)
+    and jac[n, q] (:data:`JACOBIAN`)."""
+    row = work[n]
+    substeps, h = int(p[P.substeps]), p[P.h]
+    x0 = x1 = x2 = x3 = 0.0
+    i0 = 0.0
+    for k in range(commands.shape[1]):
+        cmd = commands[n, k]
+        for s in range(substeps):
+            q = k * substeps + s
+            i1 = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, rk4.START))
+            i2 = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, rk4.MIDDLE))
+            i3 = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, rk4.END))
+            zm, vm = road_z[n, q, 1], road_v[n, q, 1]
+            a1, b1, load = _stage(prepare, force, p, row, x0, x1, x2, x3, i1, road_z[n, q, 0],
+                                  road_v[n, q, 0], jac, n, q, 0)  # fmt: skip
+            samples[n, 0, q], samples[n, 1, q], samples[n, 2, q] = a1, x0 - x2, load
+            y0, y1, y2, y3 = (
+                x0 + 0.5 * h * x1,
+                x1 + 0.5 * h * a1,
+                x2 + 0.5 * h * x3,
+                x3 + 0.5 * h * b1,
+            )
+            a2, b2, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i2, zm, vm, jac, n, q, 1)
+            v2s, v2u = y1, y3
+            y0, y1, y2, y3 = (
+                x0 + 0.5 * h * v2s,
+                x1 + 0.5 * h * a2,
+                x2 + 0.5 * h * v2u,
+                x3 + 0.5 * h * b2,
+            )
+            a3, b3, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i2, zm, vm, jac, n, q, 2)
+            v3s, v3u = y1, y3
+            y0, y1, y2, y3 = x0 + h * v3s, x1 + h * a3, x2 + h * v3u, x3 + h * b3
+            a4, b4, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i3, road_z[n, q, 2],
+                               road_v[n, q, 2], jac, n, q, 3)  # fmt: skip
+            v4s, v4u = y1, y3
+            x0, x2 = rk4.combine(x0, h, x1, v2s, v3s, v4s), rk4.combine(x2, h, x3, v2u, v3u, v4u)
+            x1, x3 = rk4.combine(x1, h, a1, a2, a3, a4), rk4.combine(x3, h, b1, b2, b3, b4)
+        i0 = coil_current(p, cmd, i0, p[P.period])
+
+
+@jit(inline="never", cache=True)  # cached: it compiles code of this file only
+def backward(jac, weights, h, lag, carried, grad):
+    """grad[n, k] = d objective / d command k of car n, from weights[n, 0:3, q] = d objective /
+    d (a_s, deflection, tyre load) of sample q, the derivatives ``jac`` of :func:`forward`, the
+    nominal step h [s] and the coil lag's coefficients: the current at stage c of substep s is
+    lag[s, c, 0] cmd + lag[s, c, 1] i0, the next period's i0 is carried[0] cmd + carried[1] i0.
+    """
+    substeps = lag.shape[0]
+    u = np.empty((4, 4))  # d objective / d stage rates (d z_s, d v_s, d z_u, d v_u)
+    t = np.empty(4)
+    gx = np.empty(4)
+    g_current = np.empty(3)  # d objective / d current at a step's start, middle and end
+    for n in range(jac.shape[0]):
+        lam = np.zeros(4)  # d objective / d state at the end of the step
+        mu = 0.0  # d objective / d current at the start of the next period
+        for k in range(grad.shape[1] - 1, -1, -1):
+            g_cmd, g_i0 = mu * carried[0], mu * carried[1]
+            for s in range(substeps - 1, -1, -1):
+                q = k * substeps + s
+                for m in range(4):
+                    u[0, m] = h / 6 * lam[m]
+                    u[1, m] = h / 3 * lam[m]
+                    u[2, m] = h / 3 * lam[m]
+                    u[3, m] = h / 6 * lam[m]
+                    gx[m] = lam[m]
+                g_current[:] = 0.0
+                u[0, 1] += weights[n, 0, q]  # the sample a_s is the first stage's rate of v_s
+                for c in range(3, -1, -1):  # stages 4, 3, 2, 1
+                    j = jac[n, q, c]
+                    # the transpose of the stage's Jacobian: rates (v_s, a_s, v_u, a_u)
+                    for m in range(4):
+                        t[m] = u[c, 1] * j[m] + u[c, 3] * j[4 + m]
+                    t[1] += u[c, 0]
+                    t[3] += u[c, 2]
+                    g_current[(0, 1, 1, 2)[c]] += u[c, 1] * j[8] + u[c, 3] * j[9]
+                    for m in range(4):
+                        gx[m] += t[m]
+                    if (
+                        c > 0
+                    ):  # the stage's state is the step's start plus a multiple of c-1's rates
+                        share = h if c == 3 else 0.5 * h
+                        for m in range(4):
+                            u[c - 1, m] += share * t[m]
+                gx[0] += weights[n, 1, q]
+                gx[2] -= weights[n, 1, q]
+                j = jac[n, q, 0]
+                for m in range(4):
+                    gx[m] += weights[n, 2, q] * j[10 + m]
+                    lam[m] = gx[m]
+                for c in range(3):
+                    g_cmd += g_current[c] * lag[s, c, 0]
+                    g_i0 += g_current[c] * lag[s, c, 1]
+            grad[n, k] = g_cmd
+            mu = g_i0
