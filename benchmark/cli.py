@@ -24,6 +24,7 @@ from mr_suspension_env.benchmark.protocol import (
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
     PASSIVE_CURRENTS,
+    PREVIEW_CONTROLLERS,
     SCENARIOS,
     controller_policies,
     parse_scenario,
@@ -157,6 +158,12 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         "default: those recorded with the package, for the default run and --quick",
     )
     cmp.add_argument("--no-bound", action="store_true", help="leave out the clairvoyant bound")
+    cmp.add_argument(
+        "--preview",
+        action="store_true",
+        help="every car has the road-preview sensor (the environment's preview=True); adds "
+        f"{', '.join(PREVIEW_CONTROLLERS)}, and only agents trained with preview run",
+    )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
 
@@ -184,8 +191,9 @@ def _output_folder(text: str) -> Path:
     return folder
 
 
-#: The damper and vehicle of an agent whose configuration names neither: the environment's.
-TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv"}
+#: The damper, vehicle and preview sensor of an agent whose configuration names none of them:
+#: the environment's.
+TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv", "preview": False}
 
 
 def _agents(
@@ -257,14 +265,15 @@ def compare(args: argparse.Namespace) -> int:
         scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
         if not scenarios:
             raise ValueError("--scenarios needs at least one ROAD@SPEED")
-        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle}
+        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle, "preview": args.preview}
         for scenario in scenarios:  # a bad name or length fails before anything loads
             make_config(**env_kwargs, **scenario.env_kwargs())
-        chosen = {"all": list(CONTROLLERS), "none": []}.get(
-            args.controllers, names(args.controllers)
-        )
+        every = [c for c in CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
+        chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
         policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
-        policies += controller_policies(chosen, reference=not args.no_reference)
+        policies += controller_policies(
+            chosen, reference=not args.no_reference, preview=args.preview
+        )
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
         mismatch = args.allow_mismatch
         policies += _agents(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
@@ -278,10 +287,10 @@ def compare(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     bounds: dict = {}
     if not args.no_bound:
-        period = make_config(**env_kwargs).control_period
-        bounds, missing = bound_policies(
-            args.bounds, scenarios, seeds, {**env_kwargs, "control_period": period}
-        )
+        # the bound is the damper's, the car's and the roads' (not the sensors')
+        match = {"damper": args.damper, "vehicle": args.vehicle}
+        match["control_period"] = make_config(**match).control_period
+        bounds, missing = bound_policies(args.bounds, scenarios, seeds, match)
         for why in missing:
             print(f"note: no bound rows: {why} (mr-suspension bound computes it)", file=sys.stderr)
     frequencies = list(np.geomspace(LOWEST, HIGHEST, args.frequencies)) if args.frequencies else []
@@ -315,6 +324,7 @@ def compare(args: argparse.Namespace) -> int:
         else "mr-suspension compare",
         "damper": args.damper,
         "vehicle": args.vehicle,
+        "preview": args.preview,
         "episode_length_s": args.episode_length,
         **result.settings,
         "seconds": round(time.perf_counter() - start, 1),

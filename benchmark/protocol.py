@@ -173,18 +173,31 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "lqr": (controllers.LQR, {}),
     "lqr-continuous": (controllers.LQR, {"mapping": "continuous"}),
     "mpc": (controllers.MPC, {}),
+    # reads the road-preview sensor: runs with compare --preview only; weights tuned by
+    # experiments/tune_preview_mpc.py on seeds 0-7
+    "mpc-preview": (
+        controllers.MPC,
+        {"preview": True, "deflection": 0.0, "tyre_load": 0.03, "force": 0.3},
+    ),
 }
+#: The controllers that read the road-preview sensor.
+PREVIEW_CONTROLLERS = ("mpc-preview",)
 #: The reference on the true state (not what a car can measure).
 REFERENCE = "lqr"
 
 
-def controller_policies(names: Iterable[str], reference: bool = True) -> list[Policy]:
+def controller_policies(
+    names: Iterable[str], reference: bool = True, preview: bool = False
+) -> list[Policy]:
     """The named controllers on the Kalman estimate, and (``reference``) LQR on the true
-    state."""
+    state; those reading the road-preview sensor (:data:`PREVIEW_CONTROLLERS`) need
+    ``preview``."""
     out = []
     for name in names:
         if name not in CONTROLLERS:
             raise ValueError(f"unknown controller {name!r}; choose from {list(CONTROLLERS)}")
+        if name in PREVIEW_CONTROLLERS and not preview:
+            raise ValueError(f"{name} reads the road-preview sensor: run compare --preview")
         cls, kwargs = CONTROLLERS[name]
         out.append(
             Policy(name, lambda env, cls=cls, kw=kwargs: cls(env, **kw), parameters=dict(kwargs))

@@ -79,7 +79,7 @@ def tables(
                         )
                         for m in names
                     ),
-                    *(f"{100 * s:.0f} %" if np.isfinite(s) else "-" for s in share.values()),
+                    *(f"{100 * s + 0.0:.0f} %" if np.isfinite(s) else "-" for s in share.values()),
                 ]
             )
         out.append((f"{scenario.label} ({scenario.name}, {scenario.episode_length:g} s)", body))
@@ -170,7 +170,7 @@ def _beats_reference(result: Result, name: str) -> list[str]:
 def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
     """A policy's parameters as run: a controller's own (its tuned gains), built once for the
     configuration of the run."""
-    env = {key: settings[key] for key in ("damper", "vehicle") if key in settings}
+    env = {key: settings[key] for key in ("damper", "vehicle", "preview") if key in settings}
     built = policy.make(make_config(observation=policy.observation, **env))
     own = built.parameters() if hasattr(built, "parameters") else {}
     return {**policy.parameters, **own}

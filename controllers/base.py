@@ -118,7 +118,7 @@ class Controller:
 
     def __init__(self, env: Any) -> None:
         self.config = config = env_config(env)
-        table = observation_table(config.observation)
+        table = observation_table(config.observation, config.preview)
         self.names = tuple(name for name, _, _ in table)
         self.scales = np.array([scale for _, _, scale in table])
         missing = [q for q in self.needs if not _available(self.names, q)]

@@ -2,15 +2,18 @@
 
 The plant, its states and the quadratic cost are the LQR's (:mod:`mr_suspension_env.
 controllers.lqr`, Wk-shaped by default): the linear quarter car with the whole damper force F
-[N, damper axis] as its input, discretised with a zero-order hold at the control period. At
-every period the controller plans the forces F_0 ... F_{H-1} over a horizon of H periods that
-minimise
+[N, damper axis] and the road's vertical velocity as its inputs, discretised with a zero-order
+hold at the control period. At every period the controller plans the forces F_0 ... F_{H-1}
+over a horizon of H periods that minimise
 
     sum_k (x_k' Q x_k + 2 x_k' N F_k + F_k' R F_k) dt + x_H' P x_H
 
-with x_0 the present state, the road held still over the horizon (no preview: its best guess
-of a random road's velocity is zero), and P the infinite-horizon cost-to-go of the discrete
-LQR (so that without constraints the first planned force is the discrete LQR's, exactly).
+with x_0 the present state and P the infinite-horizon cost-to-go of the discrete LQR (so that
+without constraints and without road input the first planned force is the discrete LQR's,
+exactly). The road over the horizon: without preview, held still (the best guess of a random
+road's velocity is zero); with the road-preview sensor (``preview``: the environment's
+``preview`` option), the mean road velocity of each period of the horizon from the readings
+ahead, interpolated linearly between them (zero beyond the sensor's horizon).
 Every planned force lies in the band the damper can give at the present damper motion,
 between its forces at the least and the largest current (the compiled force, sliding state):
 the semi-active constraint, held over the horizon. The first force reaches the damper through
@@ -26,7 +29,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy import sparse
@@ -35,14 +38,22 @@ from mr_suspension_env.controllers.base import Readings
 from mr_suspension_env.controllers.lqr import LQR
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force
+from mr_suspension_env.vehicle import linear_state_space
 
 #: OSQP's tolerances: absolute on the scaled forces [kN], relative.
 TOLERANCE = 1e-6
+#: The force bands of the horizon (``band``) and the plans solved for them each period:
+#: "present", the band at the present damper motion for every period (one plan); "predicted",
+#: each period's band at the damper motion the previous plan predicts (three plans, the first
+#: with the present band).
+BANDS = {"present": 1, "predicted": 3}
 
 
 class MPC(LQR):
     """Model-predictive control over ``horizon`` [s] (see the module docstring); the weights
-    are the LQR's (left out: the continuous LQR's tuned ones)."""
+    are the LQR's (left out: the continuous LQR's tuned ones). ``preview=True`` reads the road
+    ahead from the preview sensor's entries of the observation (the environment needs
+    ``preview``); False plans with the road held still."""
 
     def __init__(
         self,
@@ -52,17 +63,26 @@ class MPC(LQR):
         tyre_load: float | None = None,
         force: float | None = None,
         shaped: bool = True,
+        preview: bool = False,
+        band: str = "present",
     ) -> None:
-        self.horizon = float(horizon)
+        if band not in BANDS:
+            raise ValueError(f"band must be one of {list(BANDS)}; got {band!r}")
+        self.horizon, self.preview, self.band = float(horizon), bool(preview), band
         super().__init__(env, deflection, tyre_load, force, shaped, mapping="continuous")
         dt = self.config.control_period
         self.steps = round(horizon / dt) if math.isfinite(horizon) else 0
         if self.steps < 1:
             raise ValueError(f"horizon must be at least one control period ({dt} s); got {horizon}")
+        if self.preview and self.config.preview is None:
+            raise ValueError(
+                "MPC(preview=True) reads the road-preview sensor: make the environment with "
+                "preview=True (or a PreviewSpec)"
+            )
         import osqp  # the control extra's; missing, fail here rather than in the first period
 
         self._osqp = osqp
-        self.hessian, self.linear = _condensed(self.design, dt, self.steps)
+        self.qp = _condensed(self.design, self.vehicle, dt, self.steps)
         self._solver: Any = None
         self._solver_cars = 0
         #: Wall time [s] spent in OSQP and the number of its calls (one a period), so far.
@@ -72,18 +92,28 @@ class MPC(LQR):
         super().reset()
         self._solver = None
 
-    def plan(self, state: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
+    def plan(
+        self,
+        state: FloatArray,
+        lower: FloatArray,
+        upper: FloatArray,
+        road: FloatArray | None = None,
+    ) -> FloatArray:
         """The planned forces [N] (cars, H) from the states (cars, n) within the bands [lower,
-        upper] [N] (cars,) held over the horizon."""
-        cars, h = state.shape[0], self.steps
-        q = (state @ self.linear.T).ravel()  # kN-scaled, per car
-        lo = np.repeat(lower / 1e3, h)
-        hi = np.repeat(upper / 1e3, h)
+        upper] [N] (cars, H) of the horizon's periods, with the road velocities [m/s] (cars,
+        H) of those periods (None: zero)."""
+        cars = state.shape[0]
+        q = state @ self.qp.linear.T  # kN-scaled, per car
+        if road is not None:
+            q += road @ self.qp.road_linear.T
+        q = q.ravel()
+        lo, hi = (lower / 1e3).ravel(), (upper / 1e3).ravel()
         if self._solver is None or self._solver_cars != cars:
-            hessian = sparse.kron(sparse.identity(cars), sparse.csc_matrix(self.hessian))
+            hessian = sparse.kron(sparse.identity(cars), sparse.csc_matrix(self.qp.hessian))
             solver = self._osqp.OSQP()
             solver.setup(
-                sparse.triu(hessian, format="csc"), q, sparse.identity(cars * h, format="csc"),
+                sparse.triu(hessian, format="csc"), q,
+                sparse.identity(cars * self.steps, format="csc"),
                 lo, hi, eps_abs=TOLERANCE, eps_rel=TOLERANCE, verbose=False,
             )  # fmt: skip
             self._solver, self._solver_cars = solver, cars
@@ -99,39 +129,95 @@ class MPC(LQR):
         if result.info.status_val not in done:  # the box is never empty: a solver failure
             raise RuntimeError(f"OSQP could not solve the MPC problem: {result.info.status}")
         # an iterate stopped early may stray from the box by the solver's tolerance
-        return 1e3 * np.clip(result.x, lo, hi).reshape(cars, h)
+        return 1e3 * np.clip(result.x, lo, hi).reshape(cars, self.steps)
 
     def desired_force(self, x: Readings) -> FloatArray:
         """The first planned force [N, damper axis] of each car."""
         state = self.state(x)
+        road = self.road_ahead(x) if self.preview else None
         d, v = self.damper_motion(x)
-        forces = compiled_force(self.damper)
+        h = self.steps
+        d, v = np.repeat(d[:, None], h, axis=1), np.repeat(v[:, None], h, axis=1)
+        for _ in range(BANDS[self.band]):
+            lower, upper = self.bands(d, v)
+            planned = self.plan(state, lower, upper, road)
+            # the damper's motion along the plan, for the next plan's bands (the first is now)
+            path = self.qp.predict(state, planned / 1e3, road)
+            d[:, 1:] = self.ratio * path[:, 1:h, 0]
+            v[:, 1:] = self.ratio * (path[:, 1:h, 1] - path[:, 1:h, 3])
+        return planned[:, 0]
+
+    def bands(self, d: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The least and largest force [N] (each the shape of d) the damper gives at the
+        displacements d [m] and velocities v [m/s] (the compiled force, sliding state)."""
         ends = np.ascontiguousarray(np.broadcast_to([self.lo, self.hi], (d.size, 2)))
-        band = forces(d, v, ends, None)
-        return self.plan(state, band.min(axis=1), band.max(axis=1))[:, 0]
+        band = compiled_force(self.damper)(d.ravel(), v.ravel(), ends, None)
+        return band.min(axis=1).reshape(d.shape), band.max(axis=1).reshape(d.shape)
+
+    def road_ahead(self, x: Readings) -> FloatArray:
+        """(cars, H): the mean road velocity [m/s] of each period of the horizon, from the
+        preview readings interpolated linearly in time (zero beyond the sensor's horizon)."""
+        spec, dt = self.config.preview, self.config.control_period
+        readings = np.stack([x[f"road_ahead_{j}"] for j in range(spec.points)], axis=1)
+        edges = np.minimum(dt * np.arange(self.steps + 1), spec.horizon)
+        elevation = np.stack([np.interp(edges, spec.times, row) for row in readings])
+        return np.diff(elevation, axis=1) / dt
 
     def parameters(self) -> dict[str, Any]:
-        return {"horizon": self.horizon, **self.weights, "shaped": self.shaped}
+        return {"horizon": self.horizon, **self.weights, "shaped": self.shaped,
+                "preview": self.preview, "band": self.band}  # fmt: skip
 
 
-def _condensed(design, dt: float, steps: int) -> tuple[FloatArray, FloatArray]:
-    """The QP of the horizon in the forces u [kN]: cost u' H u / 2 + (L x_0)' u + const, as
-    (H, L), from the ZOH discretisation of the LQR's plant, its cost summed period by period
-    (Q dt, N dt, R dt) and the discrete LQR's cost-to-go at the horizon's end."""
+class Condensed(NamedTuple):
+    """The horizon's QP in the forces u [kN] (cost u' H u / 2 + (L x_0 + M w)' u + const, w the
+    road velocities [m/s] of its periods) and its prediction of the states x_0 ... x_H
+    (stacked: free x_0 + forced u + by_road w)."""
+
+    hessian: FloatArray
+    linear: FloatArray
+    road_linear: FloatArray
+    free: FloatArray
+    forced: FloatArray
+    by_road: FloatArray
+
+    def predict(self, state: FloatArray, u: FloatArray, road: FloatArray | None) -> FloatArray:
+        """(cars, H + 1, n): the predicted states from the states (cars, n) under the forces u
+        [kN] (cars, H) and the road velocities (cars, H) or None (zero)."""
+        stacked = state @ self.free.T + u @ self.forced.T
+        if road is not None:
+            stacked += road @ self.by_road.T
+        return stacked.reshape(state.shape[0], -1, state.shape[1])
+
+
+def _condensed(design, vehicle, dt: float, steps: int) -> Condensed:
+    """The QP of the horizon (:class:`Condensed`), w the road velocities [m/s] of the
+    horizon's periods, from the ZOH
+    discretisation of the LQR's plant with the road velocity as a second input, its cost
+    summed period by period (Q dt, N dt, R dt) and the discrete LQR's cost-to-go at the
+    horizon's end."""
     import control
 
-    system = control.c2d(control.ss(design.a, design.b, np.eye(design.a.shape[0]), 0.0), dt)
-    a, b = np.asarray(system.A), np.asarray(system.B) * 1e3  # per kN
+    size = design.a.shape[0]
+    road = np.zeros((size, 1))  # the road velocity enters the car's states only
+    road[:4, 0] = linear_state_space(vehicle, 0.0)[1][:, 1]
+    inputs = np.hstack([design.b, road])
+    system = control.c2d(control.ss(design.a, inputs, np.eye(size), 0.0), dt)
+    a = np.asarray(system.A)
+    b, e = np.asarray(system.B)[:, :1] * 1e3, np.asarray(system.B)[:, 1:]  # per kN, per m/s
     q, n, r = design.q * dt, design.n * dt * 1e3, design.r * dt * 1e6
     _, terminal, _ = control.dlqr(a, b, q, r, n)
-    size = a.shape[0]
-    # x_k = A^k x_0 + sum_j A^(k-1-j) B u_j for k = 0 ... steps
+    # x_k = A^k x_0 + sum_j A^(k-1-j) (B u_j + E w_j) for k = 0 ... steps
     powers = [np.linalg.matrix_power(a, k) for k in range(steps + 1)]
     free = np.vstack(powers)  # (steps + 1) n x n
-    forced = np.zeros(((steps + 1) * size, steps))
-    for k in range(1, steps + 1):
-        for j in range(k):
-            forced[k * size : (k + 1) * size, j] = (powers[k - 1 - j] @ b)[:, 0]
+
+    def driven(column: FloatArray) -> FloatArray:
+        out = np.zeros(((steps + 1) * size, steps))
+        for k in range(1, steps + 1):
+            for j in range(k):
+                out[k * size : (k + 1) * size, j] = (powers[k - 1 - j] @ column)[:, 0]
+        return out
+
+    forced, by_road = driven(b), driven(e)
     weight = np.kron(np.eye(steps + 1), q)
     weight[-size:, -size:] = terminal
     cross = np.zeros(((steps + 1) * size, steps))
@@ -140,4 +226,5 @@ def _condensed(design, dt: float, steps: int) -> tuple[FloatArray, FloatArray]:
     hessian = 2 * (forced.T @ weight @ forced + forced.T @ cross + cross.T @ forced
                    + float(r[0, 0]) * np.eye(steps))  # fmt: skip
     linear = 2 * (forced.T @ weight @ free + cross.T @ free)
-    return hessian, linear
+    road_linear = 2 * (forced.T @ weight @ by_road + cross.T @ by_road)
+    return Condensed(hessian, linear, road_linear, free, forced, by_road)

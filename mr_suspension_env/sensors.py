@@ -23,6 +23,13 @@ anti-alias filter at 50 Hz):
 
 ``sensor_noise=False`` gives exact readings (offsets and noise zero); a :class:`SensorSpec` or
 a dict of its fields changes them.
+
+The road-preview sensor (``preview=True``, off by default; :class:`PreviewSpec`) reads the road
+elevation ahead of the wheel, as a camera or a scanning lidar in front of the car does: at
+``points`` times ahead evenly spaced from 0 to ``horizon`` (0.5 s: 10 m at 20 m/s), that is
+at the distances speed x time ahead. Each reading carries white noise of ``noise`` (1 mm,
+assumed: the order of a lidar's range noise over a footprint on the road, after the car's
+own motion is taken out); ``noise=0`` gives the exact elevations.
 """
 
 from __future__ import annotations
@@ -94,6 +101,60 @@ def make_sensors(spec: bool | SensorSpec | Mapping[str, Any] | None) -> SensorSp
         return SensorSpec(**spec)
     raise TypeError(
         f"sensor_noise must be True, False, a SensorSpec or a dict of its fields; got {spec!r}"
+    )
+
+
+@dataclass(frozen=True)
+class PreviewSpec:
+    """The road-preview sensor: ``points`` readings of the elevation from 0 to ``horizon`` [s]
+    ahead of the wheel, each with white noise of ``noise`` [m]."""
+
+    horizon: float = 0.5  # s
+    points: int = 21
+    noise: float = 1e-3  # m
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.horizon, int | float) and 0 < self.horizon <= 10):
+            raise ValueError(f"PreviewSpec.horizon must lie in (0, 10] s; got {self.horizon!r}")
+        if isinstance(self.points, bool) or not (
+            isinstance(self.points, int | np.integer) and 2 <= self.points <= 200
+        ):
+            raise ValueError(
+                f"PreviewSpec.points must be an integer from 2 to 200; got {self.points!r}"
+            )
+        if isinstance(self.noise, bool) or not (
+            isinstance(self.noise, int | float) and 0 <= self.noise <= MAX_SPREAD
+        ):
+            raise ValueError(
+                f"PreviewSpec.noise must lie in [0, {MAX_SPREAD:g}] m; got {self.noise!r}"
+            )
+        object.__setattr__(self, "horizon", float(self.horizon))
+        object.__setattr__(self, "points", int(self.points))
+        object.__setattr__(self, "noise", float(self.noise))
+
+    @property
+    def times(self) -> np.ndarray:
+        """The times ahead [s] of the readings."""
+        return np.linspace(0.0, self.horizon, self.points)
+
+
+def make_preview(spec: bool | PreviewSpec | Mapping[str, Any] | None) -> PreviewSpec | None:
+    """The preview sensor of an environment argument: False or None (none), True (the
+    defaults), a PreviewSpec, or a dict of its fields (the rest default)."""
+    if spec is None or spec is False:
+        return None
+    if spec is True:
+        return PreviewSpec()
+    if isinstance(spec, PreviewSpec):
+        return spec
+    if isinstance(spec, Mapping):
+        known = {f.name for f in fields(PreviewSpec)}
+        unknown = sorted(set(spec) - known)
+        if unknown:
+            raise ValueError(f"unknown preview field(s) {unknown}; the fields are {sorted(known)}")
+        return PreviewSpec(**spec)
+    raise TypeError(
+        f"preview must be True, False, a PreviewSpec or a dict of its fields; got {spec!r}"
     )
 
 

@@ -75,11 +75,22 @@ ESTIMATED_OBSERVATIONS["kalman-wk"] = (
 )
 
 
-def observation_table(mode: str) -> tuple[tuple[str, str, float], ...]:
-    """The (name, unit, scale) entries of an observation mode, computed or estimated."""
-    if mode in ESTIMATED_OBSERVATIONS:
-        return ESTIMATED_OBSERVATIONS[mode][0]
-    return OBSERVATIONS[mode]
+#: The scale [m] of the road-preview entries (road elevations ahead).
+PREVIEW_SCALE = 0.05
+
+
+def observation_table(mode: str, preview: Any = None) -> tuple[tuple[str, str, float], ...]:
+    """The (name, unit, scale) entries of an observation mode, computed or estimated, and with
+    a road-preview sensor (a :class:`~mr_suspension_env.sensors.PreviewSpec`) its readings
+    ``road_ahead_0`` (under the wheel) ... ``road_ahead_{points - 1}`` (``horizon`` ahead)
+    after them."""
+    table = (
+        ESTIMATED_OBSERVATIONS[mode][0] if mode in ESTIMATED_OBSERVATIONS else OBSERVATIONS[mode]
+    )
+    if preview is None:
+        return table
+    ahead = tuple((f"road_ahead_{j}", "m", PREVIEW_SCALE) for j in range(preview.points))
+    return (*table, *ahead)
 
 
 def core_mode(mode: str) -> str:

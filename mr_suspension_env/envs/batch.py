@@ -33,8 +33,10 @@ from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import rk4
 from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.outputs import PREVIEW_SCALE
 from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import BOUNDS
+from mr_suspension_env.envs.preview import RoadPreview
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
 from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
 from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics, WkStates
@@ -118,6 +120,7 @@ class QuarterCarBatch:
             self.estimator = BatchEstimator(config, self.n)
         if config.observation == "kalman-wk":
             self.wk = WkStates(config.control_period, self.n)
+        self.preview = None if config.preview is None else RoadPreview(config, self.n, self.roads)
         self._bind_kernels()
 
     def _bind_kernels(self) -> None:
@@ -189,6 +192,8 @@ class QuarterCarBatch:
             self.estimator.reset(indices)
         if self.wk is not None:
             self.wk.reset(indices)
+        if self.preview is not None:
+            self.preview.reset(indices, self.keys[indices, K_ROAD], self.keys[indices, K_SENSOR])
 
     def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
         """Observations of cars ``index`` at their present state (after :meth:`reset`: at rest
@@ -205,12 +210,18 @@ class QuarterCarBatch:
 
     def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
         """The observations (k, m) of ``cars`` from the last output rows (a copy); for an
-        estimated mode ("kalman", "kalman-wk") from the estimator's present estimate."""
+        estimated mode ("kalman", "kalman-wk") from the estimator's present estimate; with the
+        road-preview sensor, its readings after them (read now: call once per step)."""
         core = self.out[cars, self.layout.observation]
         if self.estimator is None:
-            return core.copy()
-        wk = None if self.wk is None else self.wk.x[cars]
-        return kalman_observation(self.estimator.x[cars], core, wk)
+            observation = core.copy()
+        else:
+            wk = None if self.wk is None else self.wk.x[cars]
+            observation = kalman_observation(self.estimator.x[cars], core, wk)
+        if self.preview is None:
+            return observation
+        ahead = self.preview.read(self.time[cars], cars) / PREVIEW_SCALE
+        return np.hstack([observation, ahead])
 
     # ------------------------------------------------------------------ stepping
     def step(self, action) -> FloatArray:

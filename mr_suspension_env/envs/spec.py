@@ -30,7 +30,7 @@ from mr_suspension_env.engine.outputs import (
     observation_table,
 )
 from mr_suspension_env.roads import Road, make_road
-from mr_suspension_env.sensors import SensorSpec, make_sensors
+from mr_suspension_env.sensors import PreviewSpec, SensorSpec, make_preview, make_sensors
 from mr_suspension_env.vehicle import QuarterCarParams, make_vehicle
 
 ACTION_MODES = ("normalized", "physical")
@@ -53,6 +53,7 @@ class EnvConfig:
     observation: str
     action_mode: str
     sensors: SensorSpec
+    preview: PreviewSpec | None = None
 
     @property
     def max_steps(self) -> int:
@@ -73,6 +74,7 @@ def make_config(
     observation: str = "sensors",
     action_mode: str = "normalized",
     sensor_noise: bool | SensorSpec | Mapping[str, Any] = True,
+    preview: bool | PreviewSpec | Mapping[str, Any] | None = None,
 ) -> EnvConfig:
     """Resolve and check the environment's keyword arguments."""
     speed = _number("speed [m/s]", speed)
@@ -126,6 +128,7 @@ def make_config(
         observation=observation,
         action_mode=action_mode,
         sensors=make_sensors(sensor_noise),
+        preview=make_preview(preview),
     )
 
 
@@ -204,7 +207,7 @@ def _warn_if_active(damper: DamperModel) -> None:
 
 def single_spaces(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
     """Observation and action space of one car."""
-    size = len(observation_table(config.observation))
+    size = len(observation_table(config.observation, config.preview))
     observation = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
     lo, hi = config.damper.current_range
     if config.action_mode == "normalized":

@@ -183,16 +183,20 @@ def _cholesky2(m: FloatArray) -> FloatArray:
     return np.array([[l00, 0.0], [l10, math.sqrt(m[1, 1] - l10 * l10)]])
 
 
-def filter_nodes(road: ISO8608Road, count: int) -> tuple[FloatArray, FloatArray]:
-    """The filter states y, z at grid points 0..count-1 of ``road``'s present realisation.
+def filter_nodes(
+    road: ISO8608Road, count: int, key: int | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """The filter states y, z at grid points 0..count-1 of ``road``'s realisation ``key``
+    (default: its present one).
 
     Node 0 is drawn from the stationary distribution with pair 0 (:func:`first_node`); node
     k + 1 is :func:`filter_step` of node k with pair k + 1, the step the compiled core takes.
     """
-    if road.key is None:
+    key = road.key if key is None else key
+    if key is None:
         raise RuntimeError("call reset(rng) before reading an ISO 8608 road")
     y, z = np.empty(count), np.empty(count)
-    _filter_nodes(road.block, np.uint64(road.key), road.stationary, y, z)
+    _filter_nodes(road.block, np.uint64(key), road.stationary, y, z)
     return y, z
 
 

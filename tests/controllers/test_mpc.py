@@ -1,7 +1,8 @@
 """The MPC against python-control's discrete LQR: without constraints its first planned force
-is the discrete LQR's (the horizon ends in the LQR's cost-to-go), and with a one-period
-horizon the constrained force is the LQR's clipped to the band (a strictly convex scalar
-problem)."""
+is the discrete LQR's (the horizon ends in the LQR's cost-to-go), with a known road ahead it
+is the finite-horizon optimum of a dynamic-programming recursion written here, and with a
+one-period horizon the constrained force is the LQR's clipped to the band (a strictly convex
+scalar problem). The preview's road over the horizon is the road's own."""
 
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ import pytest
 
 import mr_suspension_env  # noqa: F401
 from mr_suspension_env.controllers import MPC
+from mr_suspension_env.controllers.base import Readings
+from mr_suspension_env.vehicle import linear_state_space
 
 
 def _discrete_lqr_force(mpc: MPC, state: np.ndarray) -> np.ndarray:
@@ -38,10 +41,11 @@ def test_unconstrained_mpc_plans_the_discrete_lqr_force(shaped: bool) -> None:
                        observation="kalman")  # fmt: skip
     mpc = MPC(env, horizon=0.15, shaped=shaped)
     x = _states(mpc, 6)
-    planned = mpc.plan(x, np.full(6, -np.inf), np.full(6, np.inf))[:, 0]
+    free = np.full((6, mpc.steps), np.inf)
+    planned = mpc.plan(x, -free, free)[:, 0]
     expected = _discrete_lqr_force(mpc, x)
     np.testing.assert_allclose(planned, expected, rtol=1e-4, atol=1e-3 * np.abs(expected).max())
-    fewer = mpc.plan(x[:3], np.full(3, -np.inf), np.full(3, np.inf))[:, 0]  # a new problem
+    fewer = mpc.plan(x[:3], -free[:3], free[:3])[:, 0]  # a new problem
     np.testing.assert_allclose(fewer, expected[:3], rtol=1e-4, atol=1e-3 * np.abs(expected).max())
 
 
@@ -62,3 +66,64 @@ def test_a_horizon_shorter_than_a_period_is_refused() -> None:
     env = gym.make("MRQuarterCar-v0", observation="kalman")
     with pytest.raises(ValueError, match="horizon"):
         MPC(env, horizon=0.001)
+
+
+def _preview_optimum(mpc: MPC, state: np.ndarray, road: np.ndarray) -> np.ndarray:
+    """The first force [N] of the unconstrained finite-horizon problem with the road
+    velocities ``road`` (cars, H) known, by the backward Riccati recursion of an LQ problem
+    with a known disturbance (value x' P_k x + 2 p_k' x): independent of the MPC's condensed
+    QP."""
+    dt, plant = mpc.config.control_period, mpc.design
+    size = plant.a.shape[0]
+    e = np.zeros((size, 1))
+    e[:4, 0] = linear_state_space(mpc.vehicle, 0.0)[1][:, 1]
+    system = control.c2d(control.ss(plant.a, np.hstack([plant.b, e]), np.eye(size), 0.0), dt)
+    a, b, e = system.A, system.B[:, :1], system.B[:, 1:]
+    q, n, r = plant.q * dt, plant.n * dt, plant.r * dt
+    terminal = control.dlqr(a, b, q, r, n)[1]
+    out = []
+    for x0, w in zip(state, road, strict=True):
+        p_mat, p_vec = terminal, np.zeros((size, 1))
+        for k in range(mpc.steps - 1, -1, -1):
+            ahead = p_mat @ e * w[k] + p_vec
+            quu = r + b.T @ p_mat @ b
+            qux = n.T + b.T @ p_mat @ a
+            qu = b.T @ ahead
+            gain, feed = np.linalg.solve(quu, qux), np.linalg.solve(quu, qu)
+            if k == 0:
+                out.append(float(-(gain @ x0[:, None] + feed)[0, 0]))
+            p_vec = a.T @ ahead - qux.T @ feed
+            p_mat = q + a.T @ p_mat @ a - qux.T @ gain
+    return np.array(out)
+
+
+def test_unconstrained_preview_mpc_is_the_finite_horizon_optimum() -> None:
+    env = gym.make_vec("MRQuarterCar-v0", num_envs=4, vectorization_mode="vector_entry_point",
+                       observation="kalman", preview=True)  # fmt: skip
+    mpc = MPC(env, horizon=0.2, preview=True)
+    x = _states(mpc, 4)
+    road = np.random.default_rng(1).normal(0.0, 0.2, (4, mpc.steps))  # m/s
+    free = np.full((4, mpc.steps), np.inf)
+    planned = mpc.plan(x, -free, free, road)[:, 0]
+    expected = _preview_optimum(mpc, x, road)
+    np.testing.assert_allclose(planned, expected, rtol=1e-4, atol=1e-3 * np.abs(expected).max())
+
+
+def test_the_preview_road_is_the_roads_mean_velocity_over_each_period() -> None:
+    env = gym.make_vec("MRQuarterCar-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       observation="kalman", road="sine", road_kwargs={"frequency": 0.5},
+                       preview={"noise": 0.0, "points": 51})  # fmt: skip
+    mpc = MPC(env, horizon=0.3, preview=True)
+    obs, _ = env.reset(seed=0)
+    for _ in range(7):
+        obs, *_ = env.step(np.zeros((2, 1)))
+    road = mpc.road_ahead(Readings(obs, mpc.names, mpc.scales))
+    t = 0.07 + 0.01 * np.arange(mpc.steps + 1)
+    elevation = 0.01 * np.sin(2 * np.pi * 0.5 * t)  # the sine road's default amplitude
+    np.testing.assert_allclose(road, np.tile(np.diff(elevation) / 0.01, (2, 1)), atol=1e-5)
+
+
+def test_preview_without_the_sensor_is_refused() -> None:
+    env = gym.make("MRQuarterCar-v0", observation="kalman")
+    with pytest.raises(ValueError, match="preview=True"):
+        MPC(env, preview=True)
