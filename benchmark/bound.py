@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium.utils import seeding
-from scipy import optimize, signal
 
 from mr_suspension_env.base.jit import compile_announced
 from mr_suspension_env.base.records import P
@@ -41,7 +40,7 @@ from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import coil_current
 from mr_suspension_env.engine.rk4 import END, MIDDLE, START, stage_offset
 from mr_suspension_env.envs.spec import EnvConfig
-from mr_suspension_env.metrics import wk_filter
+from mr_suspension_env.metrics import weighted_acceleration, wk_filter
 
 #: The problems: the figure each minimises; the other two are held at 0 A's.
 GOALS = {"comfort": "weighted_rms", "deflection": "deflection_rms"}
@@ -105,7 +104,7 @@ class Ride:
         return self._figures(self.run(commands)[0])[0]
 
     def _figures(self, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        weighted = signal.sosfilt(self.sos, samples[:, 0], axis=1)
+        weighted = weighted_acceleration(samples[:, 0], self.p[P.h])
         static = self.p[P.static_load]
         figures = np.stack(
             [
@@ -127,7 +126,7 @@ class Ride:
         value, d_figures = objective(figures)
         count, static = samples.shape[2], self.p[P.static_load]
         # d figure / d sample; the transpose of the causal Wk filter is the filter run backwards
-        d_aw = signal.sosfilt(self.sos, weighted[:, ::-1], axis=1)[:, ::-1] / figures[:, :1]
+        d_aw = weighted_acceleration(weighted[:, ::-1], self.p[P.h])[:, ::-1] / figures[:, :1]
         d_deflection = samples[:, 1] / figures[:, 1:2]
         d_load = (samples[:, 2] - static) / (figures[:, 2:3] * static**2)
         weights = np.stack([d_aw, d_deflection, d_load], axis=1) / count
@@ -227,6 +226,8 @@ def optimise(
 ) -> Bound:
     """The clairvoyant commands of problem ``goal`` (:data:`GOALS`) on the roads of ``seeds``:
     L-BFGS-B from 0 A, one round of at most ``iterations`` per penalty weight."""
+    from scipy import optimize
+
     started = time.perf_counter()
     ride = ride or Ride(config, seeds)
     lo, hi = config.damper.current_range

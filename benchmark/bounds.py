@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.benchmark import bound
 from mr_suspension_env.benchmark.protocol import (
     EVALUATION_SEEDS_FROM,
     SCENARIOS,
@@ -184,8 +185,6 @@ def add_bound(commands: argparse._SubParsersAction) -> None:
 
 
 def run_bound(args: argparse.Namespace) -> int:
-    from mr_suspension_env.benchmark import bound
-
     try:
         scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
         env = {"damper": args.damper, "vehicle": args.vehicle}

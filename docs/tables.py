@@ -77,6 +77,9 @@ def headline(_: str) -> str:
     passive = [p["name"] for p in result["policies"] if p["kind"] == "passive"]
     shown = [passive[0], passive[len(passive) // 2], passive[-1]]
     names = [p["name"] for p in result["policies"] if p["kind"] != "passive" or p["name"] in shown]
+    # the share of the clairvoyant bound's comfort gain, where the run has the bound
+    bound = "bound [clairvoyant, comfort]"
+    best = rows[(bound, "weighted_rms")]["change"] if (bound, "weighted_rms") in rows else None
     body = []
     for name in names:
         cells = [name]
@@ -89,14 +92,22 @@ def headline(_: str) -> str:
                     f" ({row['change_pct']:+.1f} ± {100 * row['change_ci95'] / reference:.1f} %)"
                 )
             cells.append(text)
+        if best is not None:
+            cells.append(f"{100 * rows[(name, 'weighted_rms')]['change'] / best + 0.0:.0f} %")
         body.append(cells)
     caption = (
         f"{scenario['label']}, {scenario['episode_length']:g} s episodes, {_seeds(result)}; "
         f"mean over the roads and, in brackets, the paired change against {passive[0]} on "
-        "the same roads with its 95 % interval:"
+        "the same roads with its 95 % interval"
     )
     header = ["policy", *(f"{label} [{unit}]" for _, label, unit, _ in METRICS)]
-    return caption + "\n\n" + _table(header, body)
+    if best is not None:
+        header.append("a_w: share of bound")
+        caption += (
+            "; the last column is the a_w change as a share of the comfort bound's (what a "
+            "policy knowing the road could reach)"
+        )
+    return caption + ":\n\n" + _table(header, body)
 
 
 def _paired(x: list[float], base: list[float]) -> tuple[float, float]:
