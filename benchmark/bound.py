@@ -60,8 +60,8 @@ class Ride:
     def __init__(self, config: EnvConfig, seeds: Sequence[int]) -> None:
         self.check(config)
         self.config, self.seeds = config, [int(s) for s in seeds]
-        self.sos = wk_filter(config.substeps / config.control_period)
-        self.p, work = pack(config, self.sos, OutputLayout(config))
+        h = config.control_period / config.substeps  # the metrics' sample interval, as the env's
+        self.p, work = pack(config, wk_filter(1.0 / h), OutputLayout(config))
         self._work = np.zeros((len(self.seeds), work))
         self.kernel = kernels(form_name(config.damper)).ride
         offsets = stage_offsets(self.p)
@@ -225,7 +225,8 @@ def optimise(
     ride: Ride | None = None,
 ) -> Bound:
     """The clairvoyant commands of problem ``goal`` (:data:`GOALS`) on the roads of ``seeds``:
-    L-BFGS-B from 0 A, one round of at most ``iterations`` per penalty weight."""
+    L-BFGS-B from the least current (0 A), one round of at most ``iterations`` per penalty
+    weight; the held figures are those of the least current."""
     from scipy import optimize
 
     started = time.perf_counter()

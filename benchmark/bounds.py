@@ -50,22 +50,42 @@ def file_name(scenario: Scenario) -> str:
     return f"{scenario.name}-{scenario.episode_length:g}s.npz"
 
 
+#: What a bound file was computed for; a file's seeds share them.
+KEYS = ("scenario", "episode_length_s", "damper", "vehicle", "control_period")
+
+
 def save(folder: Path, scenario: Scenario, bounds: dict, settings: dict[str, Any]) -> Path:
     """Write the :class:`~mr_suspension_env.benchmark.bound.Bound` of each goal of
-    ``scenario`` (``bounds``: goal -> Bound, one set of seeds) with ``settings``."""
-    seeds = next(iter(bounds.values())).seeds
+    ``scenario`` (``bounds``: goal -> Bound, one set of seeds) with ``settings`` (damper,
+    vehicle, control period, the command, iterations). A file of the same scenario and settings
+    in ``folder`` keeps its other seeds (the default run's and ``--quick``'s bump share one
+    file); one of other settings is replaced, and the run says so."""
+    first = next(iter(bounds.values()))
     meta = {
         "scenario": scenario.name,
         "episode_length_s": scenario.episode_length,
-        "seeds": seeds,
-        **settings,
+        **{key: settings[key] for key in KEYS[2:]},
+    }
+    run = {
+        "command": settings["command"],
+        "iterations": settings["iterations"],
+        "seeds": first.seeds,
         "goals": {goal: b.summary() for goal, b in bounds.items()},
     }
-    folder.mkdir(parents=True, exist_ok=True)
+    seeds, commands, runs = list(first.seeds), {g: b.commands for g, b in bounds.items()}, [run]
     path = folder / file_name(scenario)
-    np.savez_compressed(
-        path, meta=np.array(json.dumps(meta)), **{g: b.commands for g, b in bounds.items()}
-    )
+    if path.is_file():
+        old, recorded = load(path)
+        if all(old.get(key) == meta[key] for key in KEYS):
+            kept = [k for k, seed in enumerate(old["seeds"]) if seed not in seeds]
+            seeds = [old["seeds"][k] for k in kept] + seeds
+            commands = {g: np.concatenate([recorded[g][kept], c]) for g, c in commands.items()}
+            runs = old["runs"] + runs
+        else:
+            print(f"note: {path} held the bound of other settings; replaced", file=sys.stderr)
+    folder.mkdir(parents=True, exist_ok=True)
+    meta |= {"seeds": seeds, "runs": runs}
+    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **commands)
     return path
 
 
@@ -99,7 +119,8 @@ def find(
     rows = {seed: k for k, seed in enumerate(meta["seeds"])}
     missing = [s for s in seeds if s not in rows]
     if missing:
-        return f"the bound of {scenario.name} in {path} lacks the seeds {missing[:3]}..."
+        shown = ", ".join(str(s) for s in missing[:3]) + (", ..." if len(missing) > 3 else "")
+        return f"the bound of {scenario.name} in {path} lacks the seeds {shown}"
     return {goal: c[[rows[s] for s in seeds]] for goal, c in commands.items()}
 
 
@@ -178,7 +199,10 @@ def add_bound(commands: argparse._SubParsersAction) -> None:
     cmd.add_argument("--damper", default="anfis", help="anfis, linear or a parameter file")
     cmd.add_argument("--vehicle", default="suv", help="suv or compact (default suv)")
     cmd.add_argument(
-        "--iterations", type=count("--iterations", 1), default=None, help="L-BFGS-B per round"
+        "--iterations",
+        type=count("--iterations", 1),
+        default=bound.ITERATIONS,
+        help=f"L-BFGS-B iterations per penalty round ({bound.ITERATIONS})",
     )
     cmd.add_argument("--out", default="bounds", help="output folder (default ./bounds)")
     cmd.set_defaults(run=run_bound)
@@ -195,17 +219,16 @@ def run_bound(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    iterations = args.iterations or bound.ITERATIONS
     settings = {
         **env,
         "control_period": configs[0].control_period,
         "command": "mr-suspension bound " + " ".join(sys.argv[2:]),
-        "iterations": iterations,
+        "iterations": args.iterations,
     }
     for scenario, config in zip(scenarios, configs, strict=True):
         started = time.perf_counter()
         ride = bound.Ride(config, seeds)
-        found = {g: bound.optimise(config, seeds, g, iterations, ride=ride) for g in GOALS}
+        found = {g: bound.optimise(config, seeds, g, args.iterations, ride=ride) for g in GOALS}
         path = save(Path(args.out), scenario, found, settings)
         changes = {goal: 100 * b.change().mean(axis=0) for goal, b in found.items()}
         summary = "; ".join(

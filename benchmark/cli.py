@@ -205,9 +205,10 @@ def _agents(
 ) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
     than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note;
-    with ``allow_mismatch`` it runs, its name saying what it was trained on. Names are unique:
-    ``taken`` maps the names in use to their run folders (None for other policies) and gains
-    the new ones."""
+    with ``allow_mismatch`` it runs, its name saying what it was trained on. One trained with
+    or without the preview sensor, unlike the run, is refused or left out always: its
+    observation has another size. Names are unique: ``taken`` maps the names in use to their
+    run folders (None for other policies) and gains the new ones."""
     if not paths:
         return []
     from mr_suspension_env.agents.policy import agent_policy, run_folder
@@ -223,14 +224,15 @@ def _agents(
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         wrong = [key for key in trained if trained[key] != env_kwargs[key]]
+        runs = not wrong or (allow_mismatch and "preview" not in wrong)
         name = agent.name
         if name in taken:  # two run folders of one name: the parent folder tells them apart
             name = f"agent:{run.parent.name}/{run.name}"
-        if wrong and allow_mismatch:
+        if wrong and runs:
             name += " [trained on " + ", ".join(str(trained[key]) for key in wrong) + "]"
         agent = dataclasses.replace(agent, name=name)
         taken[agent.name] = run
-        if not wrong or allow_mismatch:
+        if runs:
             agents.append(agent)
             continue
         what = ", ".join(f"{key}={trained[key]!r}" for key in wrong)
@@ -239,9 +241,10 @@ def _agents(
                   file=sys.stderr)  # fmt: skip
             continue
         ran = ", ".join(f"{key}={env_kwargs[key]!r}" for key in wrong)
-        raise ValueError(
-            f"{path} was trained with {what}; compare runs {ran} (--allow-mismatch runs it)"
+        hint = (
+            "its observation has another size" if "preview" in wrong else "--allow-mismatch runs it"
         )
+        raise ValueError(f"{path} was trained with {what}; compare runs {ran} ({hint})")
     return agents
 
 

@@ -173,8 +173,8 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "lqr": (controllers.LQR, {}),
     "lqr-continuous": (controllers.LQR, {"mapping": "continuous"}),
     "mpc": (controllers.MPC, {}),
-    # reads the road-preview sensor: runs with compare --preview only; weights tuned by
-    # experiments/tune_preview_mpc.py on seeds 0-7
+    # reads the road-preview sensor: runs with compare --preview only; horizon and weights
+    # tuned by experiments/tune_preview_mpc.py (seeds 0-15, true state)
     "mpc-preview": (
         controllers.MPC,
         {"preview": True, "deflection": 0.0, "tyre_load": 0.03, "force": 0.3},

@@ -79,7 +79,7 @@ def tables(
                         )
                         for m in names
                     ),
-                    *(f"{100 * s + 0.0:.0f} %" if np.isfinite(s) else "-" for s in share.values()),
+                    *(f"{round(100 * s)} %" if np.isfinite(s) else "-" for s in share.values()),
                 ]
             )
         out.append((f"{scenario.label} ({scenario.name}, {scenario.episode_length:g} s)", body))

@@ -14,9 +14,11 @@ exactly). The road over the horizon: without preview, held still (the best guess
 road's velocity is zero); with the road-preview sensor (``preview``: the environment's
 ``preview`` option), the mean road velocity of each period of the horizon from the readings
 ahead, interpolated linearly between them (zero beyond the sensor's horizon).
-Every planned force lies in the band the damper can give at the present damper motion,
-between its forces at the least and the largest current (the compiled force, sliding state):
-the semi-active constraint, held over the horizon. The first force reaches the damper through
+Every planned force lies in the band the damper can give, between its forces at the least
+and the largest current (the compiled force, sliding state): the semi-active constraint. The
+band is the one at the present damper motion over the whole horizon (``band="present"``) or,
+with ``band="predicted"``, each later period's band at the damper motion the previous plan
+predicts (:data:`BANDS`). The first force reaches the damper through
 the inverse damper model, as the continuous LQR's does.
 
 The quadratic programs of all cars are solved in one call of OSQP (the block-diagonal problem
@@ -83,9 +85,15 @@ class MPC(LQR):
 
         self._osqp = osqp
         self.qp = _condensed(self.design, self.vehicle, dt, self.steps)
+        if self.preview:  # readings -> mean road velocity of each period (linear in them)
+            spec = self.config.preview
+            edges = np.minimum(dt * np.arange(self.steps + 1), spec.horizon)
+            at_edges = np.stack([np.interp(edges, spec.times, row) for row in np.eye(spec.points)])
+            self._road_weights = np.diff(at_edges.T, axis=0) / dt  # (H, points)
         self._solver: Any = None
         self._solver_cars = 0
-        #: Wall time [s] spent in OSQP and the number of its calls (one a period), so far.
+        #: Wall time [s] spent in OSQP and the number of its calls (one a period, or one a plan
+        #: with ``band="predicted"``), so far.
         self.solve_seconds, self.solves = 0.0, 0
 
     def reset(self) -> None:
@@ -103,6 +111,12 @@ class MPC(LQR):
         upper] [N] (cars, H) of the horizon's periods, with the road velocities [m/s] (cars,
         H) of those periods (None: zero)."""
         cars = state.shape[0]
+        for name, value in (("lower", lower), ("upper", upper), ("road", road)):
+            if value is not None and np.shape(value) != (cars, self.steps):
+                raise ValueError(
+                    f"{name} must have shape (cars, horizon periods) = {(cars, self.steps)}; "
+                    f"got {np.shape(value)}"
+                )
         q = state @ self.qp.linear.T  # kN-scaled, per car
         if road is not None:
             q += road @ self.qp.road_linear.T
@@ -136,15 +150,16 @@ class MPC(LQR):
         state = self.state(x)
         road = self.road_ahead(x) if self.preview else None
         d, v = self.damper_motion(x)
-        h = self.steps
-        d, v = np.repeat(d[:, None], h, axis=1), np.repeat(v[:, None], h, axis=1)
-        for _ in range(BANDS[self.band]):
-            lower, upper = self.bands(d, v)
+        lower, upper = (np.repeat(end[:, None], self.steps, axis=1) for end in self.bands(d, v))
+        planned = self.plan(state, lower, upper, road)
+        for _ in range(BANDS[self.band] - 1):
+            # each later period's band at the damper motion along the last plan
+            path = self.qp.predict(state, planned / 1e3, road)[:, 1 : self.steps]
+            ahead = self.bands(
+                self.ratio * path[..., 0], self.ratio * (path[..., 1] - path[..., 3])
+            )
+            lower[:, 1:], upper[:, 1:] = ahead
             planned = self.plan(state, lower, upper, road)
-            # the damper's motion along the plan, for the next plan's bands (the first is now)
-            path = self.qp.predict(state, planned / 1e3, road)
-            d[:, 1:] = self.ratio * path[:, 1:h, 0]
-            v[:, 1:] = self.ratio * (path[:, 1:h, 1] - path[:, 1:h, 3])
         return planned[:, 0]
 
     def bands(self, d: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -157,11 +172,9 @@ class MPC(LQR):
     def road_ahead(self, x: Readings) -> FloatArray:
         """(cars, H): the mean road velocity [m/s] of each period of the horizon, from the
         preview readings interpolated linearly in time (zero beyond the sensor's horizon)."""
-        spec, dt = self.config.preview, self.config.control_period
+        spec = self.config.preview
         readings = np.stack([x[f"road_ahead_{j}"] for j in range(spec.points)], axis=1)
-        edges = np.minimum(dt * np.arange(self.steps + 1), spec.horizon)
-        elevation = np.stack([np.interp(edges, spec.times, row) for row in readings])
-        return np.diff(elevation, axis=1) / dt
+        return readings @ self._road_weights.T
 
     def parameters(self) -> dict[str, Any]:
         return {"horizon": self.horizon, **self.weights, "shaped": self.shaped,

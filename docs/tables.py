@@ -93,7 +93,7 @@ def headline(_: str) -> str:
                 )
             cells.append(text)
         if best is not None:
-            cells.append(f"{100 * rows[(name, 'weighted_rms')]['change'] / best + 0.0:.0f} %")
+            cells.append(f"{round(100 * rows[(name, 'weighted_rms')]['change'] / best)} %")
         body.append(cells)
     caption = (
         f"{scenario['label']}, {scenario['episode_length']:g} s episodes, {_seeds(result)}; "

@@ -114,7 +114,10 @@ class PreviewSpec:
     noise: float = 1e-3  # m
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.horizon, int | float) and 0 < self.horizon <= 10):
+        real = int | float | np.integer | np.floating
+        if isinstance(self.horizon, bool) or not (
+            isinstance(self.horizon, real) and 0 < self.horizon <= 10
+        ):
             raise ValueError(f"PreviewSpec.horizon must lie in (0, 10] s; got {self.horizon!r}")
         if isinstance(self.points, bool) or not (
             isinstance(self.points, int | np.integer) and 2 <= self.points <= 200
@@ -123,7 +126,7 @@ class PreviewSpec:
                 f"PreviewSpec.points must be an integer from 2 to 200; got {self.points!r}"
             )
         if isinstance(self.noise, bool) or not (
-            isinstance(self.noise, int | float) and 0 <= self.noise <= MAX_SPREAD
+            isinstance(self.noise, real) and 0 <= self.noise <= MAX_SPREAD
         ):
             raise ValueError(
                 f"PreviewSpec.noise must lie in [0, {MAX_SPREAD:g}] m; got {self.noise!r}"

@@ -12,7 +12,10 @@ environment is made); a new quantity is one line in
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+if TYPE_CHECKING:
+    from mr_suspension_env.sensors import PreviewSpec
 
 #: The state of mr_suspension_env.vehicle.linear_state_space as observation entries.
 _STATE = (
@@ -79,7 +82,9 @@ ESTIMATED_OBSERVATIONS["kalman-wk"] = (
 PREVIEW_SCALE = 0.05
 
 
-def observation_table(mode: str, preview: Any = None) -> tuple[tuple[str, str, float], ...]:
+def observation_table(
+    mode: str, preview: PreviewSpec | None = None
+) -> tuple[tuple[str, str, float], ...]:
     """The (name, unit, scale) entries of an observation mode, computed or estimated, and with
     a road-preview sensor (a :class:`~mr_suspension_env.sensors.PreviewSpec`) its readings
     ``road_ahead_0`` (under the wheel) ... ``road_ahead_{points - 1}`` (``horizon`` ahead)

@@ -120,7 +120,9 @@ class QuarterCarBatch:
             self.estimator = BatchEstimator(config, self.n)
         if config.observation == "kalman-wk":
             self.wk = WkStates(config.control_period, self.n)
-        self.preview = None if config.preview is None else RoadPreview(config, self.n, self.roads)
+        self.preview = None
+        if config.preview is not None:
+            self.preview = RoadPreview(config, self.n, self.filter_road, self.roads)
         self._bind_kernels()
 
     def _bind_kernels(self) -> None:

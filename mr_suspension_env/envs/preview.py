@@ -14,13 +14,15 @@ every car. The noise is the car's sensor stream (its key, pair numbers from
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from mr_suspension_env.base.random import normal_pairs
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.envs.spec import EnvConfig
 from mr_suspension_env.roads import interpolate_periodic
-from mr_suspension_env.roads.iso8608 import ISO8608Road, filter_nodes
+from mr_suspension_env.roads.iso8608 import filter_nodes
 
 #: The first pair number of the preview's noise in a car's sensor stream: far beyond the pairs
 #: of the other sensors' readings (one a period).
@@ -28,12 +30,15 @@ NOISE_STREAM = 2**62
 
 
 class RoadPreview:
-    """The preview readings [m] of N cars of one configuration (``roads``: the batch's
-    RoadBatch, for roads sampled in numpy)."""
+    """The preview readings [m] of N cars of one configuration: ``filter_road`` if the core
+    generates the road (the ISO 8608 filter road), ``roads`` the batch's RoadBatch if its
+    roads are sampled in numpy, neither for the core's deterministic roads."""
 
-    def __init__(self, config, n_cars: int, roads=None) -> None:
+    def __init__(
+        self, config: EnvConfig, n_cars: int, filter_road: bool, roads: Any = None
+    ) -> None:
         self.spec, self.road, self.roads = config.preview, config.road, roads
-        self.filter = type(self.road) is ISO8608Road
+        self.filter = filter_road
         if self.filter:  # every node the wheel and the horizon reach in an episode
             reach = self.road.speed * (config.episode_length + self.spec.horizon + 1.0)
             self.nodes = math.ceil(reach / self.road.dx) + 2

@@ -101,7 +101,10 @@ class MRQuarterCarEnv(gym.Env):
     [s] (20), ``control_period`` [s] (0.01), ``substeps`` (RK4 steps per control period,
     default: steps of at most 2 ms), ``reward_weights``, ``observation``, ``action_mode``,
     ``sensor_noise`` (True, False, a :class:`~mr_suspension_env.sensors.SensorSpec` or a dict),
-    ``render_mode`` (None or "rgb_array"). Unknown keywords raise ``TypeError``.
+    ``preview`` (the road-preview sensor: False, the default, True, a
+    :class:`~mr_suspension_env.sensors.PreviewSpec` or a dict; its readings ``road_ahead_j``
+    [m, scale 0.05] follow the mode's entries), ``render_mode`` (None or "rgb_array").
+    Unknown keywords raise ``TypeError``.
 
     ## Info
     Every step: ``body_acceleration`` [m/s^2], ``wheel_acceleration`` [m/s^2],

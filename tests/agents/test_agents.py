@@ -266,15 +266,23 @@ def test_the_shipped_agent_loads_and_drives_one_episode():
     assert metrics["weighted_rms"] == pytest.approx(figure, rel=1e-4)
 
 
-def test_an_agent_runs_only_on_the_damper_and_vehicle_it_was_trained_on(capsys):
+def test_an_agent_runs_only_on_the_damper_vehicle_and_sensors_it_was_trained_on(capsys):
     """The shipped agent's config names neither damper nor vehicle: trained on the defaults."""
     shipped = shipped_agents()
     assert [path.name for path in shipped] == ["ppo-kalman"]
-    assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv"}, {})) == 1
-    assert _agents(shipped, {"damper": "lugre", "vehicle": "suv"}, {}, shipped=True) == []
+    assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv", "preview": False}, {})) == 1
+    assert (
+        _agents(shipped, {"damper": "lugre", "vehicle": "suv", "preview": False}, {}, shipped=True)
+        == []
+    )
     assert "left out" in capsys.readouterr().err
     with pytest.raises(ValueError, match="damper='anfis'"):
-        _agents(shipped, {"damper": "lugre", "vehicle": "suv"}, {})
+        _agents(shipped, {"damper": "lugre", "vehicle": "suv", "preview": False}, {})
+    # trained without the preview sensor: never in a preview run, --allow-mismatch or not
+    preview = {"damper": "anfis", "vehicle": "suv", "preview": True}
+    assert _agents(shipped, preview, {}, shipped=True, allow_mismatch=True) == []
+    with pytest.raises(ValueError, match=r"preview=False; .*another size"):
+        _agents(shipped, preview, {}, allow_mismatch=True)
 
 
 def test_a_second_resume_continues_from_the_first_resumes_model(tmp_path):
@@ -353,12 +361,17 @@ def test_agent_names_are_unique_by_construction(tmp_path):
     first = _tiny_run("ppo", tmp_path / "a")
     second = _tiny_run("ppo", tmp_path / "b")
     taken: dict = {}
-    names = [a.name for a in _agents([first, second], {"damper": "anfis", "vehicle": "suv"}, taken)]
+    names = [
+        a.name
+        for a in _agents(
+            [first, second], {"damper": "anfis", "vehicle": "suv", "preview": False}, taken
+        )
+    ]
     assert names == ["agent:ppo-seed0", "agent:b/ppo-seed0"]
     with pytest.raises(ValueError, match="given twice"):
-        _agents([first], {"damper": "anfis", "vehicle": "suv"}, taken)
+        _agents([first], {"damper": "anfis", "vehicle": "suv", "preview": False}, taken)
     shipped = shipped_agents()
-    suv = {"damper": "anfis", "vehicle": "suv"}
+    suv = {"damper": "anfis", "vehicle": "suv", "preview": False}
     given = {}
     assert len(_agents([shipped[0] / "model.zip"], suv, given)) == 1  # by path, as --agent
     assert _agents(shipped, suv, given, shipped=True) == []  # then not again
@@ -406,6 +419,6 @@ def test_a_resume_keeps_the_runs_intervals_and_a_refused_seed_leaves_no_folder(t
 
 def test_a_mismatch_runs_only_when_asked_and_says_so():
     shipped = shipped_agents()
-    lugre = {"damper": "lugre", "vehicle": "suv"}
+    lugre = {"damper": "lugre", "vehicle": "suv", "preview": False}
     (agent,) = _agents(shipped, lugre, {}, shipped=True, allow_mismatch=True)
     assert agent.name == "agent:ppo-kalman [trained on anfis]"

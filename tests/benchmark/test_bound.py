@@ -95,7 +95,16 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
     assert set(found) == {"comfort", "deflection"} and found["comfort"].shape == (2, 50)
     meta, commands = bounds.load(tmp_path / "b" / bounds.file_name(scenario))
     np.testing.assert_array_equal(found["comfort"], commands["comfort"][::-1])
-    assert meta["seeds"] == SEEDS and meta["damper"] == "anfis" and meta["iterations"] == 5
+    assert (
+        meta["seeds"] == SEEDS and meta["damper"] == "anfis" and meta["runs"][0]["iterations"] == 5
+    )
+    # a run on other seeds of the same scenario keeps these
+    other = ["--scenarios", "C@20", "--seeds", "1", "--first-seed", str(EVALUATION_SEEDS_FROM + 2)]
+    other += ["--episode-length", "0.5", "--iterations", "2", "--out", str(tmp_path / "b")]
+    assert main(["bound", *other]) == 0
+    merged, both = bounds.load(tmp_path / "b" / bounds.file_name(scenario))
+    assert merged["seeds"] == [*SEEDS, EVALUATION_SEEDS_FROM + 2] and len(merged["runs"]) == 2
+    np.testing.assert_array_equal(both["comfort"][:2], commands["comfort"])
     # another damper, other seeds or no file: no bound, and why
     assert "damper='anfis', not 'lugre'" in str(
         bounds.find(tmp_path / "b", scenario, SEEDS, {"damper": "lugre"})

@@ -14,6 +14,7 @@ import pytest
 import mr_suspension_env  # noqa: F401
 from mr_suspension_env.controllers import MPC
 from mr_suspension_env.controllers.base import Readings
+from mr_suspension_env.engine.inverse import compiled_force
 from mr_suspension_env.vehicle import linear_state_space
 
 
@@ -58,7 +59,7 @@ def test_a_one_period_mpc_clips_the_lqr_force_to_the_band() -> None:
     # the band: around the LQR force for cars 0 and 5, above it for 1 and 3, below for 2 and 4
     lower = free + np.r_[-100.0, 100.0, -300.0, 100.0, -300.0, -100.0]
     upper = free + np.r_[100.0, 300.0, -100.0, 300.0, -100.0, 100.0]
-    planned = mpc.plan(x, lower, upper)[:, 0]
+    planned = mpc.plan(x, lower[:, None], upper[:, None])[:, 0]
     np.testing.assert_allclose(planned, np.clip(free, lower, upper), rtol=1e-5, atol=0.5)
 
 
@@ -127,3 +128,64 @@ def test_preview_without_the_sensor_is_refused() -> None:
     env = gym.make("MRQuarterCar-v0", observation="kalman")
     with pytest.raises(ValueError, match="preview=True"):
         MPC(env, preview=True)
+
+
+def test_the_horizon_prediction_is_the_discrete_plant_stepped() -> None:
+    env = gym.make("MRQuarterCar-v0", observation="kalman")
+    mpc = MPC(env, horizon=0.05)
+    dt, plant = mpc.config.control_period, mpc.design
+    size = plant.a.shape[0]
+    e = np.zeros((size, 1))
+    e[:4, 0] = linear_state_space(mpc.vehicle, 0.0)[1][:, 1]
+    system = control.c2d(control.ss(plant.a, np.hstack([plant.b, e]), np.eye(size), 0.0), dt)
+    rng = np.random.default_rng(2)
+    x0 = _states(mpc, 1)
+    forces = rng.normal(0.0, 500.0, (1, mpc.steps))  # N
+    road = rng.normal(0.0, 0.2, (1, mpc.steps))  # m/s
+    path = mpc.qp.predict(x0, forces / 1e3, road)[0]
+    x = x0[0]
+    for k in range(mpc.steps):
+        np.testing.assert_allclose(path[k], x, rtol=1e-9, atol=1e-12)
+        x = system.A @ x + system.B @ np.array([forces[0, k], road[0, k]])
+    np.testing.assert_allclose(path[-1], x, rtol=1e-9, atol=1e-12)
+
+
+def test_an_unknown_band_is_refused() -> None:
+    env = gym.make("MRQuarterCar-v0", observation="kalman")
+    with pytest.raises(ValueError, match=r"band must be one of \['present', 'predicted'\]"):
+        MPC(env, band="future")
+
+
+def test_the_predicted_band_plans_within_the_damper_band_along_the_plan() -> None:
+    env = gym.make_vec("MRQuarterCar-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                       observation="kalman")  # fmt: skip
+    obs, _ = env.reset(seed=2)
+    for _ in range(20):
+        obs, *_ = env.step(np.zeros((3, 1), dtype=np.float32))
+    x = Readings(obs, *(MPC(env).names, MPC(env).scales))
+    one = {"horizon": 0.01}  # one period: no later band to predict, the same plan (to OSQP's
+    # tolerance: the later solves start from the first's solution)
+    present, predicted = MPC(env, **one), MPC(env, band="predicted", **one)
+    np.testing.assert_allclose(present.desired_force(x), predicted.desired_force(x), rtol=1e-6)
+    mpc = MPC(env, band="predicted")
+    planned = []
+    original = mpc.plan
+    mpc.plan = lambda *args: planned.append((args, original(*args))) or planned[-1][1]
+    mpc.desired_force(x)
+    assert mpc.solves == 3
+    # the last plan's bands are the damper's at the motion the second plan predicts
+    (state, lower, upper, road), _ = planned[-1]
+    path = mpc.qp.predict(state, planned[1][1] / 1e3, road)[:, 1 : mpc.steps]
+    d, v = mpc.ratio * path[..., 0], mpc.ratio * (path[..., 1] - path[..., 3])
+    forces = compiled_force(mpc.damper)
+    both = forces(d.ravel(), v.ravel(), np.tile([0.0, 0.8], (d.size, 1)), None)
+    np.testing.assert_allclose(lower[:, 1:].ravel(), both.min(axis=1))
+    np.testing.assert_allclose(upper[:, 1:].ravel(), both.max(axis=1))
+
+
+def test_plan_refuses_bands_of_the_wrong_shape() -> None:
+    env = gym.make("MRQuarterCar-v0", observation="kalman")
+    mpc = MPC(env)
+    x = _states(mpc, 2)
+    with pytest.raises(ValueError, match=r"lower must have shape \(cars, horizon periods\)"):
+        mpc.plan(x, np.zeros(2), np.ones(2))
