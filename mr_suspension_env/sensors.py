@@ -84,24 +84,30 @@ class SensorSpec:
 EXACT = SensorSpec(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
+def _resolved(cls, spec: Any, flags: dict, noun: str, argument: str) -> Any:
+    """The ``cls`` of an environment argument: the value ``flags`` gives True, False or None,
+    a ``cls``, or a dict of its fields (the rest default)."""
+    for flag, value in flags.items():
+        if spec is flag:
+            return value
+    if isinstance(spec, cls):
+        return spec
+    if isinstance(spec, Mapping):
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(spec) - known)
+        if unknown:
+            raise ValueError(f"unknown {noun} field(s) {unknown}; the fields are {sorted(known)}")
+        return cls(**spec)
+    raise TypeError(
+        f"{argument} must be True, False, a {cls.__name__} or a dict of its fields; got {spec!r}"
+    )
+
+
 def make_sensors(spec: bool | SensorSpec | Mapping[str, Any] | None) -> SensorSpec:
     """The sensor model of an environment argument: True or None (the defaults), False (exact
     readings), a SensorSpec, or a dict of SensorSpec fields (the rest default)."""
-    if spec is None or spec is True:
-        return SensorSpec()
-    if spec is False:
-        return EXACT
-    if isinstance(spec, SensorSpec):
-        return spec
-    if isinstance(spec, Mapping):
-        known = {f.name for f in fields(SensorSpec)}
-        unknown = sorted(set(spec) - known)
-        if unknown:
-            raise ValueError(f"unknown sensor field(s) {unknown}; the fields are {sorted(known)}")
-        return SensorSpec(**spec)
-    raise TypeError(
-        f"sensor_noise must be True, False, a SensorSpec or a dict of its fields; got {spec!r}"
-    )
+    flags = {None: SensorSpec(), True: SensorSpec(), False: EXACT}
+    return _resolved(SensorSpec, spec, flags, "sensor", "sensor_noise")
 
 
 @dataclass(frozen=True)
@@ -144,21 +150,8 @@ class PreviewSpec:
 def make_preview(spec: bool | PreviewSpec | Mapping[str, Any] | None) -> PreviewSpec | None:
     """The preview sensor of an environment argument: False or None (none), True (the
     defaults), a PreviewSpec, or a dict of its fields (the rest default)."""
-    if spec is None or spec is False:
-        return None
-    if spec is True:
-        return PreviewSpec()
-    if isinstance(spec, PreviewSpec):
-        return spec
-    if isinstance(spec, Mapping):
-        known = {f.name for f in fields(PreviewSpec)}
-        unknown = sorted(set(spec) - known)
-        if unknown:
-            raise ValueError(f"unknown preview field(s) {unknown}; the fields are {sorted(known)}")
-        return PreviewSpec(**spec)
-    raise TypeError(
-        f"preview must be True, False, a PreviewSpec or a dict of its fields; got {spec!r}"
-    )
+    flags = {None: None, False: None, True: PreviewSpec()}
+    return _resolved(PreviewSpec, spec, flags, "preview", "preview")
 
 
 def pack(p: np.ndarray, spec: SensorSpec) -> None:
