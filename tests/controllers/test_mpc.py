@@ -2,7 +2,9 @@
 is the discrete LQR's (the horizon ends in the LQR's cost-to-go), with a known road ahead it
 is the finite-horizon optimum of a dynamic-programming recursion written here, and with a
 one-period horizon the constrained force is the LQR's clipped to the band (a strictly convex
-scalar problem). The preview's road over the horizon is the road's own."""
+scalar problem). The preview's road over the horizon is the road's own. The plant's road
+input is ``linear_state_space``'s, whose road response tests/envs/test_physics.py checks
+against the environment."""
 
 from __future__ import annotations
 
