@@ -10,8 +10,9 @@ A generated block is everything between a line ``<!-- generated: SPEC -->`` and 
   first scenario of the run): a_w, RMS deflection and RMS tyre load of the 0 A reference, the
   middle and the highest constant current and every other policy, with the paired change
   against 0 A;
-* ``against REFERENCE POLICY ...``: each policy's paired change against REFERENCE on the same
-  roads, per random-road scenario of results.json (what ``experiments/against.py`` prints);
+* ``against [RESULTS.json] REFERENCE POLICY ...``: each policy's paired change against
+  REFERENCE on the same roads, per random-road scenario of results.json (default: the
+  recorded compare run's; what ``experiments/against.py`` prints);
 * ``copy PATH`` or ``copy PATH#HEADING``: a Markdown results file verbatim, without its
   ``# `` title line, or the part of it under the heading HEADING (up to the next heading of
   the same or a higher level);
@@ -119,8 +120,12 @@ def _paired(x: list[float], base: list[float]) -> tuple[float, float]:
 
 
 def against(spec: str) -> str:
-    reference, *policies = spec.split()
-    result = _read_json(COMPARE)
+    words = spec.split()
+    path = COMPARE
+    if words[0].endswith(".json"):  # another run's results
+        path = ROOT / words.pop(0)
+    reference, *policies = words
+    result = _read_json(path)
     labels = {s["name"]: s["label"] for s in result["scenarios"]}
     body = []
     for policy in policies:
