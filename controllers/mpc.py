@@ -203,11 +203,9 @@ class Condensed(NamedTuple):
 
 
 def _condensed(design, vehicle, dt: float, steps: int) -> Condensed:
-    """The QP of the horizon (:class:`Condensed`), w the road velocities [m/s] of the
-    horizon's periods, from the ZOH
-    discretisation of the LQR's plant with the road velocity as a second input, its cost
-    summed period by period (Q dt, N dt, R dt) and the discrete LQR's cost-to-go at the
-    horizon's end."""
+    """The QP of the horizon (:class:`Condensed`) from the ZOH discretisation of the LQR's
+    plant with the road velocity as a second input, its cost summed period by period (Q dt,
+    N dt, R dt) and the discrete LQR's cost-to-go at the horizon's end."""
     import control
 
     size = design.a.shape[0]

@@ -61,6 +61,13 @@ def _stage(prepare, force, p, row, x0, x1, x2, x3, i, road_z, road_v, jac, n, q,
     return base[0], base[1], base[4]
 
 
+@jit
+def _along(x0, x1, x2, x3, c, ds, a_s, du, a_u):
+    """An RK4 stage's car state: the step's start moved by c [s] along the previous stage's
+    rates (the body and wheel velocities ds, du and accelerations a_s, a_u)."""
+    return x0 + c * ds, x1 + c * a_s, x2 + c * du, x3 + c * a_u
+
+
 @jit(inline="always")  # takes the damper's functions: see base.jit
 def forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n):
     """Car n driven by commands[n] [A], one per period, on the road road_z[n], road_v[n]
@@ -82,23 +89,13 @@ def forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n):
             a1, b1, load = _stage(prepare, force, p, row, x0, x1, x2, x3, i1, road_z[n, q, 0],
                                   road_v[n, q, 0], jac, n, q, 0)  # fmt: skip
             samples[n, 0, q], samples[n, 1, q], samples[n, 2, q] = a1, x0 - x2, load
-            y0, y1, y2, y3 = (
-                x0 + 0.5 * h * x1,
-                x1 + 0.5 * h * a1,
-                x2 + 0.5 * h * x3,
-                x3 + 0.5 * h * b1,
-            )
+            y0, y1, y2, y3 = _along(x0, x1, x2, x3, 0.5 * h, x1, a1, x3, b1)
             a2, b2, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i2, zm, vm, jac, n, q, 1)
             v2s, v2u = y1, y3
-            y0, y1, y2, y3 = (
-                x0 + 0.5 * h * v2s,
-                x1 + 0.5 * h * a2,
-                x2 + 0.5 * h * v2u,
-                x3 + 0.5 * h * b2,
-            )
+            y0, y1, y2, y3 = _along(x0, x1, x2, x3, 0.5 * h, v2s, a2, v2u, b2)
             a3, b3, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i2, zm, vm, jac, n, q, 2)
             v3s, v3u = y1, y3
-            y0, y1, y2, y3 = x0 + h * v3s, x1 + h * a3, x2 + h * v3u, x3 + h * b3
+            y0, y1, y2, y3 = _along(x0, x1, x2, x3, h, v3s, a3, v3u, b3)
             a4, b4, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i3, road_z[n, q, 2],
                                road_v[n, q, 2], jac, n, q, 3)  # fmt: skip
             v4s, v4u = y1, y3
