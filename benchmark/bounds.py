@@ -38,7 +38,7 @@ from mr_suspension_env.envs.spec import make_config
 #: The bounds recorded with the package.
 RECORDED = Path(__file__).with_name("bounds")
 #: The goals in the order of the table's rows.
-GOALS = ("comfort", "deflection")
+GOALS = tuple(bound.GOALS)
 
 
 def bound_name(goal: str) -> str:
@@ -94,8 +94,14 @@ def load(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     try:
         with np.load(path) as data:
             meta = json.loads(str(data["meta"]))
-            commands = {goal: data[goal] for goal in GOALS if goal in data}
-    except (OSError, ValueError, KeyError) as error:
+            commands = {goal: data[goal] for goal in GOALS}
+        lacking = [key for key in (*KEYS, "seeds", "runs") if key not in meta]
+        if lacking:
+            raise KeyError(f"its settings lack {lacking}")
+        shape = (len(meta["seeds"]), round(meta["episode_length_s"] / meta["control_period"]))
+        if any(c.shape != shape for c in commands.values()):
+            raise ValueError(f"its commands are not of shape {shape}")
+    except (OSError, ValueError, KeyError, TypeError) as error:
         raise ValueError(f"{path} is not a bound file of mr-suspension bound ({error})") from None
     return meta, commands
 

@@ -293,7 +293,11 @@ def compare(args: argparse.Namespace) -> int:
         # the bound is the damper's, the car's and the roads' (not the sensors')
         match = {"damper": args.damper, "vehicle": args.vehicle}
         match["control_period"] = make_config(**match).control_period
-        bounds, missing = bound_policies(args.bounds, scenarios, seeds, match)
+        try:
+            bounds, missing = bound_policies(args.bounds, scenarios, seeds, match)
+        except ValueError as error:  # a damaged bound file
+            print(f"error: {error} (--no-bound leaves the bound out)", file=sys.stderr)
+            return 2
         for why in missing:
             print(f"note: no bound rows: {why} (mr-suspension bound computes it)", file=sys.stderr)
     frequencies = list(np.geomspace(LOWEST, HIGHEST, args.frequencies)) if args.frequencies else []

@@ -130,3 +130,14 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
                  "--no-progress", "--out", str(out)]) == 0  # fmt: skip
     assert "note: no bound rows: no bound of C@20 (0.5 s)" in capsys.readouterr().err
     assert "bound [clairvoyant" not in (out / "results.md").read_text()
+
+
+def test_a_damaged_bound_file_is_a_one_line_error(tmp_path, capsys):
+    folder = tmp_path / "b"
+    folder.mkdir()
+    (folder / bounds.file_name(parse_scenario("C@20", 0.5))).write_bytes(b"not an npz")
+    args = ["compare", "--scenarios", "C@20", "--seeds", "2", "--episode-length", "0.5"]
+    args += ["--controllers", "none", "--no-reference", "--no-shipped", "--currents", "0,0.8"]
+    args += ["--frequencies", "0", "--no-progress", "--out", str(tmp_path / "out")]
+    assert main([*args, "--bounds", str(folder)]) == 2
+    assert "is not a bound file of mr-suspension bound" in capsys.readouterr().err
