@@ -31,6 +31,8 @@ from mr_suspension_env.benchmark.protocol import (
     passive_policies,
 )
 from mr_suspension_env.benchmark.report import text, write
+from mr_suspension_env.benchmark.robustness import markdown as robustness_markdown
+from mr_suspension_env.benchmark.robustness import robustness
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
 from mr_suspension_env.envs.spec import make_config
@@ -163,6 +165,12 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="every car has the road-preview sensor (the environment's preview=True); adds "
         f"{', '.join(PREVIEW_CONTROLLERS)}, and only agents trained with preview run",
+    )
+    cmp.add_argument(
+        "--robustness",
+        action="store_true",
+        help="also drive every policy, built for the run's model, on the headline scenario with "
+        "the other damper model and a heavier and a lighter car (robustness.md)",
     )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
@@ -336,8 +344,14 @@ def compare(args: argparse.Namespace) -> int:
         **result.settings,
         "seconds": round(time.perf_counter() - start, 1),
     }
-    paths = write(result, out)
+    extra = {}
+    if args.robustness:
+        cases = robustness(scenarios[0], policies, seeds, env_kwargs)
+        extra["robustness.md"] = robustness_markdown(cases)
+    paths = write(result, out, extra)
     print(text(result))
+    if extra:
+        print(extra["robustness.md"])
     print(
         f"took {result.settings['seconds']:.0f} s; wrote "
         + ", ".join(str(p) for p in paths.values())

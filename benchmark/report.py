@@ -185,19 +185,25 @@ RESULT_FILES = (
     "frontier.png",
     "transmissibility.png",
     "bump.png",
+    "robustness.md",
 )
 
 
-def write(result: Result, folder: str | Path) -> dict[str, Path]:
-    """Write results.csv, results.md, results.json and the figures into ``folder`` and return
-    the paths by name. The files are written into a staging folder beside it first, then,
-    holding a lock on ``folder``, the previous run's files are removed and the new ones moved
-    in: two runs into one folder leave the files of one of them, not a mix (other files in
-    the folder are left alone)."""
+def write(
+    result: Result, folder: str | Path, extra: dict[str, str] | None = None
+) -> dict[str, Path]:
+    """Write results.csv, results.md, results.json, the figures and the ``extra`` files (name:
+    text) into ``folder`` and return the paths by name. The files are written into a staging
+    folder beside it first, then, holding a lock on ``folder``, the previous run's files are
+    removed and the new ones moved in: two runs into one folder leave the files of one of
+    them, not a mix (other files in the folder are left alone)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".staging-", dir=folder) as staging:
         written = _write_files(result, Path(staging))
+        for name, text in (extra or {}).items():  # more files of the run (robustness.md)
+            written[name] = Path(staging) / name
+            written[name].write_text(text)
         with _locked(folder):
             for name in RESULT_FILES:
                 (folder / name).unlink(missing_ok=True)
