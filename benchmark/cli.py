@@ -347,7 +347,7 @@ def compare(args: argparse.Namespace) -> int:
     extra = {}
     if args.robustness:
         print(f"robustness: every policy on {scenarios[0].name} in four cases ...", file=sys.stderr)
-        cases = robustness(scenarios[0], policies, seeds, env_kwargs)
+        cases = robustness(scenarios[0], policies, seeds, env_kwargs, measured=result)
         extra["robustness.md"] = robustness_markdown(cases)
     paths = write(result, out, extra)
     print(text(result))

@@ -63,21 +63,25 @@ def robustness(
     policies: Sequence[Policy],
     seeds: Sequence[int],
     design: dict[str, Any],
-    progress: Any = None,
+    measured: Result | None = None,
 ) -> dict[str, Result]:
     """{case: the benchmark of ``scenario`` in that case} with every policy built for
-    ``design`` (the run's environment options: damper, vehicle, ...)."""
+    ``design`` (the run's environment options: damper, vehicle, ...); ``measured``, the run's
+    own result with ``scenario`` as its headline, is the design case if given."""
     built = [designed(p, design) for p in policies if p.kind != "bound"]
-    return {
-        name: compare([scenario], built, seeds, progress=progress, **{**design, **change})
-        for name, change in cases(design.get("damper"), design.get("vehicle")).items()
-    }
+    out = {}
+    for name, change in cases(design.get("damper"), design.get("vehicle")).items():
+        if name == "design" and measured is not None:
+            out[name] = measured
+        else:
+            out[name] = compare([scenario], built, seeds, **{**design, **change})
+    return out
 
 
 def table(results: dict[str, Result]) -> list[list[str]]:
-    """The robustness table (header first): per policy that is not a constant current and per
-    case, the paired change against the case's 0 A of each figure and the comfort frontier
-    gain with its change from the design case, in %."""
+    """The robustness table (header first): per policy that is not a constant current (or a
+    bound) and per case, the paired change against the case's 0 A of each figure and the
+    comfort frontier gain with its change from the design case, in %."""
     design = results["design"]
     header = ["policy", "case", *(f"{label} vs 0 A" for _, label in FIGURES)]
     header += ["comfort gain", "change from design"]
@@ -85,7 +89,7 @@ def table(results: dict[str, Result]) -> list[list[str]]:
     designed_gain = design.frontier()
     scenario = design.headline.name
     for policy in design.policies:
-        if policy.kind == "passive":
+        if policy.kind in ("passive", "bound"):
             continue
         for name, result in results.items():
             cells = [policy.name, name]

@@ -52,6 +52,11 @@ def test_the_design_case_is_the_benchmark_itself():
             np.testing.assert_array_equal(
                 results["design"].metrics["C@20"][policy.name][metric], values
             )
+    # the run's own result serves as the design case
+    assert (
+        robustness(scenario, policies, SEEDS, DESIGN, measured=results["design"])["design"]
+        is (results["design"])
+    )
     # on the other damper model the same policy rides differently
     lugre = results["damper lugre"].metrics["C@20"]["skyhook"]["weighted_rms"]
     assert not np.allclose(lugre, plain["skyhook"]["weighted_rms"])
