@@ -35,30 +35,39 @@ STEPS = (1e-7, 1e-6, 1e-7, 1e-6, 1e-6)
 #: Per stage: d a_s / d state (4), d a_u / d state (4), d a_s / d i, d a_u / d i; then at the
 #: first stage of a step only, d tyre load / d state (4).
 JACOBIAN = 14
+#: The classical RK4 stages: the fraction of the step h that each one's state lies along the
+#: previous stage's rates, and where in the step it is (rk4.START, MIDDLE, END: its current
+#: and its road).
+STAGE_STEP = (0.0, 0.5, 0.5, 1.0)
+STAGE_AT = (rk4.START, rk4.MIDDLE, rk4.MIDDLE, rk4.END)
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
 def _stage(prepare, force, p, row, x0, x1, x2, x3, i, road_z, road_v, jac, n, q, c):
     """(a_s, a_u, tyre load) at one RK4 stage c of step q, current i, and their derivatives
-    into jac[n, q, c]."""
+    into jac[n, q, c]: the evaluation at the stage, then with each state entry and the current
+    moved by its step (one evaluation in a loop, so that it compiles once)."""
     _, z, r1, _, _, _, _ = rk4.offsets(p)
     prepare(p, row, i)
-    base = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
-    for k in range(4):
-        e = STEPS[k]
-        moved = evaluate(force, p, row, x0 + (e if k == 0 else 0.0), x1 + (e if k == 1 else 0.0),
-                         x2 + (e if k == 2 else 0.0), x3 + (e if k == 3 else 0.0), z, r1, road_z,
+    a_s = a_u = load = 0.0
+    for k in range(6):  # the stage itself, the four state entries moved, the current moved
+        e = STEPS[k - 1] if k > 0 else 0.0
+        if k == 5:
+            prepare(p, row, i + e)
+        moved = evaluate(force, p, row, x0 + (e if k == 1 else 0.0), x1 + (e if k == 2 else 0.0),
+                         x2 + (e if k == 3 else 0.0), x3 + (e if k == 4 else 0.0), z, r1, road_z,
                          road_v)  # fmt: skip
-        jac[n, q, c, k] = (moved[0] - base[0]) / e
-        jac[n, q, c, 4 + k] = (moved[1] - base[1]) / e
-        if c == 0:
-            jac[n, q, c, 10 + k] = (moved[4] - base[4]) / e
-    e = STEPS[4]
-    prepare(p, row, i + e)
-    moved = evaluate(force, p, row, x0, x1, x2, x3, z, r1, road_z, road_v)
-    jac[n, q, c, 8] = (moved[0] - base[0]) / e
-    jac[n, q, c, 9] = (moved[1] - base[1]) / e
-    return base[0], base[1], base[4]
+        if k == 0:
+            a_s, a_u, load = moved[0], moved[1], moved[4]
+        elif k < 5:
+            jac[n, q, c, k - 1] = (moved[0] - a_s) / e
+            jac[n, q, c, 3 + k] = (moved[1] - a_u) / e
+            if c == 0:
+                jac[n, q, c, 9 + k] = (moved[4] - load) / e
+        else:
+            jac[n, q, c, 8] = (moved[0] - a_s) / e
+            jac[n, q, c, 9] = (moved[1] - a_u) / e
+    return a_s, a_u, load
 
 
 @jit
@@ -76,31 +85,29 @@ def forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n):
     and jac[n, q] (:data:`JACOBIAN`)."""
     row = work[n]
     substeps, h = int(p[P.substeps]), p[P.h]
+    rates = np.zeros((4, 4))  # per stage: v_s, a_s, v_u, a_u
     x0 = x1 = x2 = x3 = 0.0
     i0 = 0.0
     for k in range(commands.shape[1]):
         cmd = commands[n, k]
         for s in range(substeps):
             q = k * substeps + s
-            i1 = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, rk4.START))
-            i2 = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, rk4.MIDDLE))
-            i3 = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, rk4.END))
-            zm, vm = road_z[n, q, 1], road_v[n, q, 1]
-            a1, b1, load = _stage(prepare, force, p, row, x0, x1, x2, x3, i1, road_z[n, q, 0],
-                                  road_v[n, q, 0], jac, n, q, 0)  # fmt: skip
-            samples[n, 0, q], samples[n, 1, q], samples[n, 2, q] = a1, x0 - x2, load
-            y0, y1, y2, y3 = _along(x0, x1, x2, x3, 0.5 * h, x1, a1, x3, b1)
-            a2, b2, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i2, zm, vm, jac, n, q, 1)
-            v2s, v2u = y1, y3
-            y0, y1, y2, y3 = _along(x0, x1, x2, x3, 0.5 * h, v2s, a2, v2u, b2)
-            a3, b3, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i2, zm, vm, jac, n, q, 2)
-            v3s, v3u = y1, y3
-            y0, y1, y2, y3 = _along(x0, x1, x2, x3, h, v3s, a3, v3u, b3)
-            a4, b4, _ = _stage(prepare, force, p, row, y0, y1, y2, y3, i3, road_z[n, q, 2],
-                               road_v[n, q, 2], jac, n, q, 3)  # fmt: skip
-            v4s, v4u = y1, y3
-            x0, x2 = rk4.combine(x0, h, x1, v2s, v3s, v4s), rk4.combine(x2, h, x3, v2u, v3u, v4u)
-            x1, x3 = rk4.combine(x1, h, a1, a2, a3, a4), rk4.combine(x3, h, b1, b2, b3, b4)
+            for c in range(4):  # the RK4 stages, each along the previous one's rates
+                at = STAGE_AT[c]  # the step's start, middle or end: current and road
+                i = coil_current(p, cmd, i0, rk4.stage_offset(p, s, 0, 1, at))
+                prev = max(c - 1, 0)
+                y0, y1, y2, y3 = _along(x0, x1, x2, x3, STAGE_STEP[c] * h, rates[prev, 0],
+                                        rates[prev, 1], rates[prev, 2], rates[prev, 3])  # fmt: skip
+                zr, vr = road_z[n, q, at], road_v[n, q, at]
+                a_s, a_u, load = _stage(prepare, force, p, row, y0, y1, y2, y3, i, zr, vr, jac,
+                                        n, q, c)  # fmt: skip
+                if c == 0:
+                    samples[n, 0, q], samples[n, 1, q], samples[n, 2, q] = a_s, x0 - x2, load
+                rates[c, 0], rates[c, 1], rates[c, 2], rates[c, 3] = y1, a_s, y3, a_u
+            x0 = rk4.combine(x0, h, rates[0, 0], rates[1, 0], rates[2, 0], rates[3, 0])
+            x1 = rk4.combine(x1, h, rates[0, 1], rates[1, 1], rates[2, 1], rates[3, 1])
+            x2 = rk4.combine(x2, h, rates[0, 2], rates[1, 2], rates[2, 2], rates[3, 2])
+            x3 = rk4.combine(x3, h, rates[0, 3], rates[1, 3], rates[2, 3], rates[3, 3])
         i0 = coil_current(p, cmd, i0, p[P.period])
 
 
