@@ -39,7 +39,8 @@ JACOBIAN = 14
 #: previous stage's rates, and where in the step it is (rk4.START, MIDDLE, END: its current
 #: and its road).
 STAGE_STEP = (0.0, 0.5, 0.5, 1.0)
-STAGE_AT = (rk4.START, rk4.MIDDLE, rk4.MIDDLE, rk4.END)
+STAGE_AT = (0, 1, 1, 2)  # literal: the cached backward pass compiles this file only
+assert STAGE_AT == (rk4.START, rk4.MIDDLE, rk4.MIDDLE, rk4.END)
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
@@ -145,15 +146,13 @@ def backward(jac, weights, h, lag, carried, grad):
                         t[m] = u[c, 1] * j[m] + u[c, 3] * j[4 + m]
                     t[1] += u[c, 0]
                     t[3] += u[c, 2]
-                    g_current[(0, 1, 1, 2)[c]] += u[c, 1] * j[8] + u[c, 3] * j[9]
+                    g_current[STAGE_AT[c]] += u[c, 1] * j[8] + u[c, 3] * j[9]
                     for m in range(4):
                         gx[m] += t[m]
-                    if (
-                        c > 0
-                    ):  # the stage's state is the step's start plus a multiple of c-1's rates
-                        share = h if c == 3 else 0.5 * h
+                    # the stage's state is the step's start plus a multiple of c-1's rates
+                    if c > 0:
                         for m in range(4):
-                            u[c - 1, m] += share * t[m]
+                            u[c - 1, m] += STAGE_STEP[c] * h * t[m]
                 gx[0] += weights[n, 1, q]
                 gx[2] -= weights[n, 1, q]
                 j = jac[n, q, 0]
