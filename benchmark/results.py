@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from mr_suspension_env.benchmark.bound import GOALS
 from mr_suspension_env.benchmark.bounds import bound_name
 from mr_suspension_env.benchmark.protocol import (
     BUMP_METRICS,
@@ -66,7 +67,7 @@ class Result:
         """The replayed clairvoyant bounds in the table: {figure: the bound's policy name} for
         a_w (the comfort bound) and the deflection (the deflection bound)."""
         names = {p.name for p in self.policies if p.kind == "bound"}
-        wanted = {COMFORT: bound_name("comfort"), DEFLECTION: bound_name("deflection")}
+        wanted = {figure: bound_name(goal) for goal, figure in GOALS.items()}
         return {figure: name for figure, name in wanted.items() if name in names}
 
     def share(self, scenario: str, policy: str) -> dict[str, float]:

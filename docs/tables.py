@@ -22,7 +22,7 @@ A generated block is everything between a line ``<!-- generated: SPEC -->`` and 
 * ``speed``: the floors of ``speed/results/run.json`` (``python -m speed.run --record``).
 
 The script reads files of the repository only (JSON, CSV, Markdown); of the package it uses
-the benchmark's scenario names and paired statistics.
+the benchmark's scenario names, bound names and paired statistics.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mr_suspension_env.benchmark.bounds import bound_name
 from mr_suspension_env.benchmark.protocol import parse_scenario
 from mr_suspension_env.benchmark.stats import paired_change
 
@@ -79,7 +80,7 @@ def headline(_: str) -> str:
     shown = [passive[0], passive[len(passive) // 2], passive[-1]]
     names = [p["name"] for p in result["policies"] if p["kind"] != "passive" or p["name"] in shown]
     # the share of the clairvoyant bound's comfort gain, where the run has the bound
-    bound = "bound [clairvoyant, comfort]"
+    bound = bound_name("comfort")
     best = rows[(bound, "weighted_rms")]["change"] if (bound, "weighted_rms") in rows else None
     body = []
     for name in names:
