@@ -170,9 +170,15 @@ class EpisodeMetrics:
     """
 
     def __init__(
-        self, n_cars: int, dt: float, static_tyre_load: float, data: FloatArray | None = None
+        self,
+        n_cars: int,
+        dt: float,
+        static_tyre_load: float | ArrayLike,
+        data: FloatArray | None = None,
     ) -> None:
-        self.n, self.dt, self.static_load = n_cars, dt, static_tyre_load
+        self.n, self.dt = n_cars, dt
+        #: each car's static tyre load [N] (one value given: every car's)
+        self.static_load = np.broadcast_to(np.asarray(static_tyre_load, float), (n_cars,)).copy()
         self.sos = wk_filter(1.0 / dt)
         if self.sos.shape[0] > MAX_SECTIONS:  # pragma: no cover - Wk has 4 sections
             raise ValueError(f"the metrics layout holds {MAX_SECTIONS} filter sections")
@@ -200,7 +206,7 @@ class EpisodeMetrics:
             np.asarray(body_acceleration, dtype=float),
             np.asarray(deflection, dtype=float),
             np.asarray(tyre_load, dtype=float),
-            float(self.static_load),
+            self.static_load,
             np.asarray(bump_stop, dtype=np.bool_),
             np.asarray(power, dtype=float),
             np.asarray(outside, dtype=float),
@@ -219,7 +225,7 @@ class EpisodeMetrics:
             "comfort": comfort_label(aw_rms),
             "deflection_rms": math.sqrt(s["d2"]),
             "deflection_max": float(row[M.max_deflection]),
-            "dynamic_tyre_load_rms": math.sqrt(s["tyre2"]) / self.static_load,
+            "dynamic_tyre_load_rms": math.sqrt(s["tyre2"]) / self.static_load[i],
             "tyre_lift_offs": int(row[M.lift_offs]),
             "bump_stop_contacts": int(row[M.contacts]),
             "coil_power_mean": s["power"],
@@ -282,11 +288,12 @@ def add_sample(sos, first, sections, data, car, col, acc, defl, tyre_load, stati
 
 @jit(inline="never", cache=True)  # cached: it compiles code of this file only
 def _accumulate(sos, sections, data, acc, defl, tyre_load, static_load, bump, power, outside):
-    """:func:`add_sample` over a block of samples (n_cars, n), in time order per car."""
+    """:func:`add_sample` over a block of samples (n_cars, n), in time order per car; each car's
+    static load ``static_load[car]``."""
     for car in range(acc.shape[0]):
         for k in range(acc.shape[1]):
             add_sample(sos, 0, sections, data, car, 0, acc[car, k], defl[car, k],
-                       tyre_load[car, k], static_load, bump[car, k], power[car, k],
+                       tyre_load[car, k], static_load[car], bump[car, k], power[car, k],
                        outside[car, k])  # fmt: skip
 
 

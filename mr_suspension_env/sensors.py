@@ -84,9 +84,10 @@ class SensorSpec:
 EXACT = SensorSpec(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-def _resolved(cls, spec: Any, flags: dict, noun: str, argument: str) -> Any:
-    """The ``cls`` of an environment argument: the value ``flags`` gives True, False or None,
-    a ``cls``, or a dict of its fields (the rest default)."""
+def resolve_spec(cls, spec: Any, flags: dict, noun: str, argument: str) -> Any:
+    """The ``cls`` of an environment argument (the sensors, the preview, the randomisation):
+    the value ``flags`` gives True, False or None, a ``cls``, or a dict of its fields (the
+    rest default)."""
     for flag, value in flags.items():
         if spec is flag:
             return value
@@ -107,7 +108,7 @@ def make_sensors(spec: bool | SensorSpec | Mapping[str, Any] | None) -> SensorSp
     """The sensor model of an environment argument: True or None (the defaults), False (exact
     readings), a SensorSpec, or a dict of SensorSpec fields (the rest default)."""
     flags = {None: SensorSpec(), True: SensorSpec(), False: EXACT}
-    return _resolved(SensorSpec, spec, flags, "sensor", "sensor_noise")
+    return resolve_spec(SensorSpec, spec, flags, "sensor", "sensor_noise")
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,7 @@ def make_preview(spec: bool | PreviewSpec | Mapping[str, Any] | None) -> Preview
     """The preview sensor of an environment argument: False or None (none), True (the
     defaults), a PreviewSpec, or a dict of its fields (the rest default)."""
     flags = {None: None, False: None, True: PreviewSpec()}
-    return _resolved(PreviewSpec, spec, flags, "preview", "preview")
+    return resolve_spec(PreviewSpec, spec, flags, "preview", "preview")
 
 
 def pack(p: np.ndarray, spec: SensorSpec) -> None:

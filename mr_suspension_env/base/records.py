@@ -76,6 +76,7 @@ P, DAMPER = offsets(
     ("static_load", 1),  # N
     ("coil_time_constant", 1),  # s
     ("coil_resistance", 1),  # Ohm
+    ("damper_force_scale", 1),  # the installed damper's force over its model's
     # the control period
     ("period", 1),  # s
     ("substeps", 1),  # nominal RK4 steps per period

@@ -84,27 +84,32 @@ def look_at(p, state, keys, road_in, out, work, n):
     _period.write_outputs(p, row, q, 0, 0, out, n)
 
 
+# The environment's kernels below take ``params``, a table of parameter vectors: one row per
+# car (domain randomisation draws each car's own), or one row that all cars share; car n reads
+# row n % rows. The other kernels take one vector ``p``.
+
+
 # The periods of the cars first, ..., last - 1, called by both stepping kernels.
 @numba.njit(_nrt=False, **_OPTIONS)
-def periods(p, state, keys, road_in, action, refine, out, work, first, last):
-    bad = 0
+def periods(params, state, keys, road_in, action, refine, out, work, first, last):
+    bad, rows = 0, params.shape[0]
     for n in range(first, last):
-        bad += period(p, state, keys, road_in, action, refine, out, work, n)
+        bad += period(params[n % rows], state, keys, road_in, action, refine, out, work, n)
     return bad
 
 
 @numba.njit(**_OPTIONS)
-def step_one(p, state, keys, road_in, action, refine, out, work):
+def step_one(params, state, keys, road_in, action, refine, out, work):
     """One period of the single car of the arrays; -1 if the action is not finite."""
     if not _period.finite_actions(action):
         return -1
     # int64 bounds, not literals: the same compiled periods as step_many's
-    return periods(p, state, keys, road_in, action, refine, out, work, numba.int64(0),
+    return periods(params, state, keys, road_in, action, refine, out, work, numba.int64(0),
                    numba.int64(1))  # fmt: skip
 
 
 @numba.njit(parallel=True, **_OPTIONS)
-def step_many(p, state, keys, road_in, action, refine, out, work):
+def step_many(params, state, keys, road_in, action, refine, out, work):
     """One period of every car, in parallel (up to 64 blocks of cars, shared out among the
     threads); -1 if an action is not finite, else the number of cars whose state became
     non-finite."""
@@ -115,20 +120,21 @@ def step_many(p, state, keys, road_in, action, refine, out, work):
     bad = 0
     for b in numba.prange(blocks):  # b is unsigned: periods compiles for int64 bounds
         first, last = numba.int64(b * cars // blocks), numba.int64((b + 1) * cars // blocks)
-        bad += periods(p, state, keys, road_in, action, refine, out, work, first, last)
+        bad += periods(params, state, keys, road_in, action, refine, out, work, first, last)
     return bad
 
 
 @numba.njit(**_OPTIONS)
-def look(p, state, keys, road_in, out, work, cars):
+def look(params, state, keys, road_in, out, work, cars):
     for n in cars:
-        look_at(p, state, keys, road_in, out, work, n)
+        look_at(params[n % params.shape[0]], state, keys, road_in, out, work, n)
 
 
 @numba.njit(**_OPTIONS)
-def refinement(p, state, work):
+def refinement(params, state, work):
     most = 1
     for n in range(state.shape[0]):
+        p = params[n % params.shape[0]]
         most = max(most, _period.refinement(prepare, stiffness, p, state, work, n))
     return most
 

@@ -78,7 +78,8 @@ def evaluate(force, p, sc, z_s, v_s, z_u, v_u, z, rate, road_z, road_v):
     tyre load [N], outside, excess). Arrays travel with offsets, not as views: a view is a
     reference count, shared by the threads of the parallel kernel."""
     d, v = car.damper_motion(p, z_s, v_s, z_u, v_u)
-    f_damper, outside, excess = force(p, sc, d, v, z, rate)
+    f_model, outside, excess = force(p, sc, d, v, z, rate)
+    f_damper = p[P.damper_force_scale] * f_model  # the installed damper's (1: the model's)
     body, wheel, bump, load = car.accelerations(p, z_s, v_s, z_u, v_u, f_damper, road_z, road_v)
     return body, wheel, f_damper, bump, load, outside, excess
 

@@ -36,6 +36,7 @@ from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.outputs import PREVIEW_SCALE
 from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import BOUNDS
+from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.preview import RoadPreview
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
 from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
@@ -107,7 +108,12 @@ class QuarterCarBatch:
             config.vehicle.static_tyre_load,
             data=self.state[:, S.metrics : S.metrics + METRIC_SIZE],
         )
-        self.packed, work = pack(config, self.metrics.sos, self.layout)
+        packed, work = pack(config, self.metrics.sos, self.layout)
+        # the parameter table of the kernels: one row per car if each draws its own
+        # (domain randomisation), else one row all cars share
+        self.params = np.tile(packed, (self.n if config.randomise else 1, 1))
+        #: each car's randomised values of its present episode (None: not randomised)
+        self.drawn: list[dict | None] = [None] * self.n
         self.out = np.zeros((self.n, self.layout.size))
         self._work = np.zeros((self.n, work))
         mode = road_kernel.mode(config.road)
@@ -177,10 +183,6 @@ class QuarterCarBatch:
             for generator in rngs:
                 road.reset(generator)
                 keys.append(road.key)
-            nodes = road.first_nodes(keys)
-            window = S.road + WINDOW.y0
-            self.state[indices, window : window + 4] = nodes  # y0, z0, y1, z1
-            self.state[indices, S.road + WINDOW.level] = nodes[:, 1]  # the road starts level
             self.keys[indices, K_ROAD] = keys
             self.keys[indices, K_NODE] = 0
         elif self.roads is not None:
@@ -190,12 +192,48 @@ class QuarterCarBatch:
             key, offsets = sensors.draw(self.config.sensors, generator)
             self.keys[i, K_SENSOR], self.keys[i, K_READINGS] = key, 0
             self.state[i, S.sensor_bias : S.sensor_bias + 3] = offsets
+        if self.config.randomise is not None:  # last: the same roads and sensors
+            for i, generator in zip(indices, rngs, strict=True):
+                self._randomise(i, generator)
+        if self.filter_road:
+            nodes = self._first_nodes(indices)
+            window = S.road + WINDOW.y0
+            self.state[indices, window : window + 4] = nodes  # y0, z0, y1, z1
+            self.state[indices, S.road + WINDOW.level] = nodes[:, 1]  # the road starts level
         if self.estimator is not None:
             self.estimator.reset(indices)
         if self.wk is not None:
             self.wk.reset(indices)
         if self.preview is not None:
             self.preview.reset(indices, self.keys[indices, K_ROAD], self.keys[indices, K_SENSOR])
+
+    def _randomise(self, car: int, rng: Generator) -> None:
+        """Draw car ``car``'s values for its new episode and pack its own parameter row."""
+        spec = self.config.randomise
+        values = spec.draw(self.config, rng)
+        drawn = spec.apply(self.config, values)
+        self.params[car] = pack(drawn, self.metrics.sos, self.layout)[0]
+        self.metrics.static_load[car] = drawn.vehicle.static_tyre_load
+        self.drawn[car] = values
+
+    def _first_nodes(self, cars: np.ndarray) -> FloatArray:
+        """The filter road's first two nodes of ``cars`` from their keys: one call for the
+        configuration's road, one per car where each drew its road class."""
+        keys = self.keys[cars, K_ROAD]
+        spec = self.config.randomise
+        if spec is None or not spec.draws_road:
+            return self.config.road.first_nodes(keys)
+        return np.vstack([
+            spec.apply(self.config, self.drawn[car]).road.first_nodes(keys[k : k + 1])
+            for k, car in enumerate(cars)
+        ])  # fmt: skip
+
+    def episode_metrics(self, car: int) -> dict:
+        """Car ``car``'s episode metrics so far, with the values it drew if randomised."""
+        result = self.metrics.result(car)
+        if self.drawn[car] is not None:
+            result.update(randomisation.info(self.drawn[car]))
+        return result
 
     def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
         """Observations of cars ``index`` at their present state (after :meth:`reset`: at rest
@@ -204,7 +242,7 @@ class QuarterCarBatch:
         indices = np.atleast_1d(np.asarray(index, dtype=np.int64))
         road_in = self._road_inputs(np.zeros(1)) if self.roads else self._no_road
         compile_announced(
-            self.kernels.look, self.packed, self.state, self.keys, road_in, self.out, self._work,
+            self.kernels.look, self.params, self.state, self.keys, road_in, self.out, self._work,
             indices,
         )  # fmt: skip
         observations = self.observations(indices)
@@ -245,7 +283,7 @@ class QuarterCarBatch:
         if self.roads is not None:  # the stage times must be known here: one refinement
             refine = self.refinement()
             road_in = self._road_inputs(self._stage_offsets(refine))
-        args = (self.packed, self.state, self.keys, road_in, actions, refine, self.out, self._work)
+        args = (self.params, self.state, self.keys, road_in, actions, refine, self.out, self._work)
         if self._announce:  # the first step may compile the kernel: say so
             self._announce = False
             status = compile_announced(self._step_kernel, *args)
@@ -263,7 +301,7 @@ class QuarterCarBatch:
     def refinement(self) -> int:
         """The most RK4 steps per nominal step any car takes in the next period (each car
         chooses its own when the core evaluates the road; all take this one otherwise)."""
-        return self.kernels.refinement(self.packed, self.state, self._work)
+        return self.kernels.refinement(self.params, self.state, self._work)
 
     def _fail(self, status: int, actions: FloatArray) -> None:
         if status < 0:
@@ -291,7 +329,7 @@ class QuarterCarBatch:
             for s in range(self.config.substeps):
                 for r in range(refine):
                     for stage in (rk4.MIDDLE, rk4.END):
-                        grid.append(rk4.stage_offset.py_func(self.packed, s, r, refine, stage))
+                        grid.append(rk4.stage_offset.py_func(self.params[0], s, r, refine, stage))
             self._stage_grids[refine] = np.array(grid)
         return self._stage_grids[refine]
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import render as rendering
+from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import check_action, make_config, single_spaces
 
@@ -103,7 +104,11 @@ class MRQuarterCarEnv(gym.Env):
     ``sensor_noise`` (True, False, a :class:`~mr_suspension_env.sensors.SensorSpec` or a dict),
     ``preview`` (the road-preview sensor: False, the default, True, a
     :class:`~mr_suspension_env.sensors.PreviewSpec` or a dict; its readings ``road_ahead_j``
-    [m, scale 0.05] follow the mode's entries), ``render_mode`` (None or "rgb_array").
+    [m, scale 0.05] follow the mode's entries), ``randomise`` (domain randomisation: False,
+    the default, True, a :class:`~mr_suspension_env.envs.randomisation.Randomisation` or a
+    dict; every episode draws the car's masses, rates, motion ratio, damper force scale and
+    coil lag, the speed and the road class from its documented distributions),
+    ``render_mode`` (None or "rgb_array").
     Unknown keywords raise ``TypeError``.
 
     ## Info
@@ -114,7 +119,9 @@ class MRQuarterCarEnv(gym.Env):
     network is meaningless: the domain strategy's extrapolation is in use), ``domain_excess``
     (the distance from the training ring: above 0 outside the outer ellipse and also inside
     the inner one, where the force is the ring's scaled down, 1 at rest; 0 on the
-    ring), ``action_clipped``, ``reward_terms``, ``time`` [s].
+    ring), ``action_clipped``, ``reward_terms``, ``time`` [s]. With ``randomise``, the reset's
+    info and the episode metrics also hold the values the episode drew
+    (``randomised_sprung_mass``, ..., ``randomised_road_class``).
 
     ## Version History
     * v0: initial release.
@@ -141,7 +148,10 @@ class MRQuarterCarEnv(gym.Env):
         self.batch.reset(0, self.np_random)
         self._steps = 0
         self._needs_reset = False
-        return self.batch.observation_at_rest(0), {"time": 0.0}
+        info = {"time": 0.0}
+        if self.batch.drawn[0] is not None:
+            info.update(randomisation.info(self.batch.drawn[0]))
+        return self.batch.observation_at_rest(0), info
 
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
@@ -157,14 +167,14 @@ class MRQuarterCarEnv(gym.Env):
         self._steps += 1
         truncated = self._steps >= self._max_steps
         if truncated:
-            info["episode_metrics"] = self.batch.metrics.result(0)
+            info["episode_metrics"] = self.batch.episode_metrics(0)
             self._needs_reset = True
         return self.batch.observations()[0], reward, False, truncated, info
 
     def episode_metrics(self) -> dict[str, Any]:
         """The episode metrics so far (what the last step's ``info["episode_metrics"]`` holds
         at the episode's end), e.g. under a ``TimeLimit`` shorter than ``episode_length``."""
-        return self.batch.metrics.result(0)
+        return self.batch.episode_metrics(0)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -29,6 +29,7 @@ from mr_suspension_env.engine.outputs import (
     core_mode,
     observation_table,
 )
+from mr_suspension_env.envs.randomisation import Randomisation, make_randomisation
 from mr_suspension_env.roads import Road, make_road
 from mr_suspension_env.sensors import PreviewSpec, SensorSpec, make_preview, make_sensors
 from mr_suspension_env.vehicle import QuarterCarParams, make_vehicle
@@ -54,6 +55,7 @@ class EnvConfig:
     action_mode: str
     sensors: SensorSpec
     preview: PreviewSpec | None = None
+    randomise: Randomisation | None = None
 
     @property
     def max_steps(self) -> int:
@@ -75,6 +77,7 @@ def make_config(
     action_mode: str = "normalized",
     sensor_noise: bool | SensorSpec | Mapping[str, Any] = True,
     preview: bool | PreviewSpec | Mapping[str, Any] | None = None,
+    randomise: bool | Randomisation | Mapping[str, Any] | None = None,
 ) -> EnvConfig:
     """Resolve and check the environment's keyword arguments."""
     speed = _number("speed [m/s]", speed)
@@ -117,7 +120,7 @@ def make_config(
         raise ValueError(f"substeps must be an integer from 1 to {MAX_SUBSTEPS}; got {substeps!r}")
     resolved_damper = make_damper(damper)
     _warn_if_active(resolved_damper)
-    return EnvConfig(
+    config = EnvConfig(
         damper=resolved_damper,
         road=resolved_road,
         vehicle=make_vehicle(vehicle),
@@ -129,7 +132,11 @@ def make_config(
         action_mode=action_mode,
         sensors=make_sensors(sensor_noise),
         preview=make_preview(preview),
+        randomise=make_randomisation(randomise),
     )
+    if config.randomise is not None:
+        config.randomise.check(config)
+    return config
 
 
 def _road(

@@ -17,6 +17,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import check_action, make_config, single_spaces
 
@@ -56,7 +57,12 @@ class MRQuarterCarVectorEnv(VectorEnv):
         if seed is not None or not self._rngs:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self._failed = False
-        return self.reset_cars(np.arange(self.num_envs)), {}
+        observations = self.reset_cars(np.arange(self.num_envs))
+        infos: dict[str, Any] = {}
+        if self.config.randomise is not None:  # each car's draws, an array per value
+            for i, values in enumerate(self.batch.drawn):
+                infos = self._add_info(infos, randomisation.info(values), i)
+        return observations, infos
 
     def reset_cars(self, cars: Any) -> FloatArray:
         """Start a new episode for the cars ``cars`` (indices) now, each continuing its own
@@ -75,7 +81,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
 
     def episode_metrics(self, car: int) -> dict[str, Any]:
         """Car ``car``'s episode metrics so far (see MRQuarterCarEnv.episode_metrics)."""
-        return self.batch.metrics.result(car)
+        return self.batch.episode_metrics(car)
 
     def step(
         self, actions: Any
@@ -102,7 +108,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
         }
         truncated = self._steps >= self.config.max_steps
         for i in np.flatnonzero(truncated & ~restart):
-            infos = self._add_info(infos, {"episode_metrics": self.batch.metrics.result(i)}, i)
+            infos = self._add_info(infos, {"episode_metrics": self.batch.episode_metrics(i)}, i)
         # Next-step autoreset: cars whose episode ended on the previous step start again now.
         if restart.any():
             again = np.flatnonzero(restart)

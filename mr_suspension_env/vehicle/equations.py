@@ -37,6 +37,7 @@ def pack(p: np.ndarray, vehicle) -> None:
     p[P.static_load] = vehicle.static_tyre_load
     p[P.coil_time_constant] = vehicle.coil_time_constant
     p[P.coil_resistance] = vehicle.coil_resistance
+    p[P.damper_force_scale] = vehicle.damper_force_scale
 
 
 @jit

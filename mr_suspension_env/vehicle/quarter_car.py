@@ -70,6 +70,9 @@ class QuarterCarParams:
     bump_stop_stiffness: float = 1.0e6  # N/m on the damper axis, beyond half the stroke
     coil_time_constant: float = 0.015  # s, first-order lag of the coil current
     coil_resistance: float = 5.0  # Ohm, for the electrical power metric (assumed)
+    #: the installed damper's force over its model's (unit-to-unit spread, wear; 1: the
+    #: identified damper); domain randomisation draws it
+    damper_force_scale: float = 1.0
     gravity: float = 9.81  # m/s^2
 
     def __post_init__(self) -> None:
@@ -155,7 +158,7 @@ def evaluate(
     car.pack(p, params)
     z_s, v_s, z_u, v_u = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
     xd, vd = car.damper_motion.py_func(p, z_s, v_s, z_u, v_u)
-    f_damper = damper._force(xd, vd, current, damper_state)
+    f_damper = params.damper_force_scale * damper._force(xd, vd, current, damper_state)
     body, wheel, bump, load = car.accelerations.py_func(
         p, z_s, v_s, z_u, v_u, f_damper, road_z, road_v
     )
