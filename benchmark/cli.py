@@ -170,7 +170,7 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         "--robustness",
         action="store_true",
         help="also drive every policy, built for the run's model, on the headline scenario with "
-        "the other damper model and a heavier and a lighter car (robustness.md)",
+        "the other damper model, a heavier and a lighter car and a randomised car (robustness.md)",
     )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
@@ -346,7 +346,7 @@ def compare(args: argparse.Namespace) -> int:
     }
     extra = {}
     if args.robustness:
-        print(f"robustness: every policy on {scenarios[0].name} in four cases ...", file=sys.stderr)
+        print(f"robustness: every policy on {scenarios[0].name} in five cases ...", file=sys.stderr)
         cases = robustness(scenarios[0], policies, seeds, env_kwargs, measured=result)
         extra["robustness.md"] = robustness_markdown(cases)
     paths = write(result, out, extra)

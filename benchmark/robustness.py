@@ -5,14 +5,19 @@ a car the damper and the load differ from what they were designed for. ``compare
 --robustness`` drives each policy of the run, built for the design model (the run's damper
 and vehicle), on the headline scenario in each case of :func:`cases`: the design model
 itself, the other identified damper model (ANFIS <-> LuGre: two models of the same physical
-damper, each with its own errors against the measurements) and a heavier and a lighter car
-(sprung mass +- :data:`LOAD` of the design vehicle's: loaded and empty). Each case is a
+damper, each with its own errors against the measurements), a heavier and a lighter car
+(sprung mass +- :data:`LOAD` of the design vehicle's: loaded and empty) and a randomised car
+(every road its own draw of the vehicle and the damper's spread,
+:mod:`mr_suspension_env.envs.randomisation`, the scenario's road and speed kept: the same
+draw for every policy on a road). Each case is a
 benchmark of its own on the same roads: changes against that case's 0 A, paired, and
 frontier gains against that case's constant currents. What differs from the design case is
 the policy's loss from the mismatch.
 
-The Kalman estimate and the sensors belong to the car: in every case they are the case's
-(the estimator is built on the model the car has); what the test mismatches is the policy.
+The Kalman estimate and the sensors belong to the car: in the damper and mass cases they are
+the case's (the estimator is built on the model the car has); what the test mismatches is the
+policy. In the randomised case the estimator keeps the design car, as a car that does not know
+its draw would.
 The clairvoyant bound is left out (it is computed for the design model).
 """
 
@@ -31,6 +36,8 @@ from mr_suspension_env.vehicle import make_vehicle
 
 #: The heavier and the lighter car: the design vehicle's sprung mass times 1 +- LOAD.
 LOAD = 0.2
+#: The randomised case: the car and the damper drawn, the scenario's road and speed kept.
+RANDOMISED_CAR = {"speed": None, "road_classes": None}
 #: The figures of the robustness table: (metric, label).
 FIGURES = ((COMFORT, "a_w"), (DEFLECTION, "deflection"), (TYRE, "tyre load"))
 
@@ -47,6 +54,7 @@ def cases(damper: Any, vehicle: Any) -> dict[str, dict[str, Any]]:
         f"damper {other}": {"damper": other},
         f"sprung mass +{100 * LOAD:g} %": {"vehicle": heavier},
         f"sprung mass -{100 * LOAD:g} %": {"vehicle": lighter},
+        "randomised car": {"randomise": RANDOMISED_CAR},
     }
 
 

@@ -1,6 +1,6 @@
 """The model-mismatch test: policies are built for the design model whatever car they drive,
-the design case is the benchmark itself, and the cases are the other damper model and the
-design car loaded and unloaded."""
+the design case is the benchmark itself, and the cases are the other damper model, the
+design car loaded and unloaded, and a randomised car."""
 
 from __future__ import annotations
 
@@ -23,9 +23,13 @@ SEEDS = [EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 1]
 DESIGN = {"damper": "anfis", "vehicle": "suv"}
 
 
-def test_the_cases_are_the_other_damper_and_the_car_loaded_and_unloaded():
+def test_the_cases_are_the_other_damper_the_car_loaded_and_unloaded_and_randomised():
     found = cases("anfis", "suv")
-    assert list(found) == ["design", "damper lugre", "sprung mass +20 %", "sprung mass -20 %"]
+    assert list(found) == [
+        "design", "damper lugre", "sprung mass +20 %", "sprung mass -20 %", "randomised car"
+    ]  # fmt: skip
+    # the randomised car keeps the scenario's road and speed
+    assert found["randomised car"] == {"randomise": {"speed": None, "road_classes": None}}
     assert found["sprung mass +20 %"]["vehicle"].sprung_mass == pytest.approx(540.0)  # 450 kg
     assert found["sprung mass -20 %"]["vehicle"].sprung_mass == pytest.approx(360.0)
     assert found["sprung mass -20 %"]["vehicle"].unsprung_mass == 50.0
@@ -69,7 +73,9 @@ def test_compare_robustness_writes_its_table_and_a_later_run_removes_it(tmp_path
     args += ["--out", str(tmp_path)]
     assert main([*args, "--robustness"]) == 0
     table = (tmp_path / "robustness.md").read_text()
-    for row in ("| skyhook | design |", "| skyhook | damper lugre |", "| sprung mass -20 % |"):
+    rows = ("| skyhook | design |", "| skyhook | damper lugre |", "| sprung mass -20 % |",
+            "| skyhook | randomised car |")  # fmt: skip
+    for row in rows:
         assert row in table
     assert main(args) == 0  # a run without it leaves no stale table
     assert not (tmp_path / "robustness.md").exists()
