@@ -1,15 +1,21 @@
-"""The ``train`` command of ``mr-suspension``: a Stable-Baselines3 agent from the command line.
+"""The ``train`` and ``sweep`` commands of ``mr-suspension``: Stable-Baselines3 agents from the
+command line, one run or a sweep of them on Ray Tune.
 
-Importing this module imports neither Stable-Baselines3 nor PyYAML; running the command does.
+Importing this module imports neither Stable-Baselines3, PyYAML nor Ray; running the commands
+does.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
+from typing import Any
 
 from mr_suspension_env.agents import ALGOS
-from mr_suspension_env.base.arguments import count
+from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.benchmark.cli import add_compare
+from mr_suspension_env.benchmark.protocol import parse_scenario
 from mr_suspension_env.envs.spec import make_config
 
 TRAIN_HELP = """\
@@ -117,3 +123,215 @@ def train_command(args: argparse.Namespace) -> int:
         return 130  # the shell's code for an interrupted command
     print(f"wrote {run}")
     return 0
+
+
+SWEEP_HELP = """\
+Train agents over algorithms x training seeds x variants (exact, randomised: domain
+randomisation), optionally over a hyper-parameter grid, with Ray Tune: a local Ray instance by
+default, --address to join a cluster. Each trial is a run folder of mr-suspension train under
+<out>/trials/<variant>/; it reports its validation evaluations to Tune and, at its end, its
+comfort on the benchmark roads. --resume finishes an interrupted sweep (finished trials are
+kept). At the end, compare runs every trial's agent with the classical controllers on the same
+roads (<out>/benchmark) with the aggregate over seeds (rliable: IQM, mean, probability of
+improvement, performance profiles). Needs the sweep extra: pip install -e '.[rl,sweep]'.
+"""
+
+
+def _grid_entry(text: str) -> tuple[str, list[Any]]:
+    """``--grid NAME=V1,V2``: a hyper-parameter and its values (numbers where they parse)."""
+    name, _, values = text.partition("=")
+    if not name or not values:
+        raise argparse.ArgumentTypeError(f"--grid takes NAME=V1,V2,...; got {text!r}")
+
+    def value(part: str) -> Any:
+        for kind in (int, float):
+            try:
+                return kind(part)
+            except ValueError:
+                pass
+        return part
+
+    return name.strip(), [value(part) for part in names(values)]
+
+
+def add_sweep(commands: argparse._SubParsersAction) -> None:
+    run = commands.add_parser(
+        "sweep",
+        help="train agents over algorithms x seeds x variants on Ray Tune",
+        description=SWEEP_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run.add_argument("--out", required=True, help="the sweep's folder")
+    run.add_argument("--algos", type=names, default=["ppo"], help="comma-separated (default ppo)")
+    run.add_argument(
+        "--seeds",
+        type=count("--seeds", 1),
+        default=3,
+        help="training seeds per algorithm and variant: 0, 1000, ... (default 3)",
+    )
+    run.add_argument(
+        "--variants",
+        type=names,
+        default=["exact", "randomised"],
+        help="comma-separated from exact, randomised (default both)",
+    )
+    run.add_argument(
+        "--grid",
+        type=_grid_entry,
+        action="append",
+        default=[],
+        metavar="NAME=V,..",
+        help="a hyper-parameter's values to sweep (repeatable)",
+    )
+    run.add_argument(
+        "--timesteps",
+        type=count("--timesteps", 1),
+        default=None,
+        help="environment steps per trial (default: n_timesteps of the file)",
+    )
+    run.add_argument(
+        "--env-kwargs",
+        default='{"observation": "kalman"}',
+        help="environment arguments as JSON (default: the Kalman observation)",
+    )
+    run.add_argument("--hyperparams", default=None, help="an rl-zoo3 YAML file (default ours)")
+    run.add_argument(
+        "--eval-freq",
+        type=count("--eval-freq", 1),
+        default=None,
+        help="environment steps between validation evaluations (default 20000)",
+    )
+    run.add_argument(
+        "--eval-cars",
+        type=count("--eval-cars", 1),
+        default=16,
+        help="validation roads per evaluation (default 16)",
+    )
+    run.add_argument(
+        "--checkpoint-freq",
+        type=count("--checkpoint-freq", 1),
+        default=None,
+        help="environment steps between checkpoints (default 100000)",
+    )
+    run.add_argument(
+        "--scenario",
+        default="C@20",
+        help="the scenario each trial is benchmarked on at its end (default C@20)",
+    )
+    run.add_argument(
+        "--scenarios",
+        default="C@20,B@30,D@10",
+        help="the tasks of the aggregate (default C@20,B@30,D@10)",
+    )
+    run.add_argument(
+        "--benchmark-seeds",
+        type=count("--benchmark-seeds", 1),
+        default=16,
+        help="evaluation roads of the benchmark (default 16)",
+    )
+    run.add_argument(
+        "--episode-length",
+        type=positive("--episode-length"),
+        default=20.0,
+        help="seconds per benchmark episode (default 20)",
+    )
+    run.add_argument(
+        "--address",
+        default=None,
+        help="join this Ray cluster (auto or HOST:PORT) instead of a local Ray",
+    )
+    run.add_argument(
+        "--cpus", type=count("--cpus", 1), default=None, help="CPUs of the local Ray (default: all)"
+    )
+    run.add_argument(
+        "--cpus-per-trial",
+        type=count("--cpus-per-trial", 1),
+        default=1,
+        help="CPUs each trial holds (default 1)",
+    )
+    run.add_argument(
+        "--max-concurrent",
+        type=count("--max-concurrent", 1),
+        default=None,
+        help="trials at once at most (default: as the CPUs allow)",
+    )
+    run.add_argument("--resume", action="store_true", help="finish the sweep in --out")
+    run.add_argument(
+        "--aggregate-only",
+        action="store_true",
+        help="no training: benchmark and aggregate the finished trials in --out",
+    )
+    run.set_defaults(run=sweep_command)
+
+
+def _sweep_settings(args: argparse.Namespace, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    for scenario in [*names(args.scenarios), args.scenario]:
+        parse_scenario(scenario, args.episode_length)  # a bad name fails now
+    return {
+        "sweep": str(Path(args.out).resolve()),
+        "timesteps": args.timesteps,
+        "env_kwargs": env_kwargs,
+        "design": {key: env_kwargs[key] for key in ("damper", "vehicle") if key in env_kwargs},
+        "hyperparams": None if args.hyperparams is None else str(Path(args.hyperparams).resolve()),
+        "eval_freq": args.eval_freq,
+        "n_eval": args.eval_cars,
+        "checkpoint_freq": args.checkpoint_freq,
+        "scenario": args.scenario,
+        "scenarios": args.scenarios,
+        "benchmark_seeds": args.benchmark_seeds,
+        "episode_length": args.episode_length,
+        "cpus_per_trial": args.cpus_per_trial,
+        "command": "mr-suspension " + " ".join(sys.argv[1:]),
+    }
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    try:
+        from mr_suspension_env.agents.config import parse_env_kwargs
+        from mr_suspension_env.agents.sweep import print_results, settings_of, sweep, trials
+    except ImportError as error:
+        print(f"sweep needs Ray Tune and rliable: pip install -e '.[rl,sweep]' ({error})",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    out = Path(args.out)
+    try:
+        if args.resume or args.aggregate_only:
+            settings = settings_of(out)
+        else:
+            env_kwargs = parse_env_kwargs(args.env_kwargs)
+            make_config(**env_kwargs)  # a bad argument fails now, not in every trial
+            settings = _sweep_settings(args, env_kwargs)
+            trial_list = trials(args.algos, args.seeds, args.variants, dict(args.grid))
+            for algo in args.algos:
+                if algo not in ALGOS:
+                    raise ValueError(f"unknown algorithm {algo!r}; choose from {list(ALGOS)}")
+        if not args.aggregate_only:
+            results = sweep(out, settings, [] if args.resume else trial_list, args.address,
+                            args.cpus, args.resume, args.max_concurrent)  # fmt: skip
+            print_results(results)
+            if any(entry["status"] == "unfinished" for entry in results):
+                print(f"interrupted: finish it with mr-suspension sweep --out {out} --resume",
+                      file=sys.stderr)  # fmt: skip
+                return 130
+            if any(entry["status"] == "error" for entry in results):
+                print("some trials failed (above); --resume runs them again", file=sys.stderr)
+    except (ValueError, TypeError, FileNotFoundError, FileExistsError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return _benchmark_sweep(out, settings)
+
+
+def _benchmark_sweep(out: Path, settings: dict[str, Any]) -> int:
+    """compare with every finished trial's agent and the classical controllers, and the
+    aggregate over seeds, into <out>/benchmark."""
+    parser = argparse.ArgumentParser(prog="mr-suspension")
+    add_compare(parser.add_subparsers())
+    argv = ["compare", "--agents-from", str(out), "--no-shipped", "--scenarios",
+            settings["scenarios"], "--seeds", str(settings["benchmark_seeds"]),
+            "--episode-length", str(settings["episode_length"]), "--frequencies", "0",
+            "--out", str(out / "benchmark"), "--no-progress"]  # fmt: skip
+    for key in ("damper", "vehicle"):
+        if key in settings["design"]:
+            argv += [f"--{key}", str(settings["design"][key])]
+    args = parser.parse_args(argv)
+    return args.run(args)

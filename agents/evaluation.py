@@ -16,13 +16,14 @@ VALIDATION_SEEDS_FROM = 900_000
 
 def benchmark_eval_callback():
     """EvalCallback that also records the episode metrics of the benchmark (a_w, deflection,
-    tyre load) of every evaluation and appends them to ``evaluations.csv``."""
+    tyre load) of every evaluation and appends them to ``evaluations.csv``; ``report``, if
+    given, is called with each evaluation's row (a sweep hands it to Ray Tune)."""
     from stable_baselines3.common.callbacks import EvalCallback
 
     class BenchmarkEval(EvalCallback):
-        def __init__(self, *args: Any, csv_path: Path, **kwargs: Any) -> None:
+        def __init__(self, *args: Any, csv_path: Path, report=None, **kwargs: Any) -> None:
             super().__init__(*args, **kwargs)
-            self.csv_path = csv_path
+            self.csv_path, self.report = csv_path, report
             self._episodes: list[dict[str, Any]] = []
 
         def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
@@ -50,6 +51,8 @@ def benchmark_eval_callback():
                     if new:
                         writer.writeheader()
                     writer.writerow(row)
+                if self.report is not None:
+                    self.report(row)
             return keep_going
 
     return BenchmarkEval

@@ -35,7 +35,7 @@ import platform
 import signal
 import sys
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -126,6 +126,8 @@ def train(
     overrides: Mapping[str, Any] | None = None,
     command: str = "",
     threads: int | None = 1,
+    report: Callable[[dict[str, float]], None] | None = None,
+    name: str | None = None,
 ) -> Path:
     """Train (or, with ``resume``, continue) an agent and return its run folder.
     ``eval_freq`` and ``checkpoint_freq`` count environment steps (all cars; by default
@@ -133,7 +135,9 @@ def train(
     ``overrides`` replace hyper-parameters of the file (e.g. a tiny ``policy_kwargs``).
     ``threads`` is torch's thread count (rl-zoo3's ``--num-threads``; None leaves torch's
     default): one thread, the default, trains PPO's 64x64 networks faster on a two-core
-    machine than two, whose threads compete with the compiled vector environment's."""
+    machine than two, whose threads compete with the compiled vector environment's.
+    ``report`` is called with every evaluation's row of evaluations.csv; ``name`` is the run
+    folder's name under ``out`` (default ``<algo>-seed<seed>``)."""
     import torch
 
     if threads is not None:
@@ -150,7 +154,7 @@ def train(
         params = load_hyperparams(algo, hyperparams) | dict(overrides or {})
         timesteps = int(timesteps or params["n_timesteps"])
         env_kwargs = dict(env_kwargs or {})
-        run = Path(out) / f"{algo}-seed{seed}"
+        run = Path(out) / (name or f"{algo}-seed{seed}")
         if (run / "config.yaml").exists() and has_model(run):
             raise FileExistsError(f"{run} exists: resume it with --resume {run} or choose --out")
     eval_freq = intervals["eval_freq"] if eval_freq is None else eval_freq
@@ -195,7 +199,7 @@ def train(
     else:
         _record_resume(run, command, int(model.num_timesteps), timesteps)
     callbacks = _callbacks(run, eval_env, train_env.num_envs, eval_freq, n_eval, checkpoint_freq,
-                           save_replay_buffer)  # fmt: skip
+                           save_replay_buffer, report)  # fmt: skip
     try:
         _learn(model, timesteps, callbacks, progress_bar, resume is None, algo, run)
     finally:
@@ -281,7 +285,8 @@ def _resumed(run: Path, algo: str) -> dict[str, Any]:
     return config
 
 
-def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_replay_buffer):
+def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_replay_buffer,
+               report=None):  # fmt: skip
     """The evaluation on the validation roads and the checkpoints, every ``eval_freq`` and
     ``checkpoint_freq`` environment steps (callbacks count vector steps: ``cars`` cars each)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
@@ -295,6 +300,7 @@ def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_rep
         deterministic=True,
         verbose=0,
         csv_path=run / "evaluations.csv",
+        report=report,
     )
     checkpoints = CheckpointCallback(
         max(1, checkpoint_freq // cars),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import sys
 import time
 from pathlib import Path
@@ -19,6 +20,8 @@ from tqdm import tqdm
 
 from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_figure, sweep_groups
+from mr_suspension_env.benchmark.aggregate import markdown as aggregate_markdown
 from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
 from mr_suspension_env.benchmark.protocol import (
     CONTROLLERS,
@@ -123,6 +126,15 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         help="a trained agent's run folder or model file (repeatable); the agents shipped in "
         "agents/shipped/ are in the table unless --no-shipped",
     )
+    cmp.add_argument(
+        "--agents-from",
+        action="append",
+        default=[],
+        type=Path,
+        metavar="SWEEP",
+        help="every finished trial of a sweep folder of mr-suspension sweep (repeatable); adds "
+        "the aggregate over its seeds (aggregate.md, aggregate.json, aggregate_profiles.png)",
+    )
     cmp.add_argument("--no-shipped", action="store_true", help="leave out the shipped agents")
     cmp.add_argument(
         "--allow-mismatch",
@@ -210,25 +222,27 @@ def _agents(
     taken: dict[str, Path | None],
     shipped: bool = False,
     allow_mismatch: bool = False,
+    labels: list[str] | None = None,
 ) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
     than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note;
     with ``allow_mismatch`` it runs, its name saying what it was trained on. One trained with
     or without the preview sensor, unlike the run, is refused or left out always: its
     observation has another size. Names are unique: ``taken`` maps the names in use to their
-    run folders (None for other policies) and gains the new ones."""
+    run folders (None for other policies) and gains the new ones; ``labels``, if given, name
+    the agents (one per path) instead of their run folders."""
     if not paths:
         return []
     from mr_suspension_env.agents.policy import agent_policy, run_folder
 
     agents = []
-    for path in paths:
+    for k, path in enumerate(paths):
         run = run_folder(Path(path))[0].resolve()
         if run in taken.values():
             if shipped:  # also given with --agent: it runs once
                 continue
             raise ValueError(f"the agent {path} is given twice")
-        agent = agent_policy(path)
+        agent = agent_policy(path, None if labels is None else labels[k])
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         wrong = [key for key in trained if trained[key] != env_kwargs[key]]
@@ -288,6 +302,13 @@ def compare(args: argparse.Namespace) -> int:
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
         mismatch = args.allow_mismatch
         policies += _agents(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
+        groups = {}
+        for sweep in args.agents_from:  # every trial of a sweep, named by its folder
+            for group, runs in sweep_groups(sweep).items():
+                labels = [f"agent:{run.parent.name}/{run.name}" for run in runs]
+                agents = _agents(runs, env_kwargs, taken, allow_mismatch=mismatch, labels=labels)
+                groups[group] = [agent.name for agent in agents]
+                policies += agents
         if not args.no_shipped:
             shipped = shipped_agents()
             policies += _agents(shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch)
@@ -349,10 +370,17 @@ def compare(args: argparse.Namespace) -> int:
         print(f"robustness: every policy on {scenarios[0].name} in five cases ...", file=sys.stderr)
         cases = robustness(scenarios[0], policies, seeds, env_kwargs, measured=result)
         extra["robustness.md"] = robustness_markdown(cases)
+    if groups:
+        summary = aggregate(result, groups)
+        extra["aggregate.md"] = aggregate_markdown(summary)
+        extra["aggregate.json"] = json.dumps(summary, indent=1)
     paths = write(result, out, extra)
+    if groups:
+        paths["profiles"] = profile_figure(summary, Path(out) / PROFILES)
     print(text(result))
-    if extra:
-        print(extra["robustness.md"])
+    for name in ("robustness.md", "aggregate.md"):
+        if name in extra:
+            print(extra[name])
     print(
         f"took {result.settings['seconds']:.0f} s; wrote "
         + ", ".join(str(p) for p in paths.values())

@@ -186,6 +186,9 @@ RESULT_FILES = (
     "transmissibility.png",
     "bump.png",
     "robustness.md",
+    "aggregate.md",
+    "aggregate.json",
+    "aggregate_profiles.png",
 )
 
 

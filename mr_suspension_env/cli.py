@@ -1,5 +1,6 @@
 """The ``mr-suspension`` command: ``compare`` (the benchmark,
-:mod:`mr_suspension_env.benchmark.cli`), ``train`` (a Stable-Baselines3 agent,
+:mod:`mr_suspension_env.benchmark.cli`), ``bound`` (the clairvoyant bound), ``train`` (a
+Stable-Baselines3 agent) and ``sweep`` (agents over seeds on Ray Tune,
 :mod:`mr_suspension_env.agents.cli`) and ``fit-anfis`` (a damper model, here).
 
     mr-suspension fit-anfis data.csv --out model.json [--mfs 5,6,3] [--epochs 3500]
@@ -17,7 +18,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from mr_suspension_env.agents.cli import add_train
+from mr_suspension_env.agents.cli import add_sweep, add_train
 from mr_suspension_env.base.arguments import count
 from mr_suspension_env.benchmark.bounds import add_bound
 from mr_suspension_env.benchmark.cli import add_compare
@@ -61,6 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_compare(commands)
     add_bound(commands)
     add_train(commands)
+    add_sweep(commands)
     add_fit_anfis(commands)
     args = parser.parse_args(argv)
     if args.command is None:  # no command: say which there are

@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.envs import render as rendering
 from mr_suspension_env.envs import randomisation
+from mr_suspension_env.envs import render as rendering
 from mr_suspension_env.envs.batch import QuarterCarBatch
 from mr_suspension_env.envs.spec import check_action, make_config, single_spaces
 

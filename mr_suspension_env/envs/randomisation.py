@@ -71,18 +71,24 @@ class Randomisation:
     def __post_init__(self) -> None:
         for name in SCALED:
             spread = getattr(self, name)
-            if isinstance(spread, bool) or not isinstance(spread, int | float) or not (
-                0 <= spread < 1
+            if (
+                isinstance(spread, bool)
+                or not isinstance(spread, int | float)
+                or not (0 <= spread < 1)
             ):
                 raise ValueError(
                     f"Randomisation.{name} is a relative spread in [0, 1); got {spread!r}"
                 )
         if self.speed is not None:
             speeds = tuple(self.speed)
-            if len(speeds) != 2 or not all(
-                isinstance(s, int | float) and not isinstance(s, bool) and math.isfinite(s)
-                for s in speeds
-            ) or not 0 < speeds[0] <= speeds[1]:
+            if (
+                len(speeds) != 2
+                or not all(
+                    isinstance(s, int | float) and not isinstance(s, bool) and math.isfinite(s)
+                    for s in speeds
+                )
+                or not 0 < speeds[0] <= speeds[1]
+            ):
                 raise ValueError(
                     f"Randomisation.speed is (low, high) with 0 < low <= high [m/s], or None; "
                     f"got {self.speed!r}"

@@ -11,9 +11,9 @@ import pytest
 from scipy import stats
 
 import mr_suspension_env  # noqa: F401
-from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.dampers import LinearDamper
 from mr_suspension_env.envs.randomisation import DRAWN, PREFIX, SCALED, Randomisation
+from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.vehicle import QuarterCarParams
 
 STEPS = 150
@@ -83,7 +83,7 @@ def test_vector_env_cars_draw_as_single_envs() -> None:
     masses = set()
     done = [False] * n
     for k in range(70):  # 30 steps an episode: two autoresets
-        v_obs, v_rew, _, v_trunc, v_info = vec.step(np.tile(ACTIONS[k], (n, 1)))
+        v_obs, v_rew, _, _, v_info = vec.step(np.tile(ACTIONS[k], (n, 1)))
         for i, env in enumerate(singles):
             if done[i]:
                 obs, reward = env.reset()[0], 0.0
@@ -92,8 +92,9 @@ def test_vector_env_cars_draw_as_single_envs() -> None:
                 obs, reward, _, done[i], info = env.step(ACTIONS[k])
                 if done[i]:
                     metrics = info["episode_metrics"]
-                    assert v_info["episode_metrics"][PREFIX + "sprung_mass"][i] == (
-                        metrics[PREFIX + "sprung_mass"]
+                    assert (
+                        v_info["episode_metrics"][PREFIX + "sprung_mass"][i]
+                        == (metrics[PREFIX + "sprung_mass"])
                     )
                     masses.add(metrics[PREFIX + "sprung_mass"])
             np.testing.assert_array_equal(v_obs[i], obs)
