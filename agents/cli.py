@@ -224,6 +224,12 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
         help="the tasks of the aggregate (default C@20,B@30,D@10)",
     )
     run.add_argument(
+        "--controllers",
+        default="all",
+        help="the classical controllers of the final comparison, as compare takes them "
+        "(default all)",
+    )
+    run.add_argument(
         "--benchmark-seeds",
         type=count("--benchmark-seeds", 1),
         default=16,
@@ -278,6 +284,7 @@ def _sweep_settings(args: argparse.Namespace, env_kwargs: dict[str, Any]) -> dic
         "checkpoint_freq": args.checkpoint_freq,
         "scenario": args.scenario,
         "scenarios": args.scenarios,
+        "controllers": args.controllers,
         "benchmark_seeds": args.benchmark_seeds,
         "episode_length": args.episode_length,
         "cpus_per_trial": args.cpus_per_trial,
@@ -293,7 +300,7 @@ def sweep_command(args: argparse.Namespace) -> int:
         print(f"sweep needs Ray Tune and rliable: pip install -e '.[rl,sweep]' ({error})",
               file=sys.stderr)  # fmt: skip
         return 2
-    out = Path(args.out)
+    out, failed = Path(args.out), False
     try:
         if args.resume or args.aggregate_only:
             settings = settings_of(out)
@@ -313,12 +320,15 @@ def sweep_command(args: argparse.Namespace) -> int:
                 print(f"interrupted: finish it with mr-suspension sweep --out {out} --resume",
                       file=sys.stderr)  # fmt: skip
                 return 130
-            if any(entry["status"] == "error" for entry in results):
-                print("some trials failed (above); --resume runs them again", file=sys.stderr)
+            failed = any(entry["status"] == "error" for entry in results)
     except (ValueError, TypeError, FileNotFoundError, FileExistsError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    return _benchmark_sweep(out, settings)
+    code = _benchmark_sweep(out, settings)
+    if failed:  # the finished trials are compared; the command still fails
+        print("some trials failed (above); --resume runs them again", file=sys.stderr)
+        return 1
+    return code
 
 
 def _benchmark_sweep(out: Path, settings: dict[str, Any]) -> int:
@@ -329,7 +339,8 @@ def _benchmark_sweep(out: Path, settings: dict[str, Any]) -> int:
     argv = ["compare", "--agents-from", str(out), "--no-shipped", "--scenarios",
             settings["scenarios"], "--seeds", str(settings["benchmark_seeds"]),
             "--episode-length", str(settings["episode_length"]), "--frequencies", "0",
-            "--out", str(out / "benchmark"), "--no-progress"]  # fmt: skip
+            "--controllers", settings["controllers"], "--out", str(out / "benchmark"),
+            "--no-progress"]  # fmt: skip
     for key in ("damper", "vehicle"):
         if key in settings["design"]:
             argv += [f"--{key}", str(settings["design"][key])]

@@ -84,7 +84,7 @@ def run_trial(config: dict[str, Any]) -> None:
     reporting every validation evaluation, then evaluate it on the benchmark's roads."""
     from ray import tune
 
-    from mr_suspension_env.agents.checkpoints import has_model, latest_checkpoint
+    from mr_suspension_env.agents.checkpoints import has_model
     from mr_suspension_env.agents.train import train
 
     trial, settings = config["trial"], config["settings"]
@@ -92,7 +92,7 @@ def run_trial(config: dict[str, Any]) -> None:
     run = trial_folder(Path(settings["sweep"]), trial["variant"], trial["algo"], trial["seed"],
                        trial["point"])  # fmt: skip
     resume = None
-    if (run / "config.yaml").is_file() and (has_model(run) or latest_checkpoint(run)[0]):
+    if (run / "config.yaml").is_file() and has_model(run):
         resume = run  # an interrupted trial: continue from its checkpoint
     elif run.exists():  # started, but nothing to continue from
         shutil.rmtree(run)

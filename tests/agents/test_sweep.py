@@ -1,0 +1,132 @@
+"""The sweep on Ray Tune: a two-trial sweep with tiny budgets on a local Ray, interrupted with
+Ctrl-C (SIGINT to the command) after its first trial and resumed: the resume trains the missing
+trial only, and the aggregate over seeds is written; the aggregate's statistics against
+rliable's definitions."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("ray")
+pytest.importorskip("rliable")
+
+from mr_suspension_env.agents.checkpoints import has_model
+from mr_suspension_env.benchmark.aggregate import group_name, trial_folder
+
+TINY = """\
+MRQuarterCar-v0:
+  n_timesteps: 64
+  policy: MlpPolicy
+  n_envs: 2
+  n_steps: 32
+  batch_size: 32
+  n_epochs: 2
+  policy_kwargs: "dict(net_arch=[8])"
+  normalize: true
+"""
+COMMAND = [sys.executable, "-c", "import sys; from mr_suspension_env.cli import main; "
+           "sys.exit(main())"]  # fmt: skip
+
+
+def _wait_for(condition, process: subprocess.Popen, timeout: float) -> None:
+    end = time.monotonic() + timeout
+    while not condition():
+        if process.poll() is not None:
+            raise AssertionError(f"the sweep ended (code {process.returncode}) before it was due")
+        if time.monotonic() > end:
+            process.kill()
+            raise AssertionError("the sweep took too long")
+        time.sleep(0.2)
+
+
+def _benchmarked(sweep: Path) -> int:
+    """How many trials Ray Tune recorded as finished (their last result is the benchmark's)."""
+    done = 0
+    for result in (sweep / "tune").glob("trial_*/result.json"):
+        rows = [json.loads(line) for line in result.read_text().splitlines() if line.strip()]
+        done += bool(rows) and rows[-1].get("phase") == "benchmark"
+    return done
+
+
+def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
+    hyperparams = tmp_path / "tiny.yml"
+    hyperparams.write_text(TINY)
+    sweep = tmp_path / "sweep"
+    # two trials run one after the other: 64 steps, then 20,000 steps (interrupted)
+    args = ["sweep", "--out", str(sweep), "--seeds", "1", "--variants", "exact",
+            "--grid", "n_timesteps=64,20000", "--hyperparams", str(hyperparams),
+            "--env-kwargs", '{"episode_length": 0.3}', "--eval-freq", "64", "--eval-cars", "2",
+            "--checkpoint-freq", "64", "--scenario", "C@20", "--scenarios", "C@20",
+            "--benchmark-seeds", "2", "--episode-length", "0.5", "--controllers", "skyhook",
+            "--cpus", "1", "--max-concurrent", "1"]  # fmt: skip
+    first = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=64")
+    second = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=20000")
+    env = {**os.environ, "RAY_DEDUP_LOGS": "0"}
+    process = subprocess.Popen([*COMMAND, *args], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    # interrupted once the second has a checkpoint to continue from, before it ends
+    _wait_for(lambda: _benchmarked(sweep) == 1 and has_model(second), process, timeout=240)
+    process.send_signal(signal.SIGINT)  # Ctrl-C: Ray Tune saves the experiment and returns
+    output, _ = process.communicate(timeout=120)
+    assert process.returncode == 130, output
+    assert "interrupted: finish it with" in output
+    assert (first / "model.zip").is_file() and not (second / "model.zip").exists()
+    trained_first = (first / "model.zip").stat().st_mtime_ns
+
+    resumed = subprocess.run([*COMMAND, "sweep", "--out", str(sweep), "--resume"], env=env,
+                             capture_output=True, text=True, timeout=400)  # fmt: skip
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    assert (first / "model.zip").stat().st_mtime_ns == trained_first  # not trained again
+    config = yaml.safe_load((second / "config.yaml").read_text())
+    assert config["timesteps_trained"] >= 20000
+    assert config["resumes"][0]["from_steps"] > 0  # continued from its checkpoint
+    evaluations = (second / "evaluations.csv").read_text().splitlines()
+    assert len(evaluations) > 1  # validated during training
+    summary = json.loads((sweep / "benchmark" / "aggregate.json").read_text())
+    assert set(summary["groups"]) == {group_name(first), group_name(second), "skyhook"}
+    assert (sweep / "benchmark" / "aggregate_profiles.png").stat().st_size > 0
+
+
+def test_the_aggregate_follows_rliables_definitions():
+    """IQM and mean of a group against numpy (the middle half of the sorted scores), the
+    probability of improvement against a direct count of the pairs, on a Result with a known
+    score matrix."""
+    from mr_suspension_env.benchmark.aggregate import aggregate
+    from mr_suspension_env.benchmark.protocol import parse_scenario
+    from mr_suspension_env.benchmark.results import Result
+    from mr_suspension_env.controllers.evaluate import Policy
+
+    rng = np.random.default_rng(3)
+    scenarios = [parse_scenario("C@20"), parse_scenario("B@30")]
+    names = [f"agent:{k}" for k in range(8)]
+    base = np.full(4, 1.0)
+    metrics = {}
+    gains = rng.uniform(-2.0, 4.0, size=(8, 2))  # the comfort gains [%], runs x tasks
+    for t, scenario in enumerate(scenarios):
+        table = {"0.0 A": {"weighted_rms": base}}
+        for name, gain in zip(names, gains[:, t], strict=True):
+            table[name] = {"weighted_rms": base * (1 - gain / 100)}
+        table["skyhook"] = {"weighted_rms": base * (1 - 1.0 / 100)}  # a gain of 1 %
+        metrics[scenario.name] = table
+    policies = [Policy("0.0 A", None, kind="passive"), Policy("skyhook", None)]
+    policies += [Policy(name, None, kind="agent") for name in names]
+    result = Result(scenarios, policies, list(range(4)), metrics)
+    summary = aggregate(result, {"ppo": names})
+    entry = summary["groups"]["ppo"]
+    flat = np.sort(gains.ravel())
+    assert entry["iqm"][0] == pytest.approx(flat[4:12].mean(), rel=1e-6)  # 16 scores: 4..11
+    assert entry["mean"][0] == pytest.approx(gains.mean(), rel=1e-6)
+    assert entry["iqm"][1] <= entry["iqm"][0] <= entry["iqm"][2]
+    assert summary["reference"] == "skyhook"
+    beaten = np.mean(gains > 1.0, axis=0).mean()  # P(X > Y) per task, averaged over tasks
+    assert entry["probability_of_improvement"][0] == pytest.approx(beaten, abs=1e-6)
