@@ -35,9 +35,22 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numba
 import yaml
 
+from mr_suspension_env.agents.checkpoints import has_model
+from mr_suspension_env.agents.policy import agent_policy
+from mr_suspension_env.agents.train import train
 from mr_suspension_env.benchmark.aggregate import trial_folder
+from mr_suspension_env.benchmark.protocol import (
+    COMFORT,
+    DEFLECTION,
+    EVALUATION_SEEDS_FROM,
+    TYRE,
+    parse_scenario,
+    passive_policies,
+)
+from mr_suspension_env.benchmark.runner import compare
 
 #: Environment options of each variant, on top of the sweep's own.
 VARIANTS: dict[str, dict[str, Any]] = {"exact": {}, "randomised": {"randomise": True}}
@@ -83,9 +96,6 @@ def run_trial(config: dict[str, Any]) -> None:
     """Ray Tune's function trainable: train one trial into its run folder (or continue it),
     reporting every validation evaluation, then evaluate it on the benchmark's roads."""
     from ray import tune
-
-    from mr_suspension_env.agents.checkpoints import has_model
-    from mr_suspension_env.agents.train import train
 
     trial, settings = config["trial"], config["settings"]
     _limit_threads(int(settings["cpus_per_trial"]))
@@ -137,25 +147,12 @@ def _finished(run: Path) -> bool:
 def _limit_threads(cpus: int) -> None:
     """Keep the trial's compiled vector environment on its share of the CPUs (numba would use
     every core of the machine, competing with the other trials)."""
-    import numba
-
     numba.set_num_threads(max(1, min(cpus, numba.config.NUMBA_NUM_THREADS)))
 
 
 def _benchmark(run: Path, settings: dict[str, Any]) -> dict[str, float]:
     """The trial's agent on the headline scenario's evaluation roads: its paired change of
     each figure against 0 A, in % of 0 A's."""
-    from mr_suspension_env.agents.policy import agent_policy
-    from mr_suspension_env.benchmark.protocol import (
-        COMFORT,
-        DEFLECTION,
-        EVALUATION_SEEDS_FROM,
-        TYRE,
-        parse_scenario,
-        passive_policies,
-    )
-    from mr_suspension_env.benchmark.runner import compare
-
     scenario = parse_scenario(settings["scenario"], settings["episode_length"])
     seeds = range(EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + settings["benchmark_seeds"])
     agent = agent_policy(run)

@@ -1,6 +1,6 @@
 """A sweep trial's training throughput on Ray against a plain ``mr-suspension train``.
 
-    python -m speed.sweep [--timesteps 300000] [--repeats 2]
+    python -m speed.sweep [--timesteps 300000] [--repeats 2] [--record]
 
 Trains the same PPO run (the shipped agent's recipe: Kalman observation, 16 cars; its own
 evaluations and checkpoints) once plainly, in this process, and once as the single trial of a
@@ -8,12 +8,13 @@ sweep on a local Ray with every CPU given to it, alternately ``repeats`` times; 
 environment steps per second of the training call in each and their ratio (the issue's goal:
 the trial within 10 % of the plain run). The trial's figure is the one it reports to Ray Tune
 (``steps_per_second``: its steps over the wall time of its ``train`` call, set-up included, as
-for the plain run).
+for the plain run). ``--record`` writes the figures to ``speed/results/sweep.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import tempfile
 import time
@@ -24,6 +25,7 @@ import yaml
 from mr_suspension_env.agents.sweep import sweep, trials
 from mr_suspension_env.agents.train import train
 
+RECORD = Path(__file__).with_name("results") / "sweep.json"
 ENV_KWARGS = {"observation": "kalman", "reward_weights": {"rattle": 0.45}}
 
 
@@ -54,6 +56,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timesteps", type=int, default=300_000)
     parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--record", action="store_true", help="write speed/results/sweep.json")
     args = parser.parse_args()
     rates: dict[str, list[float]] = {"plain": [], "ray": []}
     with tempfile.TemporaryDirectory() as scratch:
@@ -65,6 +68,9 @@ def main() -> None:
     ratio = best["ray"] / best["plain"]
     print(f"best of {args.repeats}: plain {best['plain']:.0f} steps/s, trial on Ray "
           f"{best['ray']:.0f} steps/s: ratio {ratio:.3f} (goal >= 0.9)")  # fmt: skip
+    if args.record:
+        record = {"timesteps": args.timesteps, "steps_per_second": rates, "ratio": ratio}
+        RECORD.write_text(json.dumps(record, indent=1) + "\n")
 
 
 if __name__ == "__main__":

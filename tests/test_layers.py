@@ -43,7 +43,7 @@ LAYERS = (
         "mr_suspension_env",
     ),
 )
-#: Modules that need an optional extra (torch, Stable-Baselines3, PyYAML): the rest of the
+#: Modules that need an optional extra (torch, Stable-Baselines3, PyYAML, Ray): the rest of the
 #: package imports them inside the functions that use them only.
 OPTIONAL = (
     "mr_suspension_env.dampers.anfis_training",
@@ -51,6 +51,7 @@ OPTIONAL = (
     "mr_suspension_env.agents.train",
     "mr_suspension_env.agents.policy",
     "mr_suspension_env.agents.vec_env",
+    "mr_suspension_env.agents.sweep",
 )
 #: Imported at the top of a module although they are above it: none.
 EXCEPTIONS: set[tuple[str, str]] = set()

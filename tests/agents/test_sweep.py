@@ -62,15 +62,15 @@ def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
     hyperparams = tmp_path / "tiny.yml"
     hyperparams.write_text(TINY)
     sweep = tmp_path / "sweep"
-    # two trials run one after the other: 64 steps, then 20,000 steps (interrupted)
+    # two trials run one after the other: 64 steps, then 3,000 steps (interrupted)
     args = ["sweep", "--out", str(sweep), "--seeds", "1", "--variants", "exact",
-            "--grid", "n_timesteps=64,20000", "--hyperparams", str(hyperparams),
+            "--grid", "n_timesteps=64,3000", "--hyperparams", str(hyperparams),
             "--env-kwargs", '{"episode_length": 0.3}', "--eval-freq", "64", "--eval-cars", "2",
             "--checkpoint-freq", "64", "--scenario", "C@20", "--scenarios", "C@20",
             "--benchmark-seeds", "2", "--episode-length", "0.5", "--controllers", "skyhook",
             "--cpus", "1", "--max-concurrent", "1"]  # fmt: skip
     first = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=64")
-    second = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=20000")
+    second = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=3000")
     env = {**os.environ, "RAY_DEDUP_LOGS": "0"}
     process = subprocess.Popen([*COMMAND, *args], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)  # fmt: skip
@@ -88,7 +88,7 @@ def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     assert (first / "model.zip").stat().st_mtime_ns == trained_first  # not trained again
     config = yaml.safe_load((second / "config.yaml").read_text())
-    assert config["timesteps_trained"] >= 20000
+    assert config["timesteps_trained"] >= 3000
     assert config["resumes"][0]["from_steps"] > 0  # continued from its checkpoint
     evaluations = (second / "evaluations.csv").read_text().splitlines()
     assert len(evaluations) > 1  # validated during training
