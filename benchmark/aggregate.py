@@ -168,7 +168,8 @@ def profile_figure(summary: dict, path: Path) -> Path:
         xlabel=r"comfort gain over 0 A [%] ($\tau$)",
         ylabel=r"share of runs with gain $> \tau$",
     )  # fmt: skip
-    ax.legend(list(matrices), loc="lower left", fontsize=8)
+    # one line per group, in order (the intervals are shaded areas beside them)
+    ax.legend(ax.lines[: len(matrices)], list(matrices), loc="lower left", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -176,7 +176,8 @@ def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
     return {**policy.parameters, **own}
 
 
-#: Every file a run writes; a run replaces all of them, so a folder holds one run's files.
+#: The files every run writes; a run replaces these and the optional ones, so a folder holds
+#: one run's files.
 RESULT_FILES = (
     "results.csv",
     "results.md",
@@ -185,11 +186,9 @@ RESULT_FILES = (
     "frontier.png",
     "transmissibility.png",
     "bump.png",
-    "robustness.md",
-    "aggregate.md",
-    "aggregate.json",
-    "aggregate_profiles.png",
 )
+#: The files of some runs only: --robustness, --agents-from.
+OPTIONAL_FILES = ("robustness.md", "aggregate.md", "aggregate.json", "aggregate_profiles.png")
 
 
 def write(
@@ -208,7 +207,7 @@ def write(
             written[name] = Path(staging) / name
             written[name].write_text(text)
         with _locked(folder):
-            for name in RESULT_FILES:
+            for name in (*RESULT_FILES, *OPTIONAL_FILES):
                 (folder / name).unlink(missing_ok=True)
             for path in written.values():
                 os.replace(path, folder / path.name)

@@ -19,7 +19,8 @@ A generated block is everything between a line ``<!-- generated: SPEC -->`` and 
 * ``evaluations PATH``: the last evaluation of a training run's ``evaluations.csv``;
 * ``collection``: ``speed/results/collection.json``;
 * ``anfis-speed``: ``speed/results/anfis.json``;
-* ``speed``: the floors of ``speed/results/run.json`` (``python -m speed.run --record``).
+* ``speed``: the floors of ``speed/results/run.json`` (``python -m speed.run --record``);
+* ``sweep-speed``: ``speed/results/sweep.json`` (``python -m speed.sweep --record``).
 
 The script reads files of the repository only (JSON, CSV, Markdown); of the package it uses
 the benchmark's scenario names, bound names and paired statistics.
@@ -232,6 +233,19 @@ def anfis_speed(_: str) -> str:
     return caption + "\n\n" + _table(["measure", "median", "min-max"], body)
 
 
+def sweep_speed(_: str) -> str:
+    data = _read_json(ROOT / "speed/results/sweep.json")
+    rates = data["steps_per_second"]
+    runs = {"plain train": rates["plain"], "trial on Ray": rates["ray"]}
+    body = [[name, ", ".join(f"{r:,.0f}" for r in values), f"{max(values):,.0f}"]
+            for name, values in runs.items()]  # fmt: skip
+    caption = (
+        f"`speed/results/sweep.json`: PPO, {data['timesteps']:,} steps per run, the runs "
+        f"alternating; the trial's best over the plain run's best: {data['ratio']:.3f}:"
+    )
+    return caption + "\n\n" + _table(["run", "steps/s, each run", "best"], body)
+
+
 def speed(_: str) -> str:
     data = _read_json(ROOT / "speed/results/run.json")
     body = []
@@ -256,6 +270,7 @@ GENERATORS: dict[str, Callable[[str], str]] = {
     "collection": collection,
     "anfis-speed": anfis_speed,
     "speed": speed,
+    "sweep-speed": sweep_speed,
 }
 
 

@@ -130,3 +130,28 @@ def test_the_aggregate_follows_rliables_definitions():
     assert summary["reference"] == "skyhook"
     beaten = np.mean(gains > 1.0, axis=0).mean()  # P(X > Y) per task, averaged over tasks
     assert entry["probability_of_improvement"][0] == pytest.approx(beaten, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--variants", "exact,noisy"], "unknown variant"),
+        (["--algos", "ppo,dqn"], "unknown algorithm"),
+        (["--scenarios", "Z@20"], "Z@20"),
+        (["--env-kwargs", '{"speed": -1}'], "speed"),
+        (["--resume"], "not a sweep folder"),
+    ],
+)
+def test_a_bad_sweep_is_refused_before_ray_starts(args, message, tmp_path, capsys):
+    from mr_suspension_env.cli import main
+
+    assert main(["sweep", "--out", str(tmp_path / "s"), *args]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
+
+
+def test_compare_refuses_a_folder_that_is_not_a_sweep(tmp_path, capsys):
+    from mr_suspension_env.cli import main
+
+    assert main(["compare", "--agents-from", str(tmp_path), "--no-shipped", "--quick"]) == 2
+    assert "is not a sweep of mr-suspension sweep" in capsys.readouterr().err

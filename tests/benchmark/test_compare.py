@@ -300,7 +300,7 @@ def test_a_folder_holds_the_files_of_one_run(tmp_path):
     for writer in writers:
         writer.join()
     names = {p.name for p in out.iterdir()}
-    every = {*report.RESULT_FILES, "notes.txt"} - {"robustness.md"}  # with --robustness only
+    every = {*report.RESULT_FILES, "notes.txt"}
     assert names in (every, every - {"transmissibility.png"})
     recorded = json.loads((out / "results.json").read_text())
     assert bool(recorded["frequencies"]) == ("transmissibility.png" in names)
