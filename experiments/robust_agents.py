@@ -58,10 +58,11 @@ def main() -> None:
             for agent in (exact, randomised)
         }
     print(f"Randomised agent's loss from the mismatch minus the exact agent's, on "
-          f"{scenario.label} ({args.seeds} roads, seeds {seeds[0]}-{seeds[-1]}): per road, each "
-          "agent's change against the case's 0 A minus its change in the design case; mean over "
-          "the roads in percentage points, ± 95 % interval (negative: the randomised agent "
-          "loses less). Each agent's own loss follows in brackets (exact, randomised).")  # fmt: skip
+          f"{scenario.label} ({args.seeds} roads, seeds {seeds[0]}-{seeds[-1]}): per road, "
+          "each agent's change against the case's 0 A minus its change in the design case; "
+          "mean over the roads in percentage points, ± 95 % interval (negative: the randomised "
+          "agent loses less). Each agent's own loss follows in brackets (exact, "
+          "randomised).")  # fmt: skip
     print()
     print("| case | " + " | ".join(FIGURES.values()) + " |")
     print("|---" * (len(FIGURES) + 1) + "|")
