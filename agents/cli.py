@@ -15,8 +15,12 @@ from typing import Any
 from mr_suspension_env.agents import ALGOS
 from mr_suspension_env.base.arguments import count, names, positive
 from mr_suspension_env.benchmark.cli import add_compare
-from mr_suspension_env.benchmark.protocol import parse_scenario
+from mr_suspension_env.benchmark.protocol import CONTROLLERS, parse_scenario
 from mr_suspension_env.envs.spec import make_config
+
+#: The environment options a sweep's benchmark takes from its --env-kwargs: the model the
+#: agents were trained for and their sensors (the rest is the benchmark's own).
+DESIGN = ("damper", "vehicle", "preview")
 
 TRAIN_HELP = """\
 Train a Stable-Baselines3 agent on the MR quarter car with the hyper-parameters of
@@ -270,14 +274,31 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
     run.set_defaults(run=sweep_command)
 
 
-def _sweep_settings(args: argparse.Namespace, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+def _sweep_settings(
+    args: argparse.Namespace, env_kwargs: dict[str, Any], variants: dict[str, dict[str, Any]]
+) -> dict[str, Any]:
+    """The settings every trial reads, after checking what would fail only later: in a trial,
+    after the training, or forever pending."""
     for scenario in [*names(args.scenarios), args.scenario]:
         parse_scenario(scenario, args.episode_length)  # a bad name fails now
+    if "randomise" in env_kwargs:
+        raise ValueError("--env-kwargs: the variants set randomise (exact: off, randomised: on)")
+    for variant in args.variants:  # each variant's environment, as its trials will make it
+        make_config(**env_kwargs, **variants.get(variant, {}))
+    if args.controllers not in ("all", "none"):
+        unknown = [name for name in names(args.controllers) if name not in CONTROLLERS]
+        if unknown:
+            raise ValueError(f"--controllers: unknown {unknown}; choose from {list(CONTROLLERS)}")
+    if args.cpus is not None and args.cpus_per_trial > args.cpus:
+        raise ValueError(f"--cpus-per-trial {args.cpus_per_trial} exceeds --cpus {args.cpus}: "
+                         "no trial could start")  # fmt: skip
+    if args.timesteps is not None and any(name == "n_timesteps" for name, _ in args.grid):
+        raise ValueError("--grid n_timesteps sets each trial's budget: leave out --timesteps")
     return {
         "sweep": str(Path(args.out).resolve()),
         "timesteps": args.timesteps,
         "env_kwargs": env_kwargs,
-        "design": {key: env_kwargs[key] for key in ("damper", "vehicle") if key in env_kwargs},
+        "design": {key: env_kwargs[key] for key in DESIGN if key in env_kwargs},
         "hyperparams": None if args.hyperparams is None else str(Path(args.hyperparams).resolve()),
         "eval_freq": args.eval_freq,
         "n_eval": args.eval_cars,
@@ -295,7 +316,13 @@ def _sweep_settings(args: argparse.Namespace, env_kwargs: dict[str, Any]) -> dic
 def sweep_command(args: argparse.Namespace) -> int:
     try:
         from mr_suspension_env.agents.config import parse_env_kwargs
-        from mr_suspension_env.agents.sweep import print_results, settings_of, sweep, trials
+        from mr_suspension_env.agents.sweep import (
+            VARIANTS,
+            print_results,
+            settings_of,
+            sweep,
+            trials,
+        )
     except ImportError as error:
         print(f"sweep needs Ray Tune and rliable: pip install -e '.[rl,sweep]' ({error})",
               file=sys.stderr)  # fmt: skip
@@ -305,13 +332,9 @@ def sweep_command(args: argparse.Namespace) -> int:
         if args.resume or args.aggregate_only:
             settings = settings_of(out)
         else:
-            env_kwargs = parse_env_kwargs(args.env_kwargs)
-            make_config(**env_kwargs)  # a bad argument fails now, not in every trial
-            settings = _sweep_settings(args, env_kwargs)
             trial_list = trials(args.algos, args.seeds, args.variants, dict(args.grid))
-            for algo in args.algos:
-                if algo not in ALGOS:
-                    raise ValueError(f"unknown algorithm {algo!r}; choose from {list(ALGOS)}")
+            env_kwargs = parse_env_kwargs(args.env_kwargs)
+            settings = _sweep_settings(args, env_kwargs, VARIANTS)
         if not args.aggregate_only:
             results = sweep(out, settings, [] if args.resume else trial_list, args.address,
                             args.cpus, args.resume, args.max_concurrent)  # fmt: skip
@@ -341,8 +364,8 @@ def _benchmark_sweep(out: Path, settings: dict[str, Any]) -> int:
             "--episode-length", str(settings["episode_length"]), "--frequencies", "0",
             "--controllers", settings["controllers"], "--out", str(out / "benchmark"),
             "--no-progress"]  # fmt: skip
-    for key in ("damper", "vehicle"):
-        if key in settings["design"]:
-            argv += [f"--{key}", str(settings["design"][key])]
+    design = settings["design"]
+    argv += [f"--{key}={design[key]}" for key in ("damper", "vehicle") if key in design]
+    argv += ["--preview"] if design.get("preview") else []
     args = parser.parse_args(argv)
     return args.run(args)

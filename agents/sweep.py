@@ -38,6 +38,7 @@ from typing import Any
 import numba
 import yaml
 
+from mr_suspension_env.agents import ALGOS
 from mr_suspension_env.agents.checkpoints import has_model
 from mr_suspension_env.agents.policy import agent_policy
 from mr_suspension_env.agents.train import train
@@ -79,10 +80,17 @@ def trials(
     variants: Sequence[str],
     grid: Mapping[str, Sequence[Any]] | None = None,
 ) -> list[dict[str, Any]]:
-    """The trials of a sweep, each {algo, seed, variant, point, overrides}."""
-    unknown = [v for v in variants if v not in VARIANTS]
-    if unknown:
-        raise ValueError(f"unknown variant(s) {unknown}; the variants are {list(VARIANTS)}")
+    """The trials of a sweep, each {algo, seed, variant, point, overrides}; ValueError for an
+    unknown algorithm or variant, or one given twice (two trials would share a run folder)."""
+    for kind, given, known in (("algorithm", algos, ALGOS), ("variant", variants, VARIANTS)):
+        unknown = [name for name in given if name not in known]
+        if unknown:
+            raise ValueError(f"unknown {kind}(s) {unknown}; choose from {list(known)}")
+        if len(set(given)) != len(given):
+            raise ValueError(f"each {kind} once, please; got {list(given)}")
+    for name, values in (grid or {}).items():
+        if len({str(v) for v in values}) != len(values):  # str: the trial folder's label
+            raise ValueError(f"--grid {name}: each value once, please; got {list(values)}")
     out = []
     for variant, algo, (label, overrides), k in itertools.product(
         variants, algos, grid_points(grid or {}), range(seeds)
@@ -138,10 +146,9 @@ def run_trial(config: dict[str, Any]) -> None:
 
 
 def _finished(run: Path) -> bool:
-    """Whether the run folder holds its final model (a trial that ended before an interruption
-    of the sweep was recorded)."""
-    config = yaml.safe_load((run / "config.yaml").read_text())
-    return (run / "model.zip").is_file() and "timesteps_trained" in config
+    """Whether the run folder holds its final files (a trial that ended before an interruption
+    of the sweep was recorded): train writes ``timesteps_trained`` after them."""
+    return "timesteps_trained" in yaml.safe_load((run / "config.yaml").read_text())
 
 
 def _limit_threads(cpus: int) -> None:
@@ -207,6 +214,7 @@ def sweep(
                 param_space={"trial": tune.grid_search(trial_list), "settings": settings},
                 tune_config=tune.TuneConfig(
                     max_concurrent_trials=max_concurrent,
+                    reuse_actors=True,  # a trial after another skips the start of a process
                     trial_dirname_creator=lambda t: f"trial_{t.trial_id}",
                 ),
                 run_config=tune.RunConfig(name=TUNE, storage_path=str(out), verbose=1),

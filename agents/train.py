@@ -339,16 +339,17 @@ def _interrupt_on_sigterm():
 
 
 def _save(model, run: Path) -> None:
-    """The final model, its normalisation statistics and the learning curve; the steps it
-    trained, which a rollout may take past the budget, into the configuration."""
-    config = yaml.safe_load((run / "config.yaml").read_text())
-    config["timesteps_trained"] = int(model.num_timesteps)
-    (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    """The final model, its normalisation statistics and the learning curve; then the steps it
+    trained, which a rollout may take past the budget, into the configuration: last, so that
+    ``timesteps_trained`` marks a run whose final files are all written."""
     model.save(run / "model.zip")
     normalizer = model.get_vec_normalize_env()
     if normalizer is not None:
         normalizer.save(str(run / "vecnormalize.pkl"))
     learning_curve(run)
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config["timesteps_trained"] = int(model.num_timesteps)
+    (run / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
 
 
 def _has_tensorboard() -> bool:

@@ -9,7 +9,9 @@ the mean over runs and tasks with stratified-bootstrap 95 % intervals (rliable's
 ``get_interval_estimates``: the runs of each task resampled), and the probability of improvement
 over the best classical controller (the controller with the highest mean score; deterministic
 on the same roads, so a single run); the figure holds the performance profiles (the share of
-runs and tasks scoring above each threshold).
+runs and tasks scoring above each threshold). The intervals cover the spread between training
+seeds only: each score is itself a mean over the same evaluation roads (the controller's too),
+whose own spread the benchmark's paired intervals give; one seed gives intervals of no width.
 
 A sweep's folder lays out its trials as ``trials/<variant>/<algo>-seed<seed>[-<grid point>]``
 (:func:`trial_folder`); :func:`sweep_groups` reads the groups back from it.
@@ -18,6 +20,7 @@ A sweep's folder lays out its trials as ``trials/<variant>/<algo>-seed<seed>[-<g
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -29,8 +32,11 @@ from mr_suspension_env.benchmark.results import Result
 
 #: The folder of a sweep's trials, and the figure of the performance profiles.
 TRIALS, PROFILES = "trials", "aggregate_profiles.png"
-#: Bootstrap replications and their seed (the intervals are reproducible).
-REPS, BOOTSTRAP_SEED = 5000, 0
+#: Bootstrap replications of the IQM and the mean, of the probability of improvement (rliable
+#: computes it in Python, about 2 ms a replication for 3 runs of 3 tasks) and of the profiles;
+#: their seed (the table's intervals are reproducible; rliable's performance profiles take no
+#: seed, so the figure's bands vary slightly between runs).
+REPS, POI_REPS, PROFILE_REPS, BOOTSTRAP_SEED = 5000, 2000, 2000, 0
 #: The classical controllers' kind in a Result's policies.
 CONTROLLER = "controller"
 
@@ -48,16 +54,18 @@ def group_name(run: Path) -> str:
 
 
 def sweep_groups(sweep: Path) -> dict[str, list[Path]]:
-    """{group: its finished trials' run folders, by seed} of the sweep at ``sweep``."""
+    """{group: its finished trials' run folders} of the sweep at ``sweep``."""
     trials = sweep / TRIALS
     if not trials.is_dir():
         raise FileNotFoundError(f"{sweep} is not a sweep of mr-suspension sweep: no {trials}")
     groups: dict[str, list[Path]] = {}
     for run in sorted(trials.glob("*/*")):
-        if (run / "model.zip").is_file():
+        config = run / "config.yaml"  # train records timesteps_trained after the final files
+        if config.is_file() and re.search(r"^timesteps_trained:", config.read_text(), re.M):
             groups.setdefault(group_name(run), []).append(run)
     if not groups:
-        raise FileNotFoundError(f"{sweep} has no finished trial (no model.zip under {trials})")
+        raise FileNotFoundError(f"{sweep} has no finished trial (a run folder under {trials} "
+                                "whose config.yaml records timesteps_trained)")  # fmt: skip
     return groups
 
 
@@ -78,13 +86,13 @@ def best_controller(result: Result) -> str | None:
     return max(controllers, key=lambda name: float(np.mean(scores(result, name))))
 
 
-def _interval(rly, score_dict: dict, func, state) -> tuple[dict, dict]:
+def _interval(rly, score_dict: dict, func, state, reps: int = REPS) -> tuple[dict, dict]:
     """rliable's stratified-bootstrap point estimate and 95 % interval. rliable hands arch a
     RandomState (the intervals are reproducible), which arch 7 deprecates: its warning is
     silenced here."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "random_state is deprecated", FutureWarning)
-        return rly.get_interval_estimates(score_dict, func, reps=REPS, random_state=state)
+        return rly.get_interval_estimates(score_dict, func, reps=reps, random_state=state)
 
 
 def aggregate(result: Result, groups: Mapping[str, Sequence[str]]) -> dict:
@@ -100,20 +108,20 @@ def aggregate(result: Result, groups: Mapping[str, Sequence[str]]) -> dict:
     best = best_controller(result)
     if best is not None:
         matrices[best] = scores(result, best)[None, :]
-    state = np.random.RandomState(BOOTSTRAP_SEED)
     figures = {
         "iqm": lambda x: np.array([metrics.aggregate_iqm(x)]),
         "mean": lambda x: np.array([metrics.aggregate_mean(x)]),
     }
     out: dict = {"tasks": [s.name for s in result.scenarios], "reference": best, "groups": {}}
     for group, matrix in matrices.items():
+        state = np.random.RandomState(BOOTSTRAP_SEED)  # per group: whatever others there are
         entry: dict = {"runs": int(matrix.shape[0]), "scores": matrix.round(4).tolist()}
         for figure, func in figures.items():
             point, ci = _interval(rly, {group: matrix}, func, state)
             entry[figure] = [float(point[group][0]), *map(float, ci[group][:, 0])]
         if best is not None and group != best:
             pair = {group: (matrix, matrices[best])}
-            point, ci = _interval(rly, pair, metrics.probability_of_improvement, state)
+            point, ci = _interval(rly, pair, metrics.probability_of_improvement, state, POI_REPS)
             probability = [np.ravel(point[group])[0], *np.ravel(ci[group])]
             entry["probability_of_improvement"] = [float(v) for v in probability]
         out["groups"][group] = entry
@@ -127,7 +135,8 @@ def markdown(summary: dict) -> str:
     lines = [
         f"Comfort gain (a_w against 0 A, paired, % of 0 A's; higher is better) over training "
         f"seeds (runs) and scenarios (tasks: {tasks}): interquartile mean and mean with "
-        f"stratified-bootstrap 95 % intervals ({REPS} replications, rliable), and the "
+        f"stratified-bootstrap 95 % intervals ({REPS} replications, {POI_REPS} for the "
+        "probability; rliable), and the "
         f"probability that a run of the group beats the best classical controller "
         f"({best or 'none ran'}).",
         "",
@@ -161,7 +170,7 @@ def profile_figure(summary: dict, path: Path) -> Path:
     matrices = {g: np.array(e["scores"]) for g, e in summary["groups"].items()}
     every = np.concatenate([m.ravel() for m in matrices.values()])
     taus = np.linspace(min(every.min(), 0.0), every.max(), 101)
-    profiles, cis = rly.create_performance_profile(matrices, taus, reps=REPS)
+    profiles, cis = rly.create_performance_profile(matrices, taus, reps=PROFILE_REPS)
     fig, ax = plt.subplots(figsize=(7, 4))
     plot_utils.plot_performance_profiles(
         profiles, taus, performance_profile_cis=cis, ax=ax,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
 import json
 import sys
 import time
@@ -270,6 +271,31 @@ def _agents(
     return agents
 
 
+def _sweep_agents(
+    sweeps: list[Path],
+    env_kwargs: dict[str, str],
+    taken: dict[str, Path | None],
+    allow_mismatch: bool,
+) -> dict[str, list]:
+    """{group: its agents} of every finished trial of the sweeps, named by their folders
+    (``<variant>/<run>``, after the sweep's folder name when there are several sweeps)."""
+    if sweeps and importlib.util.find_spec("rliable") is None:
+        raise ValueError("--agents-from aggregates with rliable: pip install -e '.[sweep]'")
+    groups: dict[str, list] = {}
+    for sweep in sweeps:
+        prefix = f"{Path(sweep).resolve().name}/" if len(sweeps) > 1 else ""
+        for group, runs in sweep_groups(Path(sweep)).items():
+            labels = [f"agent:{prefix}{run.parent.name}/{run.name}" for run in runs]
+            clash = [label for label in labels if label in taken]
+            if clash:
+                raise ValueError(
+                    f"two sweeps give the agent names {clash}: name their folders apart"
+                )
+            groups[prefix + group] = _agents(runs, env_kwargs, taken, allow_mismatch=allow_mismatch,
+                                             labels=labels)  # fmt: skip
+    return groups
+
+
 def _compile_first(env_kwargs: dict[str, str]) -> None:
     """One step of two cars with the Kalman observation: whatever kernels the run needs and the
     cache lacks compile now, announced on lines of their own, not under the progress bar
@@ -302,13 +328,9 @@ def compare(args: argparse.Namespace) -> int:
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
         mismatch = args.allow_mismatch
         policies += _agents(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
-        groups = {}
-        for sweep in args.agents_from:  # every trial of a sweep, named by its folder
-            for group, runs in sweep_groups(sweep).items():
-                labels = [f"agent:{run.parent.name}/{run.name}" for run in runs]
-                agents = _agents(runs, env_kwargs, taken, allow_mismatch=mismatch, labels=labels)
-                groups[group] = [agent.name for agent in agents]
-                policies += agents
+        groups = _sweep_agents(args.agents_from, env_kwargs, taken, mismatch)
+        policies += [agent for agents in groups.values() for agent in agents]
+        groups = {group: [agent.name for agent in agents] for group, agents in groups.items()}
         if not args.no_shipped:
             shipped = shipped_agents()
             policies += _agents(shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch)

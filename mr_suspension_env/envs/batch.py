@@ -112,8 +112,10 @@ class QuarterCarBatch:
         # the parameter table of the kernels: one row per car if each draws its own
         # (domain randomisation), else one row all cars share
         self.params = np.tile(packed, (self.n if config.randomise else 1, 1))
-        #: each car's randomised values of its present episode (None: not randomised)
+        #: each car's randomised values of its present episode (None: not randomised), and
+        #: the road it drew (the configuration's if it draws none)
         self.drawn: list[dict | None] = [None] * self.n
+        self._roads_drawn = [config.road] * self.n
         self.out = np.zeros((self.n, self.layout.size))
         self._work = np.zeros((self.n, work))
         mode = road_kernel.mode(config.road)
@@ -214,7 +216,7 @@ class QuarterCarBatch:
         drawn = spec.apply(self.config, values)
         self.params[car] = pack(drawn, self.metrics.sos, self.layout)[0]
         self.metrics.static_load[car] = drawn.vehicle.static_tyre_load
-        self.drawn[car] = values
+        self.drawn[car], self._roads_drawn[car] = values, drawn.road
 
     def _first_nodes(self, cars: np.ndarray) -> FloatArray:
         """The filter road's first two nodes of ``cars`` from their keys: one call for the
@@ -224,8 +226,7 @@ class QuarterCarBatch:
         if spec is None or not spec.draws_road:
             return self.config.road.first_nodes(keys)
         return np.vstack([
-            spec.apply(self.config, self.drawn[car]).road.first_nodes(keys[k : k + 1])
-            for k, car in enumerate(cars)
+            self._roads_drawn[car].first_nodes(keys[k : k + 1]) for k, car in enumerate(cars)
         ])  # fmt: skip
 
     def episode_metrics(self, car: int) -> dict:

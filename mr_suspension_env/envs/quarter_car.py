@@ -106,8 +106,8 @@ class MRQuarterCarEnv(gym.Env):
     :class:`~mr_suspension_env.sensors.PreviewSpec` or a dict; its readings ``road_ahead_j``
     [m, scale 0.05] follow the mode's entries), ``randomise`` (domain randomisation: False,
     the default, True, a :class:`~mr_suspension_env.envs.randomisation.Randomisation` or a
-    dict; every episode draws the car's masses, rates, motion ratio, damper force scale and
-    coil lag, the speed and the road class from its documented distributions),
+    dict; every episode draws the sprung mass, spring and tyre rates, motion ratio, damper
+    force scale and coil lag, the speed and the road class from its documented distributions),
     ``render_mode`` (None or "rgb_array").
     Unknown keywords raise ``TypeError``.
 

@@ -71,38 +71,34 @@ class Randomisation:
     def __post_init__(self) -> None:
         for name in SCALED:
             spread = getattr(self, name)
-            if (
-                isinstance(spread, bool)
-                or not isinstance(spread, int | float)
-                or not (0 <= spread < 1)
-            ):
+            if not (_number(spread) and 0 <= spread < 1):
                 raise ValueError(
                     f"Randomisation.{name} is a relative spread in [0, 1); got {spread!r}"
                 )
+            object.__setattr__(self, name, float(spread))
         if self.speed is not None:
-            speeds = tuple(self.speed)
-            if (
-                len(speeds) != 2
-                or not all(
-                    isinstance(s, int | float) and not isinstance(s, bool) and math.isfinite(s)
-                    for s in speeds
-                )
-                or not 0 < speeds[0] <= speeds[1]
-            ):
+            speeds = self.speed
+            if not (
+                isinstance(speeds, tuple | list) and len(speeds) == 2
+                and all(_number(s) for s in speeds) and 0 < speeds[0] <= speeds[1]
+            ):  # fmt: skip
                 raise ValueError(
                     f"Randomisation.speed is (low, high) with 0 < low <= high [m/s], or None; "
                     f"got {self.speed!r}"
                 )
             object.__setattr__(self, "speed", (float(speeds[0]), float(speeds[1])))
         if self.road_classes is not None:
-            classes = tuple(self.road_classes)
-            unknown = [c for c in classes if c not in ISO8608_CLASSES]
-            if not classes or unknown:
+            classes = self.road_classes
+            if not (
+                isinstance(classes, tuple | list) and classes
+                and all(c in ISO8608_CLASSES for c in classes) and len(set(classes)) == len(classes)
+            ):  # fmt: skip
                 raise ValueError(
-                    f"Randomisation.road_classes are ISO 8608 classes of {list(ISO8608_CLASSES)} "
-                    f"(at least one), or None; got {self.road_classes!r}"
+                    f"Randomisation.road_classes are distinct ISO 8608 classes of "
+                    f"{list(ISO8608_CLASSES)} (a tuple, at least one), or None; "
+                    f"got {self.road_classes!r}"
                 )
-            object.__setattr__(self, "road_classes", classes)
+            object.__setattr__(self, "road_classes", tuple(classes))
 
     @property
     def draws_road(self) -> bool:
@@ -153,6 +149,12 @@ class Randomisation:
                 "the road-preview sensor reads one road for all cars: randomise without the "
                 "speed and the road class (speed=None, road_classes=None) to use it"
             )
+
+
+def _number(value: Any) -> bool:
+    """A finite real number (not a bool)."""
+    real = int | float | np.integer | np.floating
+    return isinstance(value, real) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def make_randomisation(

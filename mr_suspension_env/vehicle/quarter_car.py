@@ -71,7 +71,8 @@ class QuarterCarParams:
     coil_time_constant: float = 0.015  # s, first-order lag of the coil current
     coil_resistance: float = 5.0  # Ohm, for the electrical power metric (assumed)
     #: the installed damper's force over its model's (unit-to-unit spread, wear; 1: the
-    #: identified damper); domain randomisation draws it
+    #: identified damper); domain randomisation draws it. A mismatch the controller side does
+    #: not know: the Kalman filter, the inverse model and the designs use the model itself
     damper_force_scale: float = 1.0
     gravity: float = 9.81  # m/s^2
 

@@ -49,38 +49,35 @@ def _wait_for(condition, process: subprocess.Popen, timeout: float) -> None:
         time.sleep(0.2)
 
 
-def _benchmarked(sweep: Path) -> int:
-    """How many trials Ray Tune recorded as finished (their last result is the benchmark's)."""
-    done = 0
-    for result in (sweep / "tune").glob("trial_*/result.json"):
-        rows = [json.loads(line) for line in result.read_text().splitlines() if line.strip()]
-        done += bool(rows) and rows[-1].get("phase") == "benchmark"
-    return done
+def _trained(run: Path) -> bool:
+    """Whether a trial's training ended (train records the steps trained after its files)."""
+    config = run / "config.yaml"
+    return config.is_file() and "timesteps_trained" in yaml.safe_load(config.read_text())
 
 
 def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
     hyperparams = tmp_path / "tiny.yml"
     hyperparams.write_text(TINY)
     sweep = tmp_path / "sweep"
-    # two trials run one after the other: 64 steps, then 3,000 steps (interrupted)
+    # two trials run one after the other: 64 steps, then 6,000 steps (interrupted)
     args = ["sweep", "--out", str(sweep), "--seeds", "1", "--variants", "exact",
-            "--grid", "n_timesteps=64,3000", "--hyperparams", str(hyperparams),
-            "--env-kwargs", '{"episode_length": 0.3}', "--eval-freq", "64", "--eval-cars", "2",
+            "--grid", "n_timesteps=64,6000", "--hyperparams", str(hyperparams),
+            "--env-kwargs", '{"episode_length": 0.3}', "--eval-freq", "256", "--eval-cars", "2",
             "--checkpoint-freq", "64", "--scenario", "C@20", "--scenarios", "C@20",
             "--benchmark-seeds", "2", "--episode-length", "0.5", "--controllers", "skyhook",
             "--cpus", "1", "--max-concurrent", "1"]  # fmt: skip
     first = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=64")
-    second = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=3000")
+    second = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=6000")
     env = {**os.environ, "RAY_DEDUP_LOGS": "0"}
     process = subprocess.Popen([*COMMAND, *args], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True)  # fmt: skip
-    # interrupted once the second has a checkpoint to continue from, before it ends
-    _wait_for(lambda: _benchmarked(sweep) == 1 and has_model(second), process, timeout=240)
+    # interrupted once the first has trained and the second has a checkpoint to continue from
+    _wait_for(lambda: _trained(first) and has_model(second), process, timeout=240)
     process.send_signal(signal.SIGINT)  # Ctrl-C: Ray Tune saves the experiment and returns
     output, _ = process.communicate(timeout=120)
     assert process.returncode == 130, output
     assert "interrupted: finish it with" in output
-    assert (first / "model.zip").is_file() and not (second / "model.zip").exists()
+    assert _trained(first) and not _trained(second)
     trained_first = (first / "model.zip").stat().st_mtime_ns
 
     resumed = subprocess.run([*COMMAND, "sweep", "--out", str(sweep), "--resume"], env=env,
@@ -88,7 +85,7 @@ def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     assert (first / "model.zip").stat().st_mtime_ns == trained_first  # not trained again
     config = yaml.safe_load((second / "config.yaml").read_text())
-    assert config["timesteps_trained"] >= 3000
+    assert config["timesteps_trained"] >= 6000
     assert config["resumes"][0]["from_steps"] > 0  # continued from its checkpoint
     evaluations = (second / "evaluations.csv").read_text().splitlines()
     assert len(evaluations) > 1  # validated during training

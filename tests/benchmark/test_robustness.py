@@ -61,9 +61,10 @@ def test_the_design_case_is_the_benchmark_itself():
         robustness(scenario, policies, SEEDS, DESIGN, measured=results["design"])["design"]
         is (results["design"])
     )
-    # on the other damper model the same policy rides differently
-    lugre = results["damper lugre"].metrics["C@20"]["skyhook"]["weighted_rms"]
-    assert not np.allclose(lugre, plain["skyhook"]["weighted_rms"])
+    # on the other damper model and on the randomised car the same policy rides differently
+    for case in ("damper lugre", "randomised car"):
+        other = results[case].metrics["C@20"]["skyhook"]["weighted_rms"]
+        assert not np.allclose(other, plain["skyhook"]["weighted_rms"])
 
 
 def test_compare_robustness_writes_its_table_and_a_later_run_removes_it(tmp_path):

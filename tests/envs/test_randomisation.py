@@ -14,7 +14,7 @@ import mr_suspension_env  # noqa: F401
 from mr_suspension_env.dampers import LinearDamper
 from mr_suspension_env.envs.randomisation import DRAWN, PREFIX, SCALED, Randomisation
 from mr_suspension_env.envs.spec import make_config
-from mr_suspension_env.vehicle import QuarterCarParams
+from mr_suspension_env.vehicle import QuarterCarParams, evaluate
 
 STEPS = 150
 ACTIONS = np.random.default_rng(5).uniform(-1, 1, size=(STEPS, 1)).astype(np.float32)
@@ -32,18 +32,23 @@ def ride(env, seed: int) -> tuple[np.ndarray, dict, dict]:
 
 
 def test_a_randomised_episode_is_the_episode_of_the_car_it_drew() -> None:
-    """The randomised env's episode equals, bitwise, the env made with the drawn vehicle,
-    speed and road class as ordinary arguments (another path through make_config and pack)."""
-    seed = 21
-    randomised, info, _ = ride(gym.make("MRQuarterCar-v0", randomise=True), seed)
+    """The randomised env's episode (observations, rewards, episode metrics) equals, bitwise,
+    the env made with the drawn vehicle, speed and road class as ordinary arguments (another
+    path through make_config and pack)."""
+    seed, short = 21, {"episode_length": STEPS * 0.01}  # the episode ends at the last step
+    randomised, info, end = ride(gym.make("MRQuarterCar-v0", randomise=True, **short), seed)
     drawn = {name: info[PREFIX + name] for name in DRAWN}
     vehicle = dataclasses.replace(QuarterCarParams(), **{name: drawn[name] for name in SCALED})
-    made = gym.make(
-        "MRQuarterCar-v0", vehicle=vehicle, speed=drawn["speed"], road_class=drawn["road_class"]
-    )
-    direct, direct_info, _ = ride(made, seed)
+    made = gym.make("MRQuarterCar-v0", vehicle=vehicle, speed=drawn["speed"],
+                    road_class=drawn["road_class"], **short)  # fmt: skip
+    direct, direct_info, direct_end = ride(made, seed)
     np.testing.assert_array_equal(randomised, direct)
     assert not any(key.startswith(PREFIX) for key in direct_info)
+    metrics = end["episode_metrics"]
+    assert {k: v for k, v in metrics.items() if not k.startswith(PREFIX)} == (
+        direct_end["episode_metrics"]
+    )  # the tyre load over the drawn car's own static load
+    assert metrics[PREFIX + "sprung_mass"] == drawn["sprung_mass"]
 
 
 def test_nothing_drawn_is_the_plain_environment() -> None:
@@ -65,6 +70,22 @@ def test_the_force_scale_scales_the_damper_force() -> None:
     b, _, end_b = ride(gym.make("MRQuarterCar-v0", damper=LinearDamper(6000.0, 18000.0)), 2)
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
     assert end_a["damper_force"] == pytest.approx(end_b["damper_force"], rel=1e-9)
+
+
+def test_the_force_scale_scales_the_numpy_path_too() -> None:
+    """vehicle.evaluate (the equations on numpy arrays): the scaled car's damper force is the
+    scale times the damper model's own force, and its accelerations follow it."""
+    damper = LinearDamper(3000.0, 9000.0)
+    x = np.array([[0.01, 0.3, -0.002, -0.5]])
+    z, i, road = np.zeros((1, 0)), np.array([0.4]), np.zeros(1)
+    plain, _ = evaluate(QuarterCarParams(), damper, x, z, i, road, road)
+    scaled, _ = evaluate(dataclasses.replace(QuarterCarParams(), damper_force_scale=2.0), damper,
+                         x, z, i, road, road)  # fmt: skip
+    v = QuarterCarParams().motion_ratio * (x[0, 1] - x[0, 3])
+    assert scaled.damper_force[0] == pytest.approx(2.0 * damper._force(0.0, v, i, z)[0], rel=1e-12)
+    doubled, _ = evaluate(QuarterCarParams(), LinearDamper(6000.0, 18000.0), x, z, i, road, road)
+    np.testing.assert_allclose(scaled.body_acceleration, doubled.body_acceleration, rtol=1e-12)
+    assert scaled.damper_force[0] == pytest.approx(2.0 * plain.damper_force[0], rel=1e-12)
 
 
 def test_vector_env_cars_draw_as_single_envs() -> None:
@@ -124,7 +145,10 @@ def test_draws_follow_their_distributions() -> None:
         ({"randomise": {"sprung_mass": 1.5}}, "relative spread in"),
         ({"randomise": {"sprung_mass": float("nan")}}, "relative spread in"),
         ({"randomise": {"speed": (30.0, 10.0)}}, "0 < low <= high"),
+        ({"randomise": {"speed": 20.0}}, "0 < low <= high"),
         ({"randomise": {"road_classes": ("C", "Z")}}, "ISO 8608 classes"),
+        ({"randomise": {"road_classes": "CD"}}, "ISO 8608 classes"),
+        ({"randomise": {"road_classes": ("C", "C", "D")}}, "distinct"),
         ({"randomise": {"mass": 0.1}}, "unknown randomisation field"),
         ({"randomise": True, "road": "iso8608_harmonic"}, "needs the ISO 8608 filter road"),
         ({"randomise": True, "preview": True}, "road-preview sensor"),

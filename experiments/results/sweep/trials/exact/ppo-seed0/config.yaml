@@ -39,3 +39,4 @@ command: 'mr-suspension sweep --out experiments/results/sweep --algos ppo --seed
   3 --variants exact,randomised --timesteps 1000000 --env-kwargs {"observation": "kalman",
   "reward_weights": {"rattle": 0.45}} --eval-freq 200000 --checkpoint-freq 500000
   --cpus 2 --cpus-per-trial 1'
+timesteps_trained: 1007616
