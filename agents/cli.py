@@ -41,43 +41,14 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     )
     run.add_argument("--algo", choices=ALGOS, default="ppo")
     run.add_argument(
-        "--timesteps",
-        type=count("--timesteps", 1),
-        default=None,
-        help="environment steps in all (default: n_timesteps of the file)",
-    )
-    run.add_argument(
         "--seed",
         type=count("--seed", 0),
         default=0,
         help="training seed: cars seed .. seed + n_envs - 1 (default 0)",
     )
-    run.add_argument(
-        "--env-kwargs",
-        default="{}",
-        help='environment arguments as JSON, e.g. \'{"observation": "kalman"}\'',
-    )
-    run.add_argument("--hyperparams", default=None, help="an rl-zoo3 YAML file (default ours)")
+    _training_options(run, "in all")
     run.add_argument("--out", default="runs", help="folder of the run folders (default ./runs)")
     run.add_argument("--resume", default=None, metavar="RUN", help="continue this run folder")
-    run.add_argument(
-        "--eval-freq",
-        type=count("--eval-freq", 1),
-        default=None,
-        help="environment steps between evaluations (default 20000; a resume keeps the run's)",
-    )
-    run.add_argument(
-        "--eval-cars",
-        type=count("--eval-cars", 1),
-        default=16,
-        help="validation roads per evaluation (default 16)",
-    )
-    run.add_argument(
-        "--checkpoint-freq",
-        type=count("--checkpoint-freq", 1),
-        default=None,
-        help="environment steps between checkpoints (default 100000; a resume keeps the run's)",
-    )
     run.add_argument(
         "--save-replay-buffer",
         action="store_true",
@@ -91,6 +62,42 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     )
     run.add_argument("--no-progress", action="store_true")
     run.set_defaults(run=train_command)
+
+
+def _training_options(run: argparse.ArgumentParser, budget: str) -> None:
+    """The options of a training run, shared by ``train`` and ``sweep`` (``budget``: what
+    --timesteps counts, "in all" or "per trial")."""
+    run.add_argument(
+        "--timesteps",
+        type=count("--timesteps", 1),
+        default=None,
+        help=f"environment steps {budget} (default: n_timesteps of the file)",
+    )
+    run.add_argument(
+        "--env-kwargs",
+        default="{}",
+        help='environment arguments as JSON, e.g. \'{"observation": "kalman"}\'',
+    )
+    run.add_argument("--hyperparams", default=None, help="an rl-zoo3 YAML file (default ours)")
+    run.add_argument(
+        "--eval-freq",
+        type=count("--eval-freq", 1),
+        default=None,
+        help="environment steps between evaluations on the validation roads (default 20000; "
+        "a resume keeps the run's)",
+    )
+    run.add_argument(
+        "--eval-cars",
+        type=count("--eval-cars", 1),
+        default=16,
+        help="validation roads per evaluation (default 16)",
+    )
+    run.add_argument(
+        "--checkpoint-freq",
+        type=count("--checkpoint-freq", 1),
+        default=None,
+        help="environment steps between checkpoints (default 100000; a resume keeps the run's)",
+    )
 
 
 def train_command(args: argparse.Namespace) -> int:
@@ -187,36 +194,7 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
         metavar="NAME=V,..",
         help="a hyper-parameter's values to sweep (repeatable)",
     )
-    run.add_argument(
-        "--timesteps",
-        type=count("--timesteps", 1),
-        default=None,
-        help="environment steps per trial (default: n_timesteps of the file)",
-    )
-    run.add_argument(
-        "--env-kwargs",
-        default='{"observation": "kalman"}',
-        help="environment arguments as JSON (default: the Kalman observation)",
-    )
-    run.add_argument("--hyperparams", default=None, help="an rl-zoo3 YAML file (default ours)")
-    run.add_argument(
-        "--eval-freq",
-        type=count("--eval-freq", 1),
-        default=None,
-        help="environment steps between validation evaluations (default 20000)",
-    )
-    run.add_argument(
-        "--eval-cars",
-        type=count("--eval-cars", 1),
-        default=16,
-        help="validation roads per evaluation (default 16)",
-    )
-    run.add_argument(
-        "--checkpoint-freq",
-        type=count("--checkpoint-freq", 1),
-        default=None,
-        help="environment steps between checkpoints (default 100000)",
-    )
+    _training_options(run, "per trial")
     run.add_argument(
         "--scenario",
         default="C@20",
