@@ -1,7 +1,7 @@
-"""The sweep on Ray Tune: a two-trial sweep with tiny budgets on a local Ray, interrupted with
-Ctrl-C (SIGINT to the command) after its first trial and resumed: the resume trains the missing
-trial only, and the aggregate over seeds is written; the aggregate's statistics against
-rliable's definitions."""
+"""The sweep on Ray Tune: a two-trial sweep with tiny budgets on a local Ray; the same
+interrupted with Ctrl-C (SIGINT to the command) during its second trial and resumed, which
+trains the missing trial only (slow: ``-m slow``); bad sweeps refused before Ray starts; the
+aggregate's statistics against rliable's definitions."""
 
 from __future__ import annotations
 
@@ -55,17 +55,50 @@ def _trained(run: Path) -> bool:
     return config.is_file() and "timesteps_trained" in yaml.safe_load(config.read_text())
 
 
-def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
+def _tiny_sweep(tmp_path: Path, grid: str) -> tuple[Path, list[str]]:
+    """A sweep folder and the arguments of a two-trial sweep of tiny budgets (``grid``: the
+    two trials' n_timesteps), one trial at a time on one CPU."""
     hyperparams = tmp_path / "tiny.yml"
     hyperparams.write_text(TINY)
     sweep = tmp_path / "sweep"
-    # two trials run one after the other: 64 steps, then 6,000 steps (interrupted)
     args = ["sweep", "--out", str(sweep), "--seeds", "1", "--variants", "exact",
-            "--grid", "n_timesteps=64,6000", "--hyperparams", str(hyperparams),
+            "--grid", f"n_timesteps={grid}", "--hyperparams", str(hyperparams),
             "--env-kwargs", '{"episode_length": 0.3}', "--eval-freq", "256", "--eval-cars", "2",
             "--checkpoint-freq", "64", "--scenario", "C@20", "--scenarios", "C@20",
-            "--benchmark-seeds", "2", "--episode-length", "0.5", "--controllers", "skyhook",
-            "--cpus", "1", "--max-concurrent", "1"]  # fmt: skip
+            "--benchmark-seeds", "2", "--episode-length", "0.5", "--cpus", "1",
+            "--max-concurrent", "1"]  # fmt: skip
+    return sweep, args
+
+
+def test_a_two_trial_sweep_runs_on_a_local_ray(tmp_path, capsys):
+    """Two trials in one sweep on a local Ray, in this process: each a run folder with its
+    validation evaluations and its benchmark result in Ray Tune's records, then the compare of
+    both with the aggregate over their seeds."""
+    from mr_suspension_env.cli import main
+
+    sweep, args = _tiny_sweep(tmp_path, "256,512")
+    assert main([*args, "--controllers", "none"]) == 0
+    runs = [trial_folder(sweep, "exact", "ppo", 0, f"n_timesteps={n}") for n in (256, 512)]
+    for run, steps in zip(runs, (256, 512), strict=True):
+        assert yaml.safe_load((run / "config.yaml").read_text())["timesteps_trained"] >= steps
+        assert (run / "evaluations.csv").read_text().count("\n") >= 2  # header and a row
+    finished = 0
+    for result in (sweep / "tune").glob("trial_*/result.json"):
+        rows = [json.loads(line) for line in result.read_text().splitlines() if line.strip()]
+        assert rows[0]["phase"] == "validation"  # reported as it trained
+        finished += rows[-1]["phase"] == "benchmark"
+    assert finished == 2
+    summary = json.loads((sweep / "benchmark" / "aggregate.json").read_text())
+    assert set(summary["groups"]) == {group_name(run) for run in runs}
+    assert summary["reference"] is None  # --controllers none: no controller to beat
+    assert "a_w" in capsys.readouterr().err  # each trial's benchmark figure
+
+
+@pytest.mark.slow  # two sweeps' Ray start-ups and a resumed training: about 80 s
+def test_an_interrupted_sweep_resumes_only_its_missing_trial(tmp_path):
+    # two trials run one after the other: 64 steps, then 6,000 steps (interrupted)
+    sweep, args = _tiny_sweep(tmp_path, "64,6000")
+    args += ["--controllers", "skyhook"]
     first = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=64")
     second = trial_folder(sweep, "exact", "ppo", 0, "n_timesteps=6000")
     env = {**os.environ, "RAY_DEDUP_LOGS": "0"}
