@@ -137,7 +137,7 @@ def run_trial(config: dict[str, Any]) -> None:
         )
     seconds = time.perf_counter() - start
     trained = yaml.safe_load((run / "config.yaml").read_text())
-    steps = int(trained.get("timesteps_trained", trained["timesteps"]))
+    steps = int(trained["timesteps_trained"])
     final = {"timesteps": steps, "phase": "benchmark", "run": str(run)}
     if not done:
         final["steps_per_second"] = steps / seconds if resume is None else float("nan")

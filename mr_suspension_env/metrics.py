@@ -225,7 +225,7 @@ class EpisodeMetrics:
             "comfort": comfort_label(aw_rms),
             "deflection_rms": math.sqrt(s["d2"]),
             "deflection_max": float(row[M.max_deflection]),
-            "dynamic_tyre_load_rms": math.sqrt(s["tyre2"]) / self.static_load[i],
+            "dynamic_tyre_load_rms": math.sqrt(s["tyre2"]) / float(self.static_load[i]),
             "tyre_lift_offs": int(row[M.lift_offs]),
             "bump_stop_contacts": int(row[M.contacts]),
             "coil_power_mean": s["power"],
