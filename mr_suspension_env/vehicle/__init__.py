@@ -5,6 +5,8 @@
 * :mod:`~mr_suspension_env.vehicle.equations`: the quarter car's equations of motion as
   compiled scalar functions, the one definition every path runs, and the packing of the
   vehicle's parameter block.
+* :mod:`~mr_suspension_env.vehicle.half_car`: the half car's parameters and linear model (the
+  first part of the half and full cars; no environment on them yet).
 """
 
 from mr_suspension_env.vehicle.quarter_car import (

@@ -1,0 +1,153 @@
+"""The half car (pitch plane): its parameters and its linear model for python-control.
+
+The first part of the half and full cars (issue 26): the environment, the compiled equations
+and the benchmark scenarios on this vehicle come next; this module is what they and the MIMO
+LQR will share.
+
+One side of the vehicle: a rigid body of mass m (half the body's) and pitch inertia I (half
+the body's) on a front and a rear corner, each a quarter car's suspension (spring at the wheel,
+damper at its motion ratio r, tyre) under an unsprung mass. The body's centre of gravity lies
+a behind the front axle and b ahead of the rear one (wheelbase L = a + b). Coordinates follow
+ISO 8855 (x forward, z up): heave z of the centre of gravity, pitch theta positive nose down,
+so the body moves by z_f = z - a theta over the front axle and z_r = z + b theta over the rear;
+each corner's deflection is d = z_body - z_u (positive extension), as in the quarter car.
+
+Default vehicle: the quarter car's mid-size SUV (:mod:`mr_suspension_env.vehicle.quarter_car`),
+one side of it: 900 kg of the body's 1,800 kg, the centre of gravity 1.35 m behind the front
+axle on a 2.8 m wheelbase (52 % of the body on the front axle: 466 kg a front corner, where the
+quarter car rounds to 450 kg), a pitch inertia of half the body's at a dynamic index
+I / (m a b) of 1.1 (passenger cars lie near 1: T. D. Gillespie, Fundamentals of Vehicle
+Dynamics, SAE 1992, ch. 5; 1 would decouple the axles exactly), the quarter car's wheel rate
+(35 kN/m) in front and a 10 % stiffer rear (38.5 kN/m: a rear ride frequency about 10 % above
+the front's, Olley's flat-ride rule in Gillespie ch. 5), its unsprung masses, tyres and the MR
+damper at a motion ratio of 0.4 on both axles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from mr_suspension_env.dampers.base import FloatArray
+
+#: The axles, front first, in every per-axle field and array.
+AXLES = ("front", "rear")
+
+
+@dataclass(frozen=True)
+class HalfCarParams:
+    """Half-car parameters, SI units; per-axle values are (front, rear). Validated on
+    construction."""
+
+    sprung_mass: float = 900.0  # kg, half the body
+    pitch_inertia: float = 1937.9  # kg m^2, half the body's: 1.1 m a b
+    front_distance: float = 1.35  # m, a: centre of gravity to the front axle
+    rear_distance: float = 1.45  # m, b: centre of gravity to the rear axle
+    unsprung_mass: tuple[float, float] = (50.0, 50.0)  # kg
+    spring_stiffness: tuple[float, float] = (35e3, 38.5e3)  # N/m, wheel rates
+    tyre_stiffness: tuple[float, float] = (220e3, 220e3)  # N/m
+    tyre_damping: tuple[float, float] = (0.0, 0.0)  # N s/m
+    motion_ratio: tuple[float, float] = (0.4, 0.4)  # damper stroke per unit of wheel travel
+    gravity: float = 9.81  # m/s^2
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            pair = isinstance(value, tuple | list)
+            values = tuple(value) if pair else (value,)
+            if pair != (f.type.startswith("tuple")) or (pair and len(values) != 2):
+                shape = "a (front, rear) pair" if f.type.startswith("tuple") else "a number"
+                raise TypeError(f"HalfCarParams.{f.name} must be {shape}; got {value!r}")
+            for v in values:
+                if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
+                    raise TypeError(f"HalfCarParams.{f.name} must hold numbers; got {value!r}")
+                zero = f.name == "tyre_damping"
+                if not math.isfinite(v) or v < 0 or (v == 0 and not zero):
+                    rule = ">= 0" if zero else "> 0"
+                    raise ValueError(f"HalfCarParams.{f.name} must be finite and {rule}; got {v}")
+            if pair:
+                object.__setattr__(self, f.name, tuple(float(v) for v in values))
+
+    @property
+    def wheelbase(self) -> float:
+        return self.front_distance + self.rear_distance
+
+    @property
+    def dynamic_index(self) -> float:
+        """I / (m a b): 1 makes the front and the rear corner independent quarter cars."""
+        return self.pitch_inertia / (self.sprung_mass * self.front_distance * self.rear_distance)
+
+    @property
+    def axle_sprung_mass(self) -> tuple[float, float]:
+        """The body's static share on each axle [kg]: m b / L, m a / L."""
+        m, length = self.sprung_mass, self.wheelbase
+        return m * self.rear_distance / length, m * self.front_distance / length
+
+    @property
+    def static_tyre_load(self) -> tuple[float, float]:
+        """Each tyre's static load [N]: its axle's body share and its unsprung mass."""
+        return tuple(
+            (body + wheel) * self.gravity
+            for body, wheel in zip(self.axle_sprung_mass, self.unsprung_mass, strict=True)
+        )
+
+
+def linear_state_space(
+    params: HalfCarParams, damping: tuple[float, float] = (0.0, 0.0)
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Linear half car (A, B, C, D) for python-control, with the two damper forces as inputs.
+
+    States x = (d_f, d_r, v_z, omega, z_uf - z_rf, z_ur - z_rr, v_uf, v_ur): the suspension
+    deflections, the body's heave and pitch rates, the tyre deflections and the wheel
+    velocities. Inputs u = (F_f, F_r, v_rf, v_rr): an extra force on each damper axis (> 0
+    resists extension; the wheel sees r F) and the road's vertical velocity under each wheel.
+    Outputs y = (a_z, alpha, d_f, d_r, z_uf - z_rf, z_ur - z_rr, N_f - N_0f, N_r - N_0r): heave
+    and pitch accelerations at the centre of gravity, deflections, tyre deflections and dynamic
+    tyre loads. ``damping`` [N s/m] is a linear damper on each damper axis (0 for the bare
+    spring-mass system, e.g. when F is the whole damper force). Bump stops and tyre lift-off
+    are left out, as in the quarter car's model.
+    """
+    for c in damping:
+        if not (math.isfinite(c) and c >= 0):
+            raise ValueError(f"damping must be finite and >= 0 N s/m per axle; got {damping}")
+    m, inertia = params.sprung_mass, params.pitch_inertia
+    lever = np.array([-params.front_distance, params.rear_distance])  # z_body = z + lever theta
+    r = np.array(params.motion_ratio)
+    k, kt, ct = (np.array(v) for v in (params.spring_stiffness, params.tyre_stiffness,
+                                       params.tyre_damping))  # fmt: skip
+    c = np.array(damping) * r**2  # each damper's damping at its wheel
+    mu = np.array(params.unsprung_mass)
+    n = 8
+    a, b = np.zeros((n, n)), np.zeros((n, 4))
+    d_, vz, om, tyre, vu = slice(0, 2), 2, 3, slice(4, 6), slice(6, 8)
+    # kinematics: d' = v_z + lever omega - v_u, tyre deflection' = v_u - v_r
+    a[d_, vz] = 1.0
+    a[d_, om] = lever
+    a[d_, vu] = -np.eye(2)
+    a[tyre, vu] = np.eye(2)
+    b[tyre, 2:] = -np.eye(2)
+    # the suspension force on the body at each corner: S = -k d - c d' - r F (rows of x and u)
+    s_x = np.zeros((2, n))
+    s_x[:, d_] = -np.diag(k)
+    s_x -= c[:, None] * a[d_]
+    s_u = np.zeros((2, 4))
+    s_u[:, :2] = -np.diag(r)
+    # the tyre force on each wheel from the road: T = kt (z_u - z_r) + ct (v_u - v_r)
+    t_x, t_u = np.zeros((2, n)), np.zeros((2, 4))
+    t_x[:, tyre] = np.diag(kt)
+    t_x[:, vu] = np.diag(ct)
+    t_u[:, 2:] = -np.diag(ct)
+    a[vz] = s_x.sum(axis=0) / m
+    b[vz] = s_u.sum(axis=0) / m
+    a[om] = (lever @ s_x) / inertia
+    b[om] = (lever @ s_u) / inertia
+    a[vu] = (-s_x - t_x) / mu[:, None]
+    b[vu] = (-s_u - t_u) / mu[:, None]
+    cmat = np.vstack([a[vz], a[om], np.eye(n)[:2], np.eye(n)[4:6], -t_x])
+    dmat = np.vstack([b[vz], b[om], np.zeros((4, 4)), -t_u])
+    return a, b, cmat, dmat
+
+
+__all__ = ["AXLES", "HalfCarParams", "linear_state_space"]
