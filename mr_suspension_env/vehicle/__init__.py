@@ -5,8 +5,10 @@
 * :mod:`~mr_suspension_env.vehicle.equations`: the quarter car's equations of motion as
   compiled scalar functions, the one definition every path runs, and the packing of the
   vehicle's parameter block.
-* :mod:`~mr_suspension_env.vehicle.half_car`: the half car's parameters and linear model (the
-  first part of the half and full cars; no environment on them yet).
+* :mod:`~mr_suspension_env.vehicle.half_car` and :mod:`~mr_suspension_env.vehicle.full_car`:
+  the half and the full car's parameters and linear models, built by
+  :mod:`~mr_suspension_env.vehicle.corners` (a rigid body on suspended corners): the first
+  part of the half and full cars, no environment on them yet.
 """
 
 from mr_suspension_env.vehicle.quarter_car import (

@@ -2,7 +2,8 @@
 
 The first part of the half and full cars (issue 26): the environment, the compiled equations
 and the benchmark scenarios on this vehicle come next; this module is what they and the MIMO
-LQR will share.
+LQR will share. The linear model is :func:`~mr_suspension_env.vehicle.corners.linear_model`'s
+body on two corners.
 
 One side of the vehicle: a rigid body of mass m (half the body's) and pitch inertia I (half
 the body's) on a front and a rear corner, each a quarter car's suspension (spring at the wheel,
@@ -31,6 +32,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.vehicle.corners import CORNER_FIELDS, check_damping, linear_model
 
 #: The axles, front first, in every per-axle field and array.
 AXLES = ("front", "rear")
@@ -105,49 +107,22 @@ def linear_state_space(
     resists extension; the wheel sees r F) and the road's vertical velocity under each wheel.
     Outputs y = (a_z, alpha, d_f, d_r, z_uf - z_rf, z_ur - z_rr, N_f - N_0f, N_r - N_0r): heave
     and pitch accelerations at the centre of gravity, deflections, tyre deflections and dynamic
-    tyre loads. ``damping`` [N s/m] is a linear damper on each damper axis (0 for the bare
-    spring-mass system, e.g. when F is the whole damper force). Bump stops and tyre lift-off
-    are left out, as in the quarter car's model.
+    tyre loads (:func:`~mr_suspension_env.vehicle.corners.linear_model`). ``damping``
+    [N s/m] is a linear damper on each damper axis (0 for the bare spring-mass system, e.g.
+    when F is the whole damper force). Bump stops and tyre lift-off are left out, as in the
+    quarter car's model.
     """
-    for c in damping:
-        if not (math.isfinite(c) and c >= 0):
-            raise ValueError(f"damping must be finite and >= 0 N s/m per axle; got {damping}")
-    m, inertia = params.sprung_mass, params.pitch_inertia
-    lever = np.array([-params.front_distance, params.rear_distance])  # z_body = z + lever theta
-    r = np.array(params.motion_ratio)
-    k, kt, ct = (np.array(v) for v in (params.spring_stiffness, params.tyre_stiffness,
-                                       params.tyre_damping))  # fmt: skip
-    c = np.array(damping) * r**2  # each damper's damping at its wheel
-    mu = np.array(params.unsprung_mass)
-    n = 8
-    a, b = np.zeros((n, n)), np.zeros((n, 4))
-    d_, vz, om, tyre, vu = slice(0, 2), 2, 3, slice(4, 6), slice(6, 8)
-    # kinematics: d' = v_z + lever omega - v_u, tyre deflection' = v_u - v_r
-    a[d_, vz] = 1.0
-    a[d_, om] = lever
-    a[d_, vu] = -np.eye(2)
-    a[tyre, vu] = np.eye(2)
-    b[tyre, 2:] = -np.eye(2)
-    # the suspension force on the body at each corner: S = -k d - c d' - r F (rows of x and u)
-    s_x = np.zeros((2, n))
-    s_x[:, d_] = -np.diag(k)
-    s_x -= c[:, None] * a[d_]
-    s_u = np.zeros((2, 4))
-    s_u[:, :2] = -np.diag(r)
-    # the tyre force on each wheel from the road: T = kt (z_u - z_r) + ct (v_u - v_r)
-    t_x, t_u = np.zeros((2, n)), np.zeros((2, 4))
-    t_x[:, tyre] = np.diag(kt)
-    t_x[:, vu] = np.diag(ct)
-    t_u[:, 2:] = -np.diag(ct)
-    a[vz] = s_x.sum(axis=0) / m
-    b[vz] = s_u.sum(axis=0) / m
-    a[om] = (lever @ s_x) / inertia
-    b[om] = (lever @ s_u) / inertia
-    a[vu] = (-s_x - t_x) / mu[:, None]
-    b[vu] = (-s_u - t_u) / mu[:, None]
-    cmat = np.vstack([a[vz], a[om], np.eye(n)[:2], np.eye(n)[4:6], -t_x])
-    dmat = np.vstack([b[vz], b[om], np.zeros((4, 4)), -t_u])
-    return a, b, cmat, dmat
+    check_damping(damping, 2)
+    levers = [[1.0, -params.front_distance], [1.0, params.rear_distance]]
+    return linear_model([params.sprung_mass, params.pitch_inertia], levers, corners(params),
+                        damping)  # fmt: skip
+
+
+def corners(params) -> dict[str, FloatArray]:
+    """The per-corner arrays of :func:`~mr_suspension_env.vehicle.corners.linear_model`,
+    from the per-axle pairs of ``params`` (a half car's; a full car's repeat each pair for the
+    left and the right corner)."""
+    return {name: np.array(getattr(params, name), dtype=float) for name in CORNER_FIELDS}
 
 
 __all__ = ["AXLES", "HalfCarParams", "linear_state_space"]
