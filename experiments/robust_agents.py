@@ -62,10 +62,19 @@ def main() -> None:
           "each agent's change against the case's 0 A minus its change in the design case; "
           "mean over the roads in percentage points, ± 95 % interval (negative: the randomised "
           "agent loses less). Each agent's own loss follows in brackets (exact, "
-          "randomised).")  # fmt: skip
+          "randomised). The first row compares the agents on the design model itself: the "
+          "randomised agent's change against 0 A minus the exact agent's (each agent's own in "
+          "brackets).")  # fmt: skip
     print()
     print("| case | " + " | ".join(FIGURES.values()) + " |")
     print("|---" * (len(FIGURES) + 1) + "|")
+    design = changes["design"]
+    cells = []
+    for figure in FIGURES:  # on the design model: the randomised agent against the exact one
+        mean, half = interval(100 * (design["randomised"][figure] - design["exact"][figure]))
+        own = ", ".join(f"{100 * design[a][figure].mean():+.1f}" for a in ("exact", "randomised"))
+        cells.append(f"{mean:+.1f} ± {half:.1f} ({own})")
+    print("| design: the change against 0 A, randomised minus exact | " + " | ".join(cells) + " |")
     for name, by_agent in changes.items():
         if name == "design":
             continue
