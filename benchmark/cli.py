@@ -9,8 +9,6 @@ Stable-Baselines3, torch and PyYAML are imported for them alone.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import importlib.util
 import json
 import sys
 import time
@@ -21,7 +19,7 @@ from tqdm import tqdm
 
 from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.base.arguments import count, names, positive
-from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_figure, sweep_groups
+from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_figure
 from mr_suspension_env.benchmark.aggregate import markdown as aggregate_markdown
 from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
 from mr_suspension_env.benchmark.protocol import (
@@ -39,6 +37,7 @@ from mr_suspension_env.benchmark.robustness import markdown as robustness_markdo
 from mr_suspension_env.benchmark.robustness import robustness
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
+from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_policies
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
@@ -212,90 +211,6 @@ def _output_folder(text: str) -> Path:
     return folder
 
 
-#: The damper, vehicle and preview sensor of an agent whose configuration names none of them:
-#: the environment's.
-TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv", "preview": False}
-
-
-def _agents(
-    paths: list[Path],
-    env_kwargs: dict[str, str],
-    taken: dict[str, Path | None],
-    shipped: bool = False,
-    allow_mismatch: bool = False,
-    labels: list[str] | None = None,
-) -> list:
-    """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
-    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note;
-    with ``allow_mismatch`` it runs, its name saying what it was trained on. One trained with
-    or without the preview sensor, unlike the run, is refused or left out always: its
-    observation has another size. Names are unique: ``taken`` maps the names in use to their
-    run folders (None for other policies) and gains the new ones; ``labels``, if given, name
-    the agents (one per path) instead of their run folders."""
-    if not paths:
-        return []
-    from mr_suspension_env.agents.policy import agent_policy, run_folder
-
-    agents = []
-    for k, path in enumerate(paths):
-        run = run_folder(Path(path))[0].resolve()
-        if run in taken.values():
-            if shipped:  # also given with --agent: it runs once
-                continue
-            raise ValueError(f"the agent {path} is given twice")
-        agent = agent_policy(path, None if labels is None else labels[k])
-        trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
-                   for key in TRAINED_DEFAULTS}  # fmt: skip
-        wrong = [key for key in trained if trained[key] != env_kwargs[key]]
-        runs = not wrong or (allow_mismatch and "preview" not in wrong)
-        name = agent.name
-        if name in taken:  # two run folders of one name: the parent folder tells them apart
-            name = f"agent:{run.parent.name}/{run.name}"
-        if wrong and runs:
-            name += " [trained on " + ", ".join(str(trained[key]) for key in wrong) + "]"
-        agent = dataclasses.replace(agent, name=name)
-        taken[agent.name] = run
-        if runs:
-            agents.append(agent)
-            continue
-        what = ", ".join(f"{key}={trained[key]!r}" for key in wrong)
-        if shipped:
-            print(f"note: the shipped agent {agent.name} (trained with {what}) is left out",
-                  file=sys.stderr)  # fmt: skip
-            continue
-        ran = ", ".join(f"{key}={env_kwargs[key]!r}" for key in wrong)
-        hint = (
-            "its observation has another size" if "preview" in wrong else "--allow-mismatch runs it"
-        )
-        raise ValueError(f"{path} was trained with {what}; compare runs {ran} ({hint})")
-    return agents
-
-
-def _sweep_agents(
-    sweeps: list[Path],
-    env_kwargs: dict[str, str],
-    taken: dict[str, Path | None],
-    allow_mismatch: bool,
-) -> dict[str, list]:
-    """{group: its agents} of every finished trial of the sweeps, named by their folders
-    (``<variant>/<run>``, after the sweep's folder name when there are several sweeps)."""
-    if sweeps and importlib.util.find_spec("rliable") is None:
-        raise ValueError("--agents-from aggregates with rliable: pip install -e '.[sweep]'")
-    groups: dict[str, list] = {}
-    for sweep in sweeps:
-        prefix = f"{Path(sweep).resolve().name}/" if len(sweeps) > 1 else ""
-        for group, runs in sweep_groups(Path(sweep)).items():
-            labels = [f"agent:{prefix}{run.parent.name}/{run.name}" for run in runs]
-            clash = [label for label in labels if label in taken]
-            if clash:
-                raise ValueError(
-                    f"two sweeps give the agent names {clash}: name their folders apart"
-                )
-            groups[prefix + group] = _agents(runs, env_kwargs, taken, allow_mismatch=allow_mismatch,
-                                             labels=labels)  # fmt: skip
-    return groups
-
-
 def _compile_first(env_kwargs: dict[str, str]) -> None:
     """One step of two cars with the Kalman observation: whatever kernels the run needs and the
     cache lacks compile now, announced on lines of their own, not under the progress bar
@@ -327,13 +242,15 @@ def compare(args: argparse.Namespace) -> int:
         )
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
         mismatch = args.allow_mismatch
-        policies += _agents(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
-        groups = _sweep_agents(args.agents_from, env_kwargs, taken, mismatch)
+        policies += agent_policies(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
+        groups = sweep_agent_policies(args.agents_from, env_kwargs, taken, mismatch)
         policies += [agent for agents in groups.values() for agent in agents]
         groups = {group: [agent.name for agent in agents] for group, agents in groups.items()}
         if not args.no_shipped:
             shipped = shipped_agents()
-            policies += _agents(shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch)
+            policies += agent_policies(
+                shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch
+            )
         out = _output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)

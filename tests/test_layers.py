@@ -39,6 +39,7 @@ LAYERS = (
     (
         "mr_suspension_env.cli",
         "mr_suspension_env.benchmark.cli",
+        "mr_suspension_env.benchmark.trained",
         "mr_suspension_env.agents.cli",
         "mr_suspension_env",
     ),

@@ -27,7 +27,7 @@ from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.agents.config import load_hyperparams
 from mr_suspension_env.agents.train import train
 from mr_suspension_env.agents.vec_env import NativeVecEnv
-from mr_suspension_env.benchmark.cli import _agents
+from mr_suspension_env.benchmark.trained import agent_policies as _agents
 from mr_suspension_env.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
