@@ -296,6 +296,7 @@ def sweep_command(args: argparse.Namespace) -> int:
         from mr_suspension_env.agents.config import parse_env_kwargs
         from mr_suspension_env.agents.sweep import (
             VARIANTS,
+            check_budgets,
             print_results,
             settings_of,
             sweep,
@@ -313,6 +314,7 @@ def sweep_command(args: argparse.Namespace) -> int:
             trial_list = trials(args.algos, args.seeds, args.variants, dict(args.grid))
             env_kwargs = parse_env_kwargs(args.env_kwargs)
             settings = _sweep_settings(args, env_kwargs, VARIANTS)
+            check_budgets(trial_list, settings)
         if not args.aggregate_only:
             results = sweep(out, settings, [] if args.resume else trial_list, args.address,
                             args.cpus, args.resume, args.max_concurrent)  # fmt: skip

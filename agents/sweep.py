@@ -40,8 +40,9 @@ import yaml
 
 from mr_suspension_env.agents import ALGOS
 from mr_suspension_env.agents.checkpoints import has_model
+from mr_suspension_env.agents.config import load_hyperparams
 from mr_suspension_env.agents.policy import agent_policy
-from mr_suspension_env.agents.train import train
+from mr_suspension_env.agents.train import INTERVALS, check_budget, train
 from mr_suspension_env.benchmark.aggregate import trial_folder
 from mr_suspension_env.benchmark.protocol import (
     COMFORT,
@@ -98,6 +99,21 @@ def trials(
         out.append({"algo": algo, "seed": k * SEED_STRIDE, "variant": variant, "point": label,
                     "overrides": overrides})  # fmt: skip
     return out
+
+
+def check_budgets(trial_list: list[dict[str, Any]], settings: dict[str, Any]) -> None:
+    """Refuse, before Ray starts, a budget below one rollout of a trial's algorithm (what its
+    training would refuse): each algorithm and grid point once."""
+    seen = set()
+    for trial in trial_list:
+        key = (trial["algo"], trial["point"])
+        if key in seen:
+            continue
+        seen.add(key)
+        params = load_hyperparams(trial["algo"], settings["hyperparams"]) | trial["overrides"]
+        timesteps = int(settings["timesteps"] or params["n_timesteps"])
+        eval_freq = settings["eval_freq"] or INTERVALS["eval_freq"]
+        check_budget(trial["algo"], params, int(params.get("n_envs", 16)), timesteps, eval_freq)
 
 
 def run_trial(config: dict[str, Any]) -> None:

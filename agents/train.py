@@ -161,7 +161,7 @@ def train(
     checkpoint_freq = intervals["checkpoint_freq"] if checkpoint_freq is None else checkpoint_freq
     n_envs = int(params.pop("n_envs", 16))
     params.pop("n_timesteps", None)
-    _check_budget(algo, params, n_envs, timesteps, eval_freq)
+    check_budget(algo, params, n_envs, timesteps, eval_freq)
     check_training_seeds(seed, n_envs)  # before the run folder exists
     policy = params.pop("policy", "MlpPolicy")
     normalize = normalize_options(params.pop("normalize", None))
@@ -208,7 +208,7 @@ def train(
     return run
 
 
-def _check_budget(algo: str, params: dict[str, Any], n_envs: int, timesteps: int,
+def check_budget(algo: str, params: dict[str, Any], n_envs: int, timesteps: int,
                   eval_freq: int) -> None:  # fmt: skip
     """A budget under one rollout is refused; an evaluation interval beyond it is reported.
     PPO learns in whole rollouts (n_steps per car), SAC and TD3 in steps of all cars."""
@@ -383,4 +383,4 @@ def _versions() -> dict[str, str]:
     }
 
 
-__all__ = ["TrainingInterrupted", "algorithm_class", "make_envs", "train"]
+__all__ = ["TrainingInterrupted", "algorithm_class", "check_budget", "make_envs", "train"]

@@ -1,10 +1,11 @@
 """Aggregates over training seeds, as RL papers now report them (rliable: Agarwal et al., "Deep
 Reinforcement Learning at the Edge of the Statistical Precipice", NeurIPS 2021).
 
-An agent's score on a scenario is its comfort gain: the paired change of the Wk-weighted RMS
-body acceleration against 0 A on the scenario's evaluation roads, in % of 0 A's (positive:
-more comfortable). A group is one algorithm and variant over its training seeds (the runs);
-the scenarios are the tasks. For each group the table gives the interquartile mean (IQM) and
+An agent's score on a random-road scenario is its comfort gain: the paired change of the
+Wk-weighted RMS body acceleration against 0 A on the scenario's evaluation roads, in % of 0 A's
+(positive: more comfortable). A group is one algorithm and variant over its training seeds
+(the runs); the random-road scenarios are the tasks (a bump, the same road for every seed, is
+not). For each group the table gives the interquartile mean (IQM) and
 the mean over runs and tasks with stratified-bootstrap 95 % intervals (rliable's
 ``get_interval_estimates``: the runs of each task resampled), and the probability of improvement
 over the best classical controller (the controller with the highest mean score; deterministic
@@ -57,7 +58,10 @@ def sweep_groups(sweep: Path) -> dict[str, list[Path]]:
     """{group: its finished trials' run folders} of the sweep at ``sweep``."""
     trials = sweep / TRIALS
     if not trials.is_dir():
-        raise FileNotFoundError(f"{sweep} is not a sweep of mr-suspension sweep: no {trials}")
+        raise FileNotFoundError(
+            f"{sweep} holds no trials of mr-suspension sweep (no {trials}: not a sweep, or one "
+            "whose trials never started)"
+        )
     groups: dict[str, list[Path]] = {}
     for run in sorted(trials.glob("*/*")):
         config = run / "config.yaml"  # train records timesteps_trained after the final files
@@ -69,10 +73,16 @@ def sweep_groups(sweep: Path) -> dict[str, list[Path]]:
     return groups
 
 
+def tasks(result: Result) -> list:
+    """The aggregate's tasks: the random-road scenarios of ``result`` (a deterministic scenario,
+    one road the same for every seed, is no sample of a task's roads)."""
+    return [scenario for scenario in result.scenarios if scenario.random]
+
+
 def scores(result: Result, policy: str) -> np.ndarray:
-    """The policy's comfort gain [%] on each scenario of ``result`` (shape (tasks,))."""
+    """The policy's comfort gain [%] on each task of ``result`` (shape (tasks,))."""
     gains = []
-    for scenario in result.scenarios:
+    for scenario in tasks(result):
         change, _, base = result.change(scenario.name, policy, COMFORT)
         gains.append(-100.0 * change / base)
     return np.array(gains)
@@ -112,18 +122,27 @@ def aggregate(result: Result, groups: Mapping[str, Sequence[str]]) -> dict:
         "iqm": lambda x: np.array([metrics.aggregate_iqm(x)]),
         "mean": lambda x: np.array([metrics.aggregate_mean(x)]),
     }
-    out: dict = {"tasks": [s.name for s in result.scenarios], "reference": best, "groups": {}}
+    out: dict = {"tasks": [s.name for s in tasks(result)], "reference": best, "groups": {}}
     for group, matrix in matrices.items():
         state = np.random.RandomState(BOOTSTRAP_SEED)  # per group: whatever others there are
+        single = matrix.shape[0] == 1  # one run: nothing to resample, the interval is the point
         entry: dict = {"runs": int(matrix.shape[0]), "scores": matrix.round(4).tolist()}
         for figure, func in figures.items():
+            if single:
+                entry[figure] = [float(func(matrix)[0])] * 3
+                continue
             point, ci = _interval(rly, {group: matrix}, func, state)
             entry[figure] = [float(point[group][0]), *map(float, ci[group][:, 0])]
         if best is not None and group != best:
-            pair = {group: (matrix, matrices[best])}
-            point, ci = _interval(rly, pair, metrics.probability_of_improvement, state, POI_REPS)
-            probability = [np.ravel(point[group])[0], *np.ravel(ci[group])]
-            entry["probability_of_improvement"] = [float(v) for v in probability]
+            if single:
+                chance = float(metrics.probability_of_improvement(matrix, matrices[best]))
+                entry["probability_of_improvement"] = [chance] * 3
+            else:
+                pair = {group: (matrix, matrices[best])}
+                point, ci = _interval(rly, pair, metrics.probability_of_improvement, state,
+                                      POI_REPS)  # fmt: skip
+                probability = [np.ravel(point[group])[0], *np.ravel(ci[group])]
+                entry["probability_of_improvement"] = [float(v) for v in probability]
         out["groups"][group] = entry
     return out
 

@@ -243,6 +243,8 @@ def compare(args: argparse.Namespace) -> int:
         taken: dict[str, Path | None] = {policy.name: None for policy in policies}
         mismatch = args.allow_mismatch
         policies += agent_policies(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
+        if args.agents_from and not any(scenario.random for scenario in scenarios):
+            raise ValueError("--agents-from aggregates over random-road scenarios: name one")
         groups = sweep_agent_policies(args.agents_from, env_kwargs, taken, mismatch)
         policies += [agent for agents in groups.values() for agent in agents]
         groups = {group: [agent.name for agent in agents] for group, agents in groups.items()}

@@ -79,6 +79,9 @@ def sweep_agent_policies(
     (``<variant>/<run>``, after the sweep's folder name when there are several sweeps)."""
     if sweeps and importlib.util.find_spec("rliable") is None:
         raise ValueError("--agents-from aggregates with rliable: pip install -e '.[sweep]'")
+    folders = [Path(sweep).resolve() for sweep in sweeps]
+    if len(set(folders)) != len(folders):
+        raise ValueError(f"--agents-from: each sweep once, please; got {[str(s) for s in sweeps]}")
     groups: dict[str, list] = {}
     for sweep in sweeps:
         prefix = f"{Path(sweep).resolve().name}/" if len(sweeps) > 1 else ""

@@ -160,6 +160,10 @@ def test_the_aggregate_follows_rliables_definitions():
     assert summary["reference"] == "skyhook"
     beaten = np.mean(gains > 1.0, axis=0).mean()  # P(X > Y) per task, averaged over tasks
     assert entry["probability_of_improvement"][0] == pytest.approx(beaten, abs=1e-6)
+    # one run: no bootstrap, the interval is the point
+    one = aggregate(result, {"one": names[:1]})["groups"]["one"]
+    assert one["iqm"] == [pytest.approx(gains[0].mean())] * 3
+    assert one["probability_of_improvement"] == [pytest.approx(np.mean(gains[0] > 1.0))] * 3
 
 
 @pytest.mark.parametrize(
@@ -170,6 +174,7 @@ def test_the_aggregate_follows_rliables_definitions():
         (["--scenarios", "Z@20"], "Z@20"),
         (["--env-kwargs", '{"speed": -1}'], "speed"),
         (["--resume"], "not a sweep folder"),
+        (["--timesteps", "100"], "less than one rollout of ppo"),
     ],
 )
 def test_a_bad_sweep_is_refused_before_ray_starts(args, message, tmp_path, capsys):
@@ -184,4 +189,4 @@ def test_compare_refuses_a_folder_that_is_not_a_sweep(tmp_path, capsys):
     from mr_suspension_env.cli import main
 
     assert main(["compare", "--agents-from", str(tmp_path), "--no-shipped", "--quick"]) == 2
-    assert "is not a sweep of mr-suspension sweep" in capsys.readouterr().err
+    assert "holds no trials of mr-suspension sweep" in capsys.readouterr().err
