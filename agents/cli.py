@@ -249,6 +249,11 @@ def add_sweep(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="no training: benchmark and aggregate the finished trials in --out",
     )
+    run.add_argument(
+        "--no-compare",
+        action="store_true",
+        help="train only, no final comparison (run it later with --aggregate-only)",
+    )
     run.set_defaults(run=sweep_command)
 
 
@@ -327,7 +332,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     except (ValueError, TypeError, FileNotFoundError, FileExistsError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    code = _benchmark_sweep(out, settings)
+    code = 0 if args.no_compare else _benchmark_sweep(out, settings)
     if failed:  # the finished trials are compared; the command still fails
         print("some trials failed (above); --resume runs them again", file=sys.stderr)
         return 1

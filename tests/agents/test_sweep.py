@@ -1,7 +1,8 @@
-"""The sweep on Ray Tune: a two-trial sweep with tiny budgets on a local Ray; the same
+"""The sweep on Ray Tune: a two-trial sweep with tiny budgets on a local Ray, and the same
 interrupted with Ctrl-C (SIGINT to the command) during its second trial and resumed, which
-trains the missing trial only (slow: ``-m slow``); bad sweeps refused before Ray starts; the
-aggregate's statistics against rliable's definitions."""
+trains the missing trial only (both slow, ``-m slow``: Ray's start-up alone would take the
+default run past its five minutes); bad sweeps refused before Ray starts; the aggregate's
+statistics against rliable's definitions."""
 
 from __future__ import annotations
 
@@ -70,14 +71,17 @@ def _tiny_sweep(tmp_path: Path, grid: str) -> tuple[Path, list[str]]:
     return sweep, args
 
 
+@pytest.mark.slow  # Ray's start-up and its trial processes: about 40 s
 def test_a_two_trial_sweep_runs_on_a_local_ray(tmp_path, capsys):
     """Two trials in one sweep on a local Ray, in this process: each a run folder with its
-    validation evaluations and its benchmark result in Ray Tune's records, then the compare of
-    both with the aggregate over their seeds."""
+    validation evaluations and its benchmark result in Ray Tune's records; then (without Ray)
+    the compare of both with the aggregate over their seeds."""
     from mr_suspension_env.cli import main
 
     sweep, args = _tiny_sweep(tmp_path, "256,512")
-    assert main([*args, "--controllers", "none"]) == 0
+    assert main([*args, "--controllers", "none", "--no-compare"]) == 0
+    assert not (sweep / "benchmark").exists()
+    assert main(["sweep", "--out", str(sweep), "--aggregate-only"]) == 0
     runs = [trial_folder(sweep, "exact", "ppo", 0, f"n_timesteps={n}") for n in (256, 512)]
     for run, steps in zip(runs, (256, 512), strict=True):
         assert yaml.safe_load((run / "config.yaml").read_text())["timesteps_trained"] >= steps
