@@ -11,6 +11,8 @@ as in the quarter car (:func:`mr_suspension_env.vehicle.linear_state_space`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
@@ -18,6 +20,22 @@ from mr_suspension_env.dampers.base import FloatArray
 #: The per-corner parameters of :func:`linear_model`, by name.
 CORNER_FIELDS = ("unsprung_mass", "spring_stiffness", "tyre_stiffness", "tyre_damping",
                  "motion_ratio")  # fmt: skip
+
+
+def checked(owner: str, name: str, value, pair: bool, allow_zero: bool):
+    """``value`` of the parameter ``owner.name``, validated: a finite number (> 0, or >= 0 with
+    ``allow_zero``) or, with ``pair``, a (front, rear) pair of them, returned as floats;
+    TypeError or ValueError saying what the parameter takes."""
+    if isinstance(value, tuple | list) != pair or (pair and len(value) != 2):
+        shape = "a (front, rear) pair" if pair else "a number"
+        raise TypeError(f"{owner}.{name} must be {shape}; got {value!r}")
+    for v in value if pair else (value,):
+        if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
+            raise TypeError(f"{owner}.{name} must hold numbers; got {value!r}")
+        if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+            rule = ">= 0" if allow_zero else "> 0"
+            raise ValueError(f"{owner}.{name} must be finite and {rule}; got {v}")
+    return tuple(float(v) for v in value) if pair else value
 
 
 def check_damping(damping, n: int) -> None:

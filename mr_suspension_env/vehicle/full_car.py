@@ -20,13 +20,12 @@ symmetric road).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.vehicle.corners import check_damping, linear_model
+from mr_suspension_env.vehicle.corners import check_damping, checked, linear_model
 from mr_suspension_env.vehicle.half_car import HalfCarParams
 from mr_suspension_env.vehicle.half_car import corners as axle_corners
 
@@ -47,21 +46,10 @@ class FullCarParams:
     def __post_init__(self) -> None:
         if not isinstance(self.axles, HalfCarParams):
             raise TypeError(f"FullCarParams.axles must be a HalfCarParams; got {self.axles!r}")
-        for name, allow_zero in (("roll_inertia", False), ("track", False),
-                                 ("anti_roll_bar", True)):  # fmt: skip
-            value = getattr(self, name)
-            pair = name != "roll_inertia"
-            values = tuple(value) if pair and isinstance(value, tuple | list) else (value,)
-            if pair and len(values) != 2:
-                raise TypeError(f"FullCarParams.{name} must be a (front, rear) pair; got {value!r}")
-            for v in values:
-                if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
-                    raise TypeError(f"FullCarParams.{name} must hold numbers; got {value!r}")
-                if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-                    rule = ">= 0" if allow_zero else "> 0"
-                    raise ValueError(f"FullCarParams.{name} must be finite and {rule}; got {v}")
-            if pair:
-                object.__setattr__(self, name, tuple(float(v) for v in values))
+        for name, pair, allow_zero in (("roll_inertia", False, False), ("track", True, False),
+                                       ("anti_roll_bar", True, True)):  # fmt: skip
+            value = checked("FullCarParams", name, getattr(self, name), pair, allow_zero)
+            object.__setattr__(self, name, value)
 
     @property
     def sprung_mass(self) -> float:

@@ -26,13 +26,12 @@ damper at a motion ratio of 0.4 on both axles.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.vehicle.corners import CORNER_FIELDS, check_damping, linear_model
+from mr_suspension_env.vehicle.corners import CORNER_FIELDS, check_damping, checked, linear_model
 
 #: The axles, front first, in every per-axle field and array.
 AXLES = ("front", "rear")
@@ -56,21 +55,9 @@ class HalfCarParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            pair = isinstance(value, tuple | list)
-            values = tuple(value) if pair else (value,)
-            if pair != (f.type.startswith("tuple")) or (pair and len(values) != 2):
-                shape = "a (front, rear) pair" if f.type.startswith("tuple") else "a number"
-                raise TypeError(f"HalfCarParams.{f.name} must be {shape}; got {value!r}")
-            for v in values:
-                if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating):
-                    raise TypeError(f"HalfCarParams.{f.name} must hold numbers; got {value!r}")
-                zero = f.name == "tyre_damping"
-                if not math.isfinite(v) or v < 0 or (v == 0 and not zero):
-                    rule = ">= 0" if zero else "> 0"
-                    raise ValueError(f"HalfCarParams.{f.name} must be finite and {rule}; got {v}")
-            if pair:
-                object.__setattr__(self, f.name, tuple(float(v) for v in values))
+            pair, zero = f.type.startswith("tuple"), f.name == "tyre_damping"
+            value = checked("HalfCarParams", f.name, getattr(self, f.name), pair, zero)
+            object.__setattr__(self, f.name, value)
 
     @property
     def wheelbase(self) -> float:
