@@ -26,9 +26,20 @@ if ENV_ID not in registry:
         entry_point="mr_suspension_env.envs.quarter_car:MRQuarterCarEnv",
         vector_entry_point="mr_suspension_env.envs.vector:MRQuarterCarVectorEnv",
     )
+#: The half and the full car (mr_suspension_env.envs.body_car).
+HALF_CAR_ID, FULL_CAR_ID = "MRHalfCar-v0", "MRFullCar-v0"
+for _id, _kind in ((HALF_CAR_ID, "Half"), (FULL_CAR_ID, "Full")):
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point=f"mr_suspension_env.envs.body_car:MR{_kind}CarEnv",
+            vector_entry_point=f"mr_suspension_env.envs.body_car:MR{_kind}CarVectorEnv",
+        )
 
 __all__ = [
     "ENV_ID",
+    "FULL_CAR_ID",
+    "HALF_CAR_ID",
     "AnfisDamper",
     "DamperModel",
     "ISO8608Road",

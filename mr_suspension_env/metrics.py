@@ -50,20 +50,37 @@ COMFORT_LABELS = (
 )
 
 
-def _wk_sections(low_pass: bool = True) -> list[tuple[list[float], list[float]]]:
-    """The analogue Wk weighting as sections (numerator, denominator in descending powers of
-    s); ``low_pass=False`` leaves out the 100 Hz band limit."""
-    w = {k: 2 * math.pi * v for k, v in WK.items() if k.startswith("f")}
+#: ISO 2631-1 We (rotational vibration, comfort): the band limiting of Wk and an
+#: acceleration-velocity transition at f3 = f4 = 1 Hz, Q4 = 0.63, without an upward step
+#: (ISO 2631-1:1997, Table 3), and the seat's axis factors for rotation [m/rad] (clause 8.2.2):
+#: roll (about x) 0.63, pitch (about y) 0.40.
+WE = {"f1": 0.4, "f2": 100.0, "f3": 1.0, "f4": 1.0, "q4": 0.63}
+SEAT_ROTATION_FACTORS = {"roll": 0.63, "pitch": 0.40}
+
+
+def _sections(
+    weighting: dict[str, float], low_pass: bool = True
+) -> list[tuple[list[float], list[float]]]:
+    """An ISO 2631-1 weighting (:data:`WK` or :data:`WE`) as analogue sections (numerator,
+    denominator in descending powers of s); ``low_pass=False`` leaves out the 100 Hz band
+    limit."""
+    w = {k: 2 * math.pi * v for k, v in weighting.items() if k.startswith("f")}
     q12 = 1 / math.sqrt(2)
     parts = [
         ([1.0, 0.0, 0.0], [1.0, w["f1"] / q12, w["f1"] ** 2]),  # high pass
         ([w["f2"] ** 2], [1.0, w["f2"] / q12, w["f2"] ** 2]),  # low pass
-        ([1 / w["f3"], 1.0], [1 / w["f4"] ** 2, 1 / (WK["q4"] * w["f4"]), 1.0]),  # transition
-        ([1.0, w["f5"] / WK["q5"], w["f5"] ** 2], [1.0, w["f6"] / WK["q6"], w["f6"] ** 2]),  # step
+        ([1 / w["f3"], 1.0], [1 / w["f4"] ** 2, 1 / (weighting["q4"] * w["f4"]), 1.0]),  # a-v
     ]
+    if "f5" in w:  # the upward step
+        parts.append(([1.0, w["f5"] / weighting["q5"], w["f5"] ** 2],
+                      [1.0, w["f6"] / weighting["q6"], w["f6"] ** 2]))  # fmt: skip
     if not low_pass:
         del parts[1]
     return parts
+
+
+def _wk_sections(low_pass: bool = True) -> list[tuple[list[float], list[float]]]:
+    return _sections(WK, low_pass)
 
 
 def wk_analog(low_pass: bool = True) -> tuple[FloatArray, FloatArray]:
@@ -102,6 +119,23 @@ def wk_filter(sample_rate: float) -> FloatArray:
     if not sample_rate > 2 * WK["f6"] * 4:
         raise ValueError(f"sample_rate must exceed {8 * WK['f6']:.1f} Hz for Wk; got {sample_rate}")
     return np.array([_bilinear(b, a, 2.0 * sample_rate) for b, a in _wk_sections()])
+
+
+def we_filter(sample_rate: float) -> FloatArray:
+    """Second-order sections of the digital We filter at ``sample_rate`` [Hz], as
+    :func:`wk_filter`."""
+    if not sample_rate > 8 * WK["f6"]:  # the same bound as Wk's: the rate of the core's samples
+        raise ValueError(f"sample_rate must exceed {8 * WK['f6']:.1f} Hz for We; got {sample_rate}")
+    return np.array([_bilinear(b, a, 2.0 * sample_rate) for b, a in _sections(WE)])
+
+
+def we_magnitude(frequency: ArrayLike) -> FloatArray:
+    """|We| of the analogue weighting at ``frequency`` [Hz]."""
+    s = 2j * math.pi * np.asarray(frequency, dtype=float)
+    value = np.ones_like(s)
+    for b, a in _sections(WE):
+        value = value * np.polyval(b, s) / np.polyval(a, s)
+    return np.abs(value)
 
 
 def _signal(name: str, values: ArrayLike) -> FloatArray:
@@ -235,15 +269,36 @@ class EpisodeMetrics:
 
 
 @jit
+def sos_peek(sos, first, sections, data, car, z, value):
+    """What :func:`sos_step` would return for ``value`` now, without advancing the states."""
+    for s in range(sections):
+        value = sos[first + 6 * s] * value + data[car, z + 2 * s]
+    return value
+
+
+@jit
+def sos_step(sos, first, sections, data, car, z, value):
+    """Filter one sample ``value`` through the second-order sections in ``sos`` (from
+    ``first`` on, the (sections, 6) array flattened, normalised to a0 = 1 as :func:`wk_filter`
+    makes them), direct form II transposed as scipy.signal.sosfilt, with the states at
+    data[car, z:z + 2 sections]; returns the filtered sample."""
+    for s in range(sections):
+        q = first + 6 * s  # b0, b1, b2, a0 = 1, a1, a2
+        b0, b1, b2, a1, a2 = sos[q], sos[q + 1], sos[q + 2], sos[q + 4], sos[q + 5]
+        w = z + 2 * s
+        result = b0 * value + data[car, w]
+        data[car, w] = b1 * value - a1 * result + data[car, w + 1]
+        data[car, w + 1] = b2 * value - a2 * result
+        value = result
+    return value
+
+
+@jit
 def wk_output(sos, first, sections, data, car, col, acc):
     """The Wk-weighted value [m/s^2] that :func:`add_sample` would give the body acceleration
     ``acc`` now, from the filter states of car ``car``, without advancing them (the same
     cascade of sections)."""
-    value = acc
-    for s in range(sections):
-        q = first + 6 * s
-        value = sos[q] * value + data[car, col + M.filter + 2 * s]
-    return value
+    return sos_peek(sos, first, sections, data, car, col + M.filter, acc)
 
 
 @jit
@@ -251,22 +306,12 @@ def add_sample(sos, first, sections, data, car, col, acc, defl, tyre_load, stati
                out):  # fmt: skip
     """Add one sample of car ``car`` to its running figures in data[car, col:col+METRIC_SIZE].
 
-    The Wk filter is direct form II transposed, as scipy.signal.sosfilt, for sections
-    normalised to a0 = 1 (as :func:`wk_filter` makes them), in ``sos`` from ``first`` on as the
-    (sections, 6) array flattened. Lift-offs (tyre load <= 0) and bump-stop contacts count
-    entries (False -> True). Compiled into the simulation core's kernels;
+    The Wk filter is :func:`sos_step`. Lift-offs (tyre load <= 0) and bump-stop contacts
+    count entries (False -> True). Compiled into the simulation core's kernels;
     :meth:`EpisodeMetrics.update` runs it over blocks of samples.
     """
-    value = acc
-    data[car, col + M.acc2] += value * value
-    for s in range(sections):
-        q = first + 6 * s  # b0, b1, b2, a0 = 1, a1, a2
-        b0, b1, b2, a1, a2 = sos[q], sos[q + 1], sos[q + 2], sos[q + 4], sos[q + 5]
-        z = col + M.filter + 2 * s
-        result = b0 * value + data[car, z]
-        data[car, z] = b1 * value - a1 * result + data[car, z + 1]
-        data[car, z + 1] = b2 * value - a2 * result
-        value = result
+    data[car, col + M.acc2] += acc * acc
+    value = sos_step(sos, first, sections, data, car, col + M.filter, acc)
     aw2 = value * value
     data[car, col + M.aw2] += aw2
     data[car, col + M.aw4] += aw2 * aw2

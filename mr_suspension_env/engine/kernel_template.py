@@ -13,6 +13,7 @@ from mr_suspension_env.base.records import M, P, S
 # the damper form:
 from mr_suspension_env.dampers.linear import force, prepare, sliding, stiffness
 from mr_suspension_env.engine import adjoint as _adjoint
+from mr_suspension_env.engine import body_period as _body
 from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
 from mr_suspension_env.engine import rig as _rig
@@ -159,3 +160,87 @@ def inverse(p, f, d, v, states, known, currents, finer, out, work):
 def ride(p, commands, road_z, road_v, samples, jac, work):
     for n in numba.prange(commands.shape[0]):
         _adjoint.forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n)
+
+
+# ------------------------------------------------------------------ the half and full car
+# The same compositions for a body on corners (mr_suspension_env.engine.body_period): ``p`` the
+# damper, the period and the action (the quarter car's vector), ``b`` the vehicle and the ride,
+# ``grid`` each car's road tracks, ``work`` a row for the car and one for each damper.
+@numba.njit(_nrt=False, **_OPTIONS)
+def body_period(p, b, state, keys, grid, action, out, work, n):
+    """Advance car n by one control period and write its output row; 1 if its state became
+    non-finite or left its physical bounds, else 0."""
+    clipped = _body.begin(p, b, state, action, work, n)
+    _body.load(p, b, state, work, n)
+    w = work[n, 0]
+    t = state[n, _body.BS.time]
+    _body.stage_inputs(p, b, state, grid, work, n, 0.0, t)
+    _body.prepare_all(prepare, p, b, work, n)
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
+    substeps = int(p[P.substeps])
+    for s in range(substeps):
+        m = _body.refined(stiffness, p, b, work, n)
+        for r in range(m):
+            _body.evaluate(force, p, b, work, n, w, _body.BW.x0, z, r1, 0)
+            if r == 0:  # metrics and reward terms sample at the nominal step rate
+                _body.sample(p, b, state, work, n)
+            _body.rk4_step(prepare, force, p, b, state, grid, work, n, s, r, m, t)
+    state[n, _body.BS.time] = t + p[P.period]
+    _body.evaluate(force, p, b, work, n, w, _body.BW.x0, z, r1, 0)
+    sane = _body.store(p, b, state, work, n)
+    _body.quantities(p, b, state, keys, work, out, n, clipped, False)
+    _body.rewards(p, b, out, work, n, substeps)
+    return 0 if sane else 1
+
+
+@numba.njit(_nrt=False, **_OPTIONS)
+def body_look_at(p, b, state, keys, grid, out, work, n):
+    """Car n's quantities at its present state, without stepping (what a reset returns)."""
+    _body.load(p, b, state, work, n)
+    w = work[n, 0]
+    for c in range(_body.corners(b)):
+        w[_body.BW.command + c] = w[_body.BW.i0 + c]
+    _body.stage_inputs(p, b, state, grid, work, n, 0.0, state[n, _body.BS.time])
+    _body.prepare_all(prepare, p, b, work, n)
+    _, z, r1, _, _, _, _ = rk4.offsets(p)
+    _body.evaluate(force, p, b, work, n, w, _body.BW.x0, z, r1, 0)
+    _body.quantities(p, b, state, keys, work, out, n, False, True)
+    _body.rewards(p, b, out, work, n, 0)
+
+
+@numba.njit(_nrt=False, **_OPTIONS)
+def body_periods(p, b, state, keys, grid, action, out, work, first, last):
+    bad = 0
+    for n in range(first, last):
+        bad += body_period(p, b, state, keys, grid, action, out, work, n)
+    return bad
+
+
+@numba.njit(**_OPTIONS)
+def body_step_one(p, b, state, keys, grid, action, out, work):
+    """One period of the single car of the arrays; -1 if an action is not finite."""
+    if not _body.finite_actions(action):
+        return -1
+    return body_periods(p, b, state, keys, grid, action, out, work, numba.int64(0),
+                        numba.int64(1))  # fmt: skip
+
+
+@numba.njit(parallel=True, **_OPTIONS)
+def body_step_many(p, b, state, keys, grid, action, out, work):
+    """One period of every car, in parallel; -1 if an action is not finite, else the number of
+    cars whose state became non-finite."""
+    if not _body.finite_actions(action):
+        return -1
+    cars = state.shape[0]
+    blocks = min(cars, 64)
+    bad = 0
+    for k in numba.prange(blocks):
+        first, last = numba.int64(k * cars // blocks), numba.int64((k + 1) * cars // blocks)
+        bad += body_periods(p, b, state, keys, grid, action, out, work, first, last)
+    return bad
+
+
+@numba.njit(**_OPTIONS)
+def body_look(p, b, state, keys, grid, out, work, cars):
+    for n in cars:
+        body_look_at(p, b, state, keys, grid, out, work, n)

@@ -98,3 +98,48 @@ def pack(config, sos: np.ndarray, layout) -> tuple[np.ndarray, int]:
     p[P.work_quantities] = _damper_work(p, config.damper.state_size, scratch)
     p[P.work_terms] = p[P.work_quantities] + Q_SIZE
     return p, int(p[P.work_terms]) + len(tables.terms)
+
+
+def pack_body(config) -> tuple[np.ndarray, np.ndarray, int]:
+    """(p, b, work row size) of a half or full car's configuration
+    (:class:`~mr_suspension_env.envs.body_car.BodyCarConfig`): ``p`` the quarter car's vector
+    with the damper, the period, the action, the Wk sections and the sensors' noise (its
+    vehicle and table fields unused), ``b`` the vehicle block and the ride block
+    (:mod:`mr_suspension_env.engine.body_period`)."""
+    from mr_suspension_env.engine import body_period as bp
+    from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, we_filter, wk_filter
+    from mr_suspension_env.vehicle import body
+
+    damper_params, scratch = compiled_form(config.damper).pack(config.damper)
+    p = np.zeros(DAMPER + damper_params.size)
+    p[DAMPER:] = damper_params
+    axles = config.axles
+    p[P.coil_time_constant] = axles.coil_time_constant
+    p[P.coil_resistance] = axles.coil_resistance
+    p[P.damper_force_scale] = 1.0
+    p[P.period] = config.control_period
+    p[P.substeps] = config.substeps
+    p[P.h] = config.control_period / config.substeps
+    p[P.physical] = config.action_mode == "physical"
+    p[P.current_lo], p[P.current_hi] = config.damper.current_range
+    pack_sensors(p, config.sensors)
+    rate = config.substeps / config.control_period
+    wk, we = wk_filter(rate), we_filter(rate)
+    p[P.sos_count] = wk.shape[0]
+    p[P.sos : P.sos + wk.size] = wk.ravel()
+    width = _damper_work(p, config.damper.state_size, scratch)
+    ride = bp.R0
+    b = np.zeros(ride + bp.RIDE_SIZE)
+    b[:ride] = body.pack(config.vehicle)
+    b[ride + bp.RIDE.speed], b[ride + bp.RIDE.dx] = config.road.speed, config.road.dx
+    b[ride + bp.RIDE.we_count] = we.shape[0]
+    b[ride + bp.RIDE.we_sos : ride + bp.RIDE.we_sos + we.size] = we.ravel()
+    b[ride + bp.RIDE.pitch_factor] = SEAT_ROTATION_FACTORS["pitch"]
+    b[ride + bp.RIDE.roll_factor] = SEAT_ROTATION_FACTORS["roll"]
+    for j, name in enumerate(bp.TERMS):
+        b[ride + bp.RIDE.weights + j] = config.reward_weights[name]
+    b[ride + bp.RIDE.rattle_reference] = bp.REFERENCES["rattle"]
+    b[ride + bp.RIDE.road_holding_reference] = bp.REFERENCES["road_holding"]
+    b[ride + bp.RIDE.energy_reference] = axles.coil_resistance * config.damper.current_range[1] ** 2
+    b[ride + bp.RIDE.gyro_noise] = config.gyro_noise
+    return p, b, max(width, bp.BW_SIZE)

@@ -81,8 +81,9 @@ def make_config(
 ) -> EnvConfig:
     """Resolve and check the environment's keyword arguments."""
     speed = _number("speed [m/s]", speed)
-    episode_length = _number("episode_length [s]", episode_length)
-    control_period = _number("control_period [s]", control_period)
+    episode_length, control_period, substeps = check_timing(
+        episode_length, control_period, substeps
+    )
     for name, value in (("road_kwargs", road_kwargs), ("reward_weights", reward_weights)):
         if value is not None and not isinstance(value, Mapping):
             raise TypeError(f"{name} must be a dict (name: value); got {value!r}")
@@ -92,13 +93,33 @@ def make_config(
         raise ValueError(f"unknown observation mode {observation!r}; choose one of {modes}")
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {list(ACTION_MODES)}")
-    weights = {name: term.weight for name, term in REWARD_TERMS.items()}
-    for name, value in (reward_weights or {}).items():
-        if name not in REWARD_TERMS:
-            raise ValueError(f"unknown reward term {name!r}; the terms are {sorted(REWARD_TERMS)}")
-        if not math.isfinite(_number(f"reward weight {name}", value)):
-            raise ValueError(f"reward weight {name} must be finite; got {value}")
-        weights[name] = float(value)
+    weights = check_weights(reward_weights, {n: t.weight for n, t in REWARD_TERMS.items()})
+    resolved_damper = make_damper(damper)
+    _warn_if_active(resolved_damper)
+    config = EnvConfig(
+        damper=resolved_damper,
+        road=resolved_road,
+        vehicle=make_vehicle(vehicle),
+        episode_length=episode_length,
+        control_period=control_period,
+        substeps=substeps,
+        reward_weights=weights,
+        observation=observation,
+        action_mode=action_mode,
+        sensors=make_sensors(sensor_noise),
+        preview=make_preview(preview),
+        randomise=make_randomisation(randomise),
+    )
+    if config.randomise is not None:
+        config.randomise.check(config)
+    return config
+
+
+def check_timing(episode_length: Any, control_period: Any, substeps: Any) -> tuple[float, float, int]:
+    """(episode_length [s], control_period [s], substeps) checked; ``substeps`` None gives RK4
+    steps of at most 2 ms."""
+    episode_length = _number("episode_length [s]", episode_length)
+    control_period = _number("control_period [s]", control_period)
     if not (episode_length > 0 and control_period > 0 and episode_length >= control_period):
         raise ValueError(
             f"need 0 < control_period <= episode_length [s]; got {control_period}, {episode_length}"
@@ -118,25 +139,22 @@ def make_config(
         or not 1 <= substeps <= MAX_SUBSTEPS
     ):
         raise ValueError(f"substeps must be an integer from 1 to {MAX_SUBSTEPS}; got {substeps!r}")
-    resolved_damper = make_damper(damper)
-    _warn_if_active(resolved_damper)
-    config = EnvConfig(
-        damper=resolved_damper,
-        road=resolved_road,
-        vehicle=make_vehicle(vehicle),
-        episode_length=float(episode_length),
-        control_period=float(control_period),
-        substeps=int(substeps),
-        reward_weights=weights,
-        observation=observation,
-        action_mode=action_mode,
-        sensors=make_sensors(sensor_noise),
-        preview=make_preview(preview),
-        randomise=make_randomisation(randomise),
-    )
-    if config.randomise is not None:
-        config.randomise.check(config)
-    return config
+    return episode_length, control_period, int(substeps)
+
+
+def check_weights(reward_weights: Mapping[str, Any] | None, defaults: dict[str, float]) -> dict:
+    """The reward weights: ``defaults`` (term: weight) with ``reward_weights`` applied, each a
+    finite number of a known term."""
+    if reward_weights is not None and not isinstance(reward_weights, Mapping):
+        raise TypeError(f"reward_weights must be a dict (name: value); got {reward_weights!r}")
+    weights = dict(defaults)
+    for name, value in (reward_weights or {}).items():
+        if name not in defaults:
+            raise ValueError(f"unknown reward term {name!r}; the terms are {sorted(defaults)}")
+        if not math.isfinite(_number(f"reward weight {name}", value)):
+            raise ValueError(f"reward weight {name} must be finite; got {value}")
+        weights[name] = float(value)
+    return weights
 
 
 def _road(
@@ -236,6 +254,8 @@ __all__ = [
     "OutputTables",
     "RewardTerm",
     "check_action",
+    "check_timing",
+    "check_weights",
     "core_mode",
     "make_config",
     "observation_table",

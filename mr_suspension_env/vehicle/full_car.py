@@ -42,12 +42,16 @@ class FullCarParams:
     roll_inertia: float = 700.0  # kg m^2
     track: tuple[float, float] = (1.6, 1.6)  # m, front and rear
     anti_roll_bar: tuple[float, float] = (0.0, 0.0)  # N/m at the wheels, front and rear
+    #: the driver's seat this far left of the centre line (``axles.seat_distance`` behind the
+    #: front axle; a left-hand-drive car's driver, half a 0.74 m seat spacing: assumed)
+    seat_lateral: float = 0.37  # m
 
     def __post_init__(self) -> None:
         if not isinstance(self.axles, HalfCarParams):
             raise TypeError(f"FullCarParams.axles must be a HalfCarParams; got {self.axles!r}")
         for name, pair, allow_zero in (("roll_inertia", False, False), ("track", True, False),
-                                       ("anti_roll_bar", True, True)):  # fmt: skip
+                                       ("anti_roll_bar", True, True),
+                                       ("seat_lateral", False, True)):  # fmt: skip
             value = checked("FullCarParams", name, getattr(self, name), pair, allow_zero)
             object.__setattr__(self, name, value)
 

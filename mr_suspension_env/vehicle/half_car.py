@@ -51,11 +51,20 @@ class HalfCarParams:
     tyre_stiffness: tuple[float, float] = (220e3, 220e3)  # N/m
     tyre_damping: tuple[float, float] = (0.0, 0.0)  # N s/m
     motion_ratio: tuple[float, float] = (0.4, 0.4)  # damper stroke per unit of wheel travel
+    # the damper, its coil and the bump stops: the quarter car's on every corner
+    damper_stroke: float = 0.070  # m, full stroke, centred at static equilibrium
+    bump_stop_stiffness: float = 1.0e6  # N/m on the damper axis, beyond half the stroke
+    coil_time_constant: float = 0.015  # s, first-order lag of each coil's current
+    coil_resistance: float = 5.0  # Ohm, each coil's (assumed)
+    #: where ride comfort is taken: the driver's seat, this far behind the front axle (an
+    #: SUV's driver hip point near the centre of gravity; assumed)
+    seat_distance: float = 1.3  # m
     gravity: float = 9.81  # m/s^2
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            pair, zero = f.type.startswith("tuple"), f.name == "tyre_damping"
+            pair = f.type.startswith("tuple")
+            zero = f.name in ("tyre_damping", "coil_time_constant", "seat_distance")
             value = checked("HalfCarParams", f.name, getattr(self, f.name), pair, zero)
             object.__setattr__(self, f.name, value)
 
@@ -73,6 +82,11 @@ class HalfCarParams:
         """The body's static share on each axle [kg]: m b / L, m a / L."""
         m, length = self.sprung_mass, self.wheelbase
         return m * self.rear_distance / length, m * self.front_distance / length
+
+    @property
+    def half_stroke(self) -> float:
+        """Damper travel [m] from mid-stroke to either end."""
+        return 0.5 * self.damper_stroke
 
     @property
     def static_tyre_load(self) -> tuple[float, float]:

@@ -1,0 +1,629 @@
+"""The half and the full car: their arguments, their batch of cars and their environments.
+
+``gym.make("MRHalfCar-v0")`` and ``gym.make("MRFullCar-v0")`` (and ``gym.make_vec`` of both,
+the native vector environment): the body of :mod:`mr_suspension_env.vehicle.body` on two or
+four corners, each with its own MR damper, coil and coil lag, ridden by the core's
+``body_period`` (:mod:`mr_suspension_env.engine.body_period`). The environments'
+documentation is :class:`MRBodyCarEnv`'s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.random import Generator
+
+from mr_suspension_env.base.jit import compile_announced
+from mr_suspension_env.dampers import DamperModel, make_damper
+from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.dampers.forms import form_name
+from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.params import pack_body
+from mr_suspension_env.engine.period import BOUNDS
+from mr_suspension_env.envs.spec import ACTION_MODES, _number, check_action, check_timing, check_weights
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
+from mr_suspension_env.roads import ISO8608Road, SpatialRoad, make_road
+from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
+from mr_suspension_env.sensors import SensorSpec, make_sensors
+from mr_suspension_env.vehicle.body import X_SIZE
+from mr_suspension_env.vehicle.full_car import CORNERS, FullCarParams
+from mr_suspension_env.vehicle.half_car import AXLES, HalfCarParams
+
+#: The vehicles: their parameter class and corner names.
+KINDS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "half": (HalfCarParams, AXLES),
+    "full": (FullCarParams, CORNERS),
+}
+#: How a road lies under the two tracks (``tracks``): "isotropic" two correlated ISO 8608
+#: tracks (:class:`~mr_suspension_env.roads.tracks.ISO8608Tracks`; the full car's default on
+#: an ISO road), "identical" the road under both (the default otherwise), "left" or "right"
+#: the road under one track and the other level.
+TRACKS = ("isotropic", "identical", "left", "right")
+#: The gyro's white noise and offset [rad/s]: an automotive MEMS rate sensor's noise density of
+#: about 0.014 deg/s/sqrt(Hz) over the 100 Hz reading's band (see mr_suspension_env.sensors), and
+#: an offset of 0.3 deg/s after calibration (assumed).
+GYRO_NOISE, GYRO_OFFSET = 2e-3, 5e-3
+#: Margin [m] of road grid past the ride's end.
+ROAD_MARGIN = 5.0
+
+
+@dataclass(frozen=True)
+class BodyCarConfig:
+    """Validated arguments of a half or full car environment (see :class:`MRBodyCarEnv`)."""
+
+    kind: str
+    vehicle: HalfCarParams | FullCarParams
+    damper: DamperModel
+    road: TrackRoad
+    episode_length: float
+    control_period: float
+    substeps: int
+    reward_weights: Mapping[str, float]
+    observation: str
+    action_mode: str
+    sensors: SensorSpec
+    gyro_noise: float
+    gyro_offset: float
+
+    @property
+    def axles(self) -> HalfCarParams:
+        return self.vehicle if isinstance(self.vehicle, HalfCarParams) else self.vehicle.axles
+
+    @property
+    def corner_names(self) -> tuple[str, ...]:
+        return KINDS[self.kind][1]
+
+    @property
+    def corners(self) -> int:
+        return len(self.corner_names)
+
+    @property
+    def max_steps(self) -> int:
+        return round(self.episode_length / self.control_period)
+
+    @property
+    def track_width(self) -> float:
+        """The distance between the wheel tracks [m] (the front track; a half car's: 0)."""
+        return self.vehicle.track[0] if isinstance(self.vehicle, FullCarParams) else 0.0
+
+    @property
+    def ride_length(self) -> float:
+        """The road [m] an episode's front wheels cover, with a margin."""
+        return self.road.speed * self.episode_length + ROAD_MARGIN
+
+
+def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
+    """The track road of :func:`make_body_config`."""
+    if isinstance(road, TrackRoad):
+        if road_class is not None or road_kwargs or tracks is not None:
+            raise TypeError("road_class, road_kwargs and tracks apply to a named road, not to a "
+                            "TrackRoad (which holds its own)")  # fmt: skip
+        return road
+    iso = road == "iso8608" or type(road) is ISO8608Road
+    if tracks is None:
+        tracks = "isotropic" if iso and kind == "full" else "identical"
+    if tracks not in TRACKS:
+        raise ValueError(f"unknown tracks {tracks!r}; choose one of {TRACKS}")
+    if kind == "half" and tracks != "identical":
+        raise ValueError("a half car runs on one track: tracks must be 'identical'")
+    params = dict(road_kwargs or {})
+    if isinstance(road, str):
+        if road in ("iso8608", "iso8608_harmonic"):
+            params.setdefault("road_class", "C" if road_class is None else road_class)
+        elif road_class is not None:
+            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
+        if tracks == "isotropic":
+            if road != "iso8608":
+                raise ValueError("tracks='isotropic' takes the road 'iso8608'")
+            return ISO8608Tracks(speed=speed, **params)
+        params.setdefault("speed", speed)
+        road = make_road(road, **params)
+    elif tracks == "isotropic":
+        raise ValueError("tracks='isotropic' takes the road 'iso8608' by name (with road_class, "
+                         "speed and road_kwargs)")  # fmt: skip
+    if not isinstance(road, SpatialRoad):
+        raise TypeError(
+            f"a half or full car takes a road given over distance (ISO 8608, bump, pothole, "
+            f"recorded profile) or a TrackRoad; got {road!r}"
+        )
+    if tracks == "identical":
+        return SameTracks(road)
+    return SidedTracks(road, None) if tracks == "left" else SidedTracks(None, road)
+
+
+def make_body_config(
+    kind: str,
+    damper: str | DamperModel = "anfis",
+    road: str | SpatialRoad | TrackRoad = "iso8608",
+    road_class: str | None = None,
+    speed: float = 20.0,
+    road_kwargs: Mapping[str, Any] | None = None,
+    tracks: str | None = None,
+    vehicle: HalfCarParams | FullCarParams | None = None,
+    episode_length: float = 20.0,
+    control_period: float = 0.01,
+    substeps: int | None = None,
+    reward_weights: Mapping[str, float] | None = None,
+    observation: str = "sensors",
+    action_mode: str = "normalized",
+    sensor_noise: bool | SensorSpec | Mapping[str, Any] = True,
+) -> BodyCarConfig:
+    """Resolve and check a half (``kind="half"``) or full car's (``"full"``) arguments."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown vehicle kind {kind!r}; choose one of {sorted(KINDS)}")
+    params_class = KINDS[kind][0]
+    vehicle = params_class() if vehicle is None else vehicle
+    if not isinstance(vehicle, params_class):
+        raise TypeError(f"the {kind} car takes a {params_class.__name__}; got {vehicle!r}")
+    speed = _number("speed [m/s]", speed)
+    episode_length, control_period, substeps = check_timing(episode_length, control_period,
+                                                            substeps)  # fmt: skip
+    if road_kwargs is not None and not isinstance(road_kwargs, Mapping):
+        raise TypeError(f"road_kwargs must be a dict (name: value); got {road_kwargs!r}")
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"unknown observation mode {observation!r}; choose one of "
+                         f"{sorted(OBSERVATIONS)}")  # fmt: skip
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {list(ACTION_MODES)}")
+    sensors = make_sensors(sensor_noise)
+    exact = sensors == make_sensors(False)
+    return BodyCarConfig(
+        kind=kind,
+        vehicle=vehicle,
+        damper=make_damper(damper),
+        road=_tracks(kind, road, road_class, speed, road_kwargs, tracks),
+        episode_length=episode_length,
+        control_period=control_period,
+        substeps=substeps,
+        reward_weights=check_weights(reward_weights, bp.WEIGHTS),
+        observation=observation,
+        action_mode=action_mode,
+        sensors=sensors,
+        gyro_noise=0.0 if exact else GYRO_NOISE,
+        gyro_offset=0.0 if exact else GYRO_OFFSET,
+    )
+
+
+# ------------------------------------------------------------------ observations and info
+#: Observation entries per mode: per corner (name, quantity of engine.body_period.BQ, scale),
+#: then the body's.
+OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
+    "sensors": (
+        (("body_acceleration", "measured_body_acceleration", 5.0),
+         ("wheel_acceleration", "measured_wheel_acceleration", 50.0),
+         ("deflection", "measured_deflection", 0.05),
+         ("deflection_rate", "measured_deflection_rate", 0.5),
+         ("current", "current", 0.8)),
+        (("pitch_rate", "measured_pitch_rate", 0.2), ("roll_rate", "measured_roll_rate", 0.2)),
+    ),
+    "privileged": (
+        (("deflection", "deflection", 0.05),
+         ("body_velocity", "body_velocity", 0.5),
+         ("tyre_deflection", "tyre_deflection", 0.01),
+         ("wheel_velocity", "wheel_velocity", 1.0),
+         ("current", "current", 0.8)),
+        (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
+         ("roll_rate", "roll_rate", 0.2), ("heave_acceleration", "heave_acceleration", 5.0),
+         ("pitch_acceleration", "pitch_acceleration", 5.0),
+         ("roll_acceleration", "roll_acceleration", 5.0)),
+    ),
+}  # fmt: skip
+#: Info values of every step: per corner (arrays over the corners), then the body's.
+CORNER_INFO = ("deflection", "tyre_force", "current", "command", "damper_force",
+               "out_of_domain", "domain_excess")  # fmt: skip
+BODY_INFO = ("heave_acceleration", "pitch_acceleration", "roll_acceleration",
+             "seat_acceleration", "action_clipped", "time")  # fmt: skip
+FLAGS = frozenset({"out_of_domain", "action_clipped"})
+
+
+def observation_names(config: BodyCarConfig) -> tuple[tuple[str, int, float], ...]:
+    """The observation entries of ``config``: (name, output column, scale), the corners'
+    entries corner by corner (``front_left_deflection``, ...), then the body's (a half car has
+    no roll)."""
+    per_corner, per_body = OBSERVATIONS[config.observation]
+    entries = []
+    for c, corner in enumerate(config.corner_names):
+        entries += [(f"{corner}_{name}", getattr(bp.BQ, q) + c, s) for name, q, s in per_corner]
+    for name, q, s in per_body:
+        if config.kind == "half" and name.startswith("roll"):
+            continue
+        entries.append((name, getattr(bp.BQ, q), s))
+    return tuple(entries)
+
+
+def body_spaces(config: BodyCarConfig) -> tuple[spaces.Box, spaces.Box]:
+    """Observation and action space of one car (one coil current a corner)."""
+    size = len(observation_names(config))
+    observation = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
+    lo, hi = config.damper.current_range
+    if config.action_mode == "normalized":
+        lo, hi = -1.0, 1.0
+    return observation, spaces.Box(lo, hi, shape=(config.corners,), dtype=np.float32)
+
+
+# ------------------------------------------------------------------ the batch
+class BodyCarBatch:
+    """N half or full cars of one configuration, stepped together by the compiled core: the
+    state (:data:`~mr_suspension_env.engine.body_period.BS`), each car's road grid, the output
+    rows (:data:`~mr_suspension_env.engine.body_period.BQ`)."""
+
+    def __init__(self, config: BodyCarConfig, n_cars: int) -> None:
+        self.config, self.n = config, int(n_cars)
+        self.p, self.b, width = pack_body(config)
+        corners, states = config.corners, config.damper.state_size
+        self.state = np.zeros((self.n, bp.BS_SIZE + corners * states))
+        self.keys = np.zeros((self.n, bp.BK_SIZE), dtype=np.uint64)
+        self.grid = np.zeros((self.n, 2, 2, config.road.nodes(config.ride_length)))
+        self.out = np.zeros((self.n, bp.BQ_SIZE))
+        self.work = np.zeros((self.n, 1 + corners, width))
+        entries = observation_names(config)
+        self.observation_names = tuple(name for name, _, _ in entries)
+        self._columns = np.array([column for _, column, _ in entries])
+        self._scales = np.array([scale for _, _, scale in entries])
+        self._fixed_grid = None if config.road.is_random else self._road_grid()
+        self.kernels = kernels(form_name(config.damper))
+        self._announce = True
+
+    def _road_grid(self) -> FloatArray:
+        config = self.config
+        return config.road.grid(config.ride_length, config.track_width)
+
+    def reset(self, index: int | Sequence[int], rng: Generator | Sequence[Generator]) -> None:
+        """Cars ``index`` at rest at static equilibrium, coils off, t = 0, each on a new road
+        and new sensor offsets drawn from its own generator (road first)."""
+        cars = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        rngs = [rng] if isinstance(rng, Generator) else list(rng)
+        if len(rngs) != cars.size:
+            raise ValueError(f"need one generator per car; got {len(rngs)} for {cars.size}")
+        config = self.config
+        self.state[cars] = 0.0
+        self.state[cars, bp.BS_SIZE :] = np.tile(config.damper.initial_state(), config.corners)
+        bias = bp.BS.sensor_bias
+        for car, generator in zip(cars, rngs, strict=True):
+            if self._fixed_grid is None:
+                config.road.reset(generator)
+                self.grid[car] = self._road_grid()
+            else:
+                self.grid[car] = self._fixed_grid
+            key = int(generator.integers(0, 2**63, dtype=np.int64))
+            offsets = config.sensors.offset * generator.standard_normal((config.corners, 3))
+            gyro = config.gyro_offset * generator.standard_normal(2)
+            self.keys[car] = key, 0
+            self.state[car, bias : bias + 3 * bp.C4] = 0.0
+            self.state[car, bias : bias + 3 * config.corners] = offsets.ravel()
+            self.state[car, bias + 3 * bp.C4 : bias + 3 * bp.C4 + 2] = gyro
+
+    def look(self, index: int | Sequence[int]) -> FloatArray:
+        """Observations of cars ``index`` at their present state (after a reset: at rest)."""
+        cars = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        self.kernels.body_look(self.p, self.b, self.state, self.keys, self.grid, self.out,
+                               self.work, cars)  # fmt: skip
+        return self.observations(cars)
+
+    def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
+        return self.out[cars][:, self._columns] / self._scales
+
+    def step(self, actions: FloatArray) -> FloatArray:
+        """Advance every car by one control period; ``actions`` (N, corners) in the action
+        mode (clipped and counted if outside; non-finite ones raise ValueError before anything
+        moves). Returns the output rows (the batch's own array)."""
+        actions = np.ascontiguousarray(actions, dtype=np.float64)
+        args = (self.p, self.b, self.state, self.keys, self.grid, actions, self.out, self.work)
+        kernel = self.kernels.body_step_one if self.n == 1 else self.kernels.body_step_many
+        if self._announce:
+            self._announce = False
+            status = compile_announced(kernel, *args)
+        else:
+            status = kernel(*args)
+        if status:
+            self._fail(status, actions)
+        return self.out
+
+    def _fail(self, status: int, actions: FloatArray) -> None:
+        if status < 0:
+            raise ValueError(f"actions must be finite; got {actions[~np.isfinite(actions)][:5]}")
+        time = self.state[:, bp.BS.time].max()
+        road_end = (self.grid.shape[3] - 2) * self.config.road.dx / self.config.road.speed
+        if time > road_end:
+            raise RuntimeError(
+                f"the ride outran its road ({road_end:.2f} s of grid): step no further than "
+                "episode_length without a reset"
+            )
+        raise FloatingPointError(
+            f"the state of {status} car(s) became non-finite or left the physical bounds "
+            f"(|z| < {BOUNDS[0]:g} m, |v| < {BOUNDS[1]:g} m/s, |a| < {BOUNDS[2]:g} m/s^2) by "
+            f"t = {time:.4f} s: the integration failed for this damper and road (a smaller "
+            "control_period or more substeps may help)"
+        )
+
+    def info(self, rows: FloatArray) -> dict[str, Any]:
+        """The step's info of the cars of ``rows`` (output rows, (k, BQ_SIZE)): per-corner
+        values as (k, corners) arrays, the body's as (k,)."""
+        corners = self.config.corners
+        info: dict[str, Any] = {}
+        for name in CORNER_INFO:
+            values = rows[:, getattr(bp.BQ, name) : getattr(bp.BQ, name) + corners]
+            info[name] = values != 0.0 if name in FLAGS else values.copy()
+        for name in BODY_INFO:
+            values = rows[:, getattr(bp.BQ, name)]
+            info[name] = values != 0.0 if name in FLAGS else values.copy()
+        info["reward_terms"] = {
+            name: rows[:, bp.BQ.terms + j].copy() for j, name in enumerate(bp.TERMS)
+        }
+        return info
+
+    def episode_metrics(self, car: int) -> dict[str, Any]:
+        """Car ``car``'s episode metrics so far: ISO 2631-1 at the seat (Wk-weighted vertical
+        RMS ``weighted_rms`` and VDV; We-weighted pitch and roll RMS [rad/s^2]; the vibration
+        total value ``vibration_total_value`` = sqrt(a_wz^2 + (0.40 a_w,pitch)^2 +
+        (0.63 a_w,roll)^2) [m/s^2] and its comfort label), the RMS over the corners of the
+        deflection and of the dynamic tyre load (and each corner's in ``*_corners``), the
+        largest deflection, lift-offs and bump-stop contacts of all corners, the coils' mean
+        power together, the share of corner samples outside the damper's domain, the clips."""
+        row = self.state[car, bp.BS.metrics : bp.BS.metrics + bp.BM_SIZE]
+        samples = max(row[bp.BM.samples], 1.0)
+        corners = self.config.corners
+        h = self.config.control_period / self.config.substeps
+
+        def per_corner(field: str) -> FloatArray:
+            return row[getattr(bp.BM, field) : getattr(bp.BM, field) + corners]
+
+        aw = math.sqrt(row[bp.BM.seat_aw2] / samples)
+        pitch = math.sqrt(row[bp.BM.pitch_we2] / samples)
+        roll = math.sqrt(row[bp.BM.roll_we2] / samples)
+        total = math.sqrt(aw**2 + (SEAT_ROTATION_FACTORS["pitch"] * pitch) ** 2
+                          + (SEAT_ROTATION_FACTORS["roll"] * roll) ** 2)  # fmt: skip
+        d2, tyre2 = per_corner("d2") / samples, per_corner("tyre2") / samples
+        return {
+            "duration": float(row[bp.BM.samples] * h),
+            "weighted_rms": aw,
+            "vdv": float((row[bp.BM.seat_aw4] * h) ** 0.25),
+            "seat_acceleration_rms": math.sqrt(row[bp.BM.seat_acc2] / samples),
+            "pitch_weighted_rms": pitch,
+            "roll_weighted_rms": roll,
+            "vibration_total_value": total,
+            "comfort": comfort_label(total),
+            "deflection_rms": math.sqrt(d2.mean()),
+            "deflection_rms_corners": np.sqrt(d2).tolist(),
+            "deflection_max": float(per_corner("max_deflection").max()),
+            "dynamic_tyre_load_rms": math.sqrt(tyre2.mean()),
+            "dynamic_tyre_load_rms_corners": np.sqrt(tyre2).tolist(),
+            "tyre_lift_offs": int(per_corner("lift_offs").sum()),
+            "bump_stop_contacts": int(per_corner("contacts").sum()),
+            "coil_power_mean": row[bp.BM.power] / samples,
+            "out_of_domain_share": row[bp.BM.outside] / (samples * corners),
+            "action_clips": int(row[bp.BM.clips]),
+        }
+
+    @property
+    def x(self) -> FloatArray:
+        """Each car's state (N, 14): the body's heave [m], pitch and roll [rad], the wheels'
+        heights [m], then their rates (:data:`~mr_suspension_env.vehicle.body.X`)."""
+        return self.state[:, bp.BS.x : bp.BS.x + X_SIZE]
+
+
+# ------------------------------------------------------------------ the environments
+class MRBodyCarEnv(gym.Env):
+    """A half or a full car on a road, each corner's MR damper coil current set at every step.
+
+    ## Description
+    ``MRHalfCar-v0``: the pitch plane, a body with heave and pitch on a front and a rear corner
+    (:class:`~mr_suspension_env.vehicle.half_car.HalfCarParams`: one side of the quarter car's
+    SUV). ``MRFullCar-v0``: the body with heave, pitch and roll on four corners (front left,
+    front right, rear left, rear right; :class:`~mr_suspension_env.vehicle.full_car.
+    FullCarParams`), optional anti-roll bars. Every corner is the quarter car's suspension with
+    its own damper (the same model: ANFIS by default, LuGre, linear or a user's), its own coil
+    and coil lag and its own damper states (:mod:`mr_suspension_env.vehicle.body`). The rear
+    wheels run on the front wheels' road a wheelbase later (the same realisation); the full
+    car's left and right tracks are two correlated ISO 8608 profiles
+    (:mod:`mr_suspension_env.roads.tracks`).
+
+    ## Action Space
+    ``Box(-1, 1, (corners,), float32)`` (``action_mode="normalized"``: I = 0.4 (a + 1) A per
+    coil) or ``Box(0, 0.8, (corners,), float32)`` in amperes (``"physical"``), the corners in
+    the order of the vehicle (front, rear; or front left, front right, rear left, rear right).
+    Out-of-range values are clipped and flagged; NaN or infinite ones raise ValueError.
+
+    ## Observation Space
+    ``Box(-inf, inf, (k,), float64)``, value / scale, the corners' entries corner by corner
+    (named ``<corner>_<entry>``, :attr:`observation_names`), then the body's:
+
+    ``observation="sensors"`` (default): per corner the body accelerometer over the corner
+    (5 m/s^2), the hub accelerometer (50 m/s^2), the height sensor (0.05 m) and its rate over
+    the step (0.5 m/s), the coil current (0.8 A); then the gyro's pitch rate (0.2 rad/s) and,
+    on the full car, roll rate. Noise and offsets as the quarter car's sensors
+    (:mod:`mr_suspension_env.sensors`), the gyro's :data:`GYRO_NOISE`, :data:`GYRO_OFFSET`;
+    ``sensor_noise=False`` reads exactly.
+
+    ``observation="privileged"``: per corner the deflection (0.05 m), the body's vertical
+    velocity over the corner (0.5 m/s), the tyre deflection (0.01 m), the wheel velocity
+    (1 m/s), the current (0.8 A); then heave velocity (0.5 m/s), pitch and roll rates
+    (0.2 rad/s), heave (5 m/s^2), pitch and roll (5 rad/s^2) accelerations (no roll on the half
+    car). True values, for reference controllers.
+
+    ## Rewards
+    Named terms (``info["reward_terms"]``, weights by ``reward_weights``), each -weight x its
+    mean over the step's samples (:data:`~mr_suspension_env.engine.body_period.TERMS`):
+    ``comfort`` (the seat's Wk-weighted vertical acceleration squared, weight 1),
+    ``pitch_comfort`` and ``roll_comfort`` (the We-weighted pitch and roll accelerations times
+    ISO 2631-1's seat axis factors 0.40 and 0.63 m/rad, squared, weight 1: the three sum to
+    the square of the vibration total value), ``rattle`` (the corners' mean of
+    (deflection / 20 mm)^2, 0.3), ``road_holding`` (of (dynamic tyre load / 30 %)^2, 0.3),
+    ``energy`` (coil power over its largest, 0).
+
+    ## Starting State, Episode End
+    At rest at static equilibrium, coils off, at the start of a new road (which starts level;
+    the rear wheels on level road until they reach it). Truncation after ``episode_length``
+    seconds, with ``info["episode_metrics"]`` (:meth:`BodyCarBatch.episode_metrics`).
+
+    ## Arguments
+    ``damper``, ``road`` (a name of :func:`mr_suspension_env.roads.make_road` given over
+    distance: "iso8608" (default), "bump", "pothole", "profile"; a SpatialRoad; or a
+    :class:`~mr_suspension_env.roads.tracks.TrackRoad`), ``road_class``, ``speed``,
+    ``road_kwargs``, ``tracks`` (:data:`TRACKS`: "isotropic", the full car's default on an ISO
+    road, "identical", "left", "right"), ``vehicle`` (a HalfCarParams or FullCarParams),
+    ``episode_length``, ``control_period``, ``substeps``, ``reward_weights``, ``observation``,
+    ``action_mode``, ``sensor_noise``. Unknown keywords raise TypeError.
+
+    ## Info
+    Every step, per corner (arrays over the corners): ``deflection`` [m], ``tyre_force`` [N],
+    ``current``, ``command`` [A], ``damper_force`` [N], ``out_of_domain``, ``domain_excess``;
+    and ``heave_acceleration`` [m/s^2], ``pitch_acceleration``, ``roll_acceleration``
+    [rad/s^2], ``seat_acceleration`` [m/s^2], ``action_clipped``, ``time`` [s],
+    ``reward_terms``.
+
+    ## Version History
+    * v0: initial release.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    kind: ClassVar[str] = "full"
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        if render_mode is not None:
+            raise ValueError(f"the {self.kind} car has no render modes; got {render_mode!r}")
+        self.config = make_body_config(self.kind, **kwargs)
+        self.observation_space, self.action_space = body_spaces(self.config)
+        self.batch = BodyCarBatch(self.config, 1)
+        self.observation_names = self.batch.observation_names
+        self._shape = (1, self.config.corners)
+        self._steps = 0
+        self._needs_reset = True
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[FloatArray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.batch.reset(0, self.np_random)
+        self._steps, self._needs_reset = 0, False
+        return self.batch.look(0)[0], {"time": 0.0}
+
+    def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step() (and after an episode ends)")
+        values = check_action(action, (self._shape[1:],))
+        try:
+            rows = self.batch.step(values.reshape(self._shape))
+        except FloatingPointError:
+            self._needs_reset = True
+            raise
+        info = {k: v[0] if not isinstance(v, dict) else {t: x[0] for t, x in v.items()}
+                for k, v in self.batch.info(rows).items()}  # fmt: skip
+        self._steps += 1
+        truncated = self._steps >= self.config.max_steps
+        if truncated:
+            info["episode_metrics"] = self.batch.episode_metrics(0)
+            self._needs_reset = True
+        return self.batch.observations()[0], float(rows[0, bp.BQ.reward]), False, truncated, info
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """The episode metrics so far."""
+        return self.batch.episode_metrics(0)
+
+
+class MRHalfCarEnv(MRBodyCarEnv):
+    __doc__ = MRBodyCarEnv.__doc__
+    kind = "half"
+
+
+class MRFullCarEnv(MRBodyCarEnv):
+    __doc__ = MRBodyCarEnv.__doc__
+    kind = "full"
+
+
+class MRBodyCarVectorEnv(VectorEnv):
+    """``num_envs`` half or full cars with the arguments of :class:`MRBodyCarEnv`; results equal
+    single environments seeded ``seed, seed + 1, ...``; next-step autoreset, as the quarter
+    car's vector environment."""
+
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP,
+                                          "render_modes": []}  # fmt: skip
+    kind: ClassVar[str] = "full"
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        if int(num_envs) != num_envs or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer; got {num_envs}")
+        kwargs.pop("render_mode", None)
+        self.num_envs = int(num_envs)
+        self.config = make_body_config(self.kind, **kwargs)
+        self.single_observation_space, self.single_action_space = body_spaces(self.config)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.batch = BodyCarBatch(self.config, self.num_envs)
+        self.observation_names = self.batch.observation_names
+        self._rngs: list[np.random.Generator] = []
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._failed = False
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[FloatArray, dict[str, Any]]:
+        if seed is None or isinstance(seed, int):
+            seeds = [None if seed is None else seed + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"need {self.num_envs} seeds; got {len(seeds)}")
+        if seed is not None or not self._rngs:
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._failed = False
+        return self.reset_cars(np.arange(self.num_envs)), {}
+
+    def reset_cars(self, cars: Any) -> FloatArray:
+        """Start a new episode for the cars ``cars`` now and return their observations."""
+        cars = np.asarray(cars, dtype=np.int64).reshape(-1)
+        if not self._rngs:
+            raise RuntimeError("call reset() before reset_cars()")
+        self.batch.reset(cars, [self._rngs[i] for i in cars])
+        self._steps[cars] = 0
+        self._autoreset[cars] = False
+        return self.batch.look(cars)
+
+    def episode_metrics(self, car: int) -> dict[str, Any]:
+        return self.batch.episode_metrics(car)
+
+    def step(self, actions: Any):
+        if not self._rngs or self._failed:
+            raise RuntimeError("call reset() before step() (and after a failed step)")
+        values = check_action(actions, ((self.num_envs, self.config.corners),))
+        try:
+            out = self.batch.step(values)
+        except FloatingPointError:
+            self._failed = True
+            raise
+        restart = self._autoreset.copy()
+        self._steps += 1
+        observations = self.batch.observations()
+        reward = out[:, bp.BQ.reward].copy()
+        infos = self.batch.info(out)
+        truncated = self._steps >= self.config.max_steps
+        for i in np.flatnonzero(truncated & ~restart):
+            infos = self._add_info(infos, {"episode_metrics": self.batch.episode_metrics(i)}, i)
+        if restart.any():
+            again = np.flatnonzero(restart)
+            observations[again] = self.reset_cars(again)
+            reward[again] = 0.0
+        truncated &= ~restart
+        self._autoreset = truncated.copy()
+        return observations, reward, np.zeros(self.num_envs, dtype=bool), truncated, infos
+
+
+class MRHalfCarVectorEnv(MRBodyCarVectorEnv):
+    __doc__ = MRBodyCarVectorEnv.__doc__
+    kind = "half"
+
+
+class MRFullCarVectorEnv(MRBodyCarVectorEnv):
+    __doc__ = MRBodyCarVectorEnv.__doc__
+    kind = "full"
