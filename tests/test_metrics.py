@@ -15,6 +15,8 @@ from mr_suspension_env.metrics import (
     vdv,
     weighted_acceleration,
     weighted_rms,
+    we_filter,
+    we_magnitude,
     wk_analog,
     wk_filter,
     wk_magnitude,
@@ -112,3 +114,33 @@ def test_streaming_metrics_equal_one_shot_computation() -> None:
     assert metrics.result(0)["tyre_lift_offs"] == 1
     assert metrics.result(1)["bump_stop_contacts"] == 2
     assert weighted_acceleration(acc[0], dt).shape == (n,)
+
+
+def _we_from_the_standard(f: np.ndarray) -> np.ndarray:
+    """|We| restated from ISO 2631-1's definition with python-control: band limiting
+    (Butterworth high pass 0.4 Hz, low pass 100 Hz) and the transition (1 + s/w3) /
+    (1 + s/(Q4 w4) + s^2/w4^2), f3 = f4 = 1 Hz, Q4 = 0.63, no upward step."""
+    import control
+
+    w1, w2, w3, q4 = 2 * np.pi * 0.4, 2 * np.pi * 100.0, 2 * np.pi * 1.0, 0.63
+    s = control.tf("s")
+    high = s**2 / (s**2 + np.sqrt(2) * w1 * s + w1**2)
+    low = w2**2 / (s**2 + np.sqrt(2) * w2 * s + w2**2)
+    transition = (1 + s / w3) / (1 + s / (q4 * w3) + s**2 / w3**2)
+    return np.abs((high * low * transition)(2j * np.pi * f))
+
+
+def test_we_magnitude_matches_the_standards_definition() -> None:
+    f = np.geomspace(0.1, 80.0, 40)
+    np.testing.assert_allclose(we_magnitude(f), _we_from_the_standard(f), rtol=1e-9)
+    # between the corners the transition makes acceleration into velocity: |We| -> f3 / f
+    assert we_magnitude(8.0) == pytest.approx(1.0 / 8.0, rel=0.03)
+
+
+@pytest.mark.parametrize("fs, tolerance", [(500.0, 0.01), (1000.0, 0.005)])
+def test_digital_we_filter_matches_the_analogue_weighting(fs: float, tolerance: float) -> None:
+    """From 0.5 to 20 Hz, within 1 % at the environment's 500 Hz samples (the bilinear
+    transform's warping of the 100 Hz band limit: 0.53 % at 20 Hz) and 0.5 % at 1 kHz."""
+    f = np.geomspace(0.5, 20.0, 20)
+    _, h = signal.sosfreqz(we_filter(fs), worN=f, fs=fs)
+    np.testing.assert_allclose(np.abs(h), we_magnitude(f), rtol=tolerance)

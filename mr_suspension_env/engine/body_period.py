@@ -32,7 +32,7 @@ from mr_suspension_env.engine.period import BOUNDS, STIFF_STEP, coil_current, co
 from mr_suspension_env.metrics import sos_peek, sos_step
 from mr_suspension_env.roads.tracks import track_at
 from mr_suspension_env.vehicle import body
-from mr_suspension_env.vehicle.body import BODY, BODY_DOF, BODY_SIZE, CORNER, MAX_CORNERS, X, X_SIZE
+from mr_suspension_env.vehicle.body import BODY, BODY_DOF, BODY_SIZE, CORNER, MAX_CORNERS, X_SIZE, X
 
 C4 = MAX_CORNERS
 
@@ -134,6 +134,7 @@ BW, BW_SIZE = offsets(
     ("current", C4),
     ("outside", C4),
     ("excess", C4),
+    ("clipped", 1),  # 1 if an action of the period was clipped
     ("terms", len(TERMS)),
 )
 
@@ -194,7 +195,7 @@ def corners(b):
     return int(b[BODY.corners])
 
 
-@jit
+@called
 def stage_inputs(p, b, state, grid, work, n, offset, t):
     """Each coil's current at ``offset`` [s] into the period that began at t [s], prepared in
     its damper's row, and each wheel's road there; returns the stage's time."""
@@ -237,7 +238,7 @@ def evaluate(force, p, b, work, n, x, xo, z, rate, k):
         w[at + body.COORDINATES + j] = w[BW.acc + j]
 
 
-@jit
+@called
 def along(w, c, k):
     """The stage state xs = x0 + c (the rates at stage k) in the work row w."""
     at = BW.k + k * X_SIZE
@@ -245,7 +246,7 @@ def along(w, c, k):
         w[BW.xs + j] = w[BW.x0 + j] + c * w[at + j]
 
 
-@jit
+@called
 def combine(w, h):
     """x0 advanced by the RK4 step h from the four stages' rates."""
     for j in range(X_SIZE):
@@ -253,7 +254,7 @@ def combine(w, h):
                                    w[BW.k + 2 * X_SIZE + j], w[BW.k + 3 * X_SIZE + j])  # fmt: skip
 
 
-@jit
+@called
 def dampers_along(p, b, work, n, c, rate_in):
     """Each corner's damper states staged along their rates at ``rate_in``."""
     k, z, _, _, _, _, zt = rk4.offsets(p)
@@ -261,7 +262,7 @@ def dampers_along(p, b, work, n, c, rate_in):
         rk4.along(work[n, 1 + j], zt, z, c, rate_in, k)
 
 
-@jit
+@called
 def dampers_advance(p, b, work, n, h):
     for c in range(corners(b)):
         rk4.advance(p, work[n, 1 + c], h)
@@ -279,26 +280,31 @@ def refined(stiffness, p, b, work, n):
     return max(1, math.ceil(most * p[P.h] / STIFF_STEP))
 
 
-@jit(inline="always")  # takes the damper's functions: see base.jit
-def rk4_step(prepare, force, p, b, state, grid, work, n, s, r, m, t):
+@jit(inline="always")  # takes the compositions of the kernels' module: see base.jit
+def rk4_step(evaluate_car, prepare_car, p, b, state, grid, work, n, s, r, m, t):
     """RK4 step r of nominal step s (split into m) from x0, whose evaluation (stage 0) is in
-    the work row; leaves the step's end in x0 and its inputs (current, road) in the row."""
-    _, z, r1, r2, r3, r4, zt = rk4.offsets(p)
+    the work row; leaves the step's end in x0 and its inputs (current, road) in the row.
+    ``evaluate_car`` and ``prepare_car`` are :func:`evaluate` and :func:`prepare_all` with
+    the damper form's functions, compiled once each in the kernels' module (inlined at every
+    stage, they multiplied the compile time)."""
+    _, _z, r1, r2, r3, r4, zt = rk4.offsets(p)
     w = work[n, 0]
     h = p[P.h] / m
     stage_inputs(p, b, state, grid, work, n, rk4.stage_offset(p, s, r, m, rk4.MIDDLE), t)
-    prepare_all(prepare, p, b, work, n)
-    along(w, 0.5 * h, 0)
+    prepare_car(p, b, work, n)
+    # the stages as int64 variables, not literals: numba would compile a callee per literal
+    first, second, third, fourth = np.int64(0), np.int64(1), np.int64(2), np.int64(3)
+    along(w, 0.5 * h, first)
     dampers_along(p, b, work, n, 0.5 * h, r1)
-    evaluate(force, p, b, work, n, w, BW.xs, zt, r2, 1)
-    along(w, 0.5 * h, 1)
+    evaluate_car(p, b, work, n, w, BW.xs, zt, r2, second)
+    along(w, 0.5 * h, second)
     dampers_along(p, b, work, n, 0.5 * h, r2)
-    evaluate(force, p, b, work, n, w, BW.xs, zt, r3, 2)
+    evaluate_car(p, b, work, n, w, BW.xs, zt, r3, third)
     stage_inputs(p, b, state, grid, work, n, rk4.stage_offset(p, s, r, m, rk4.END), t)
-    prepare_all(prepare, p, b, work, n)
-    along(w, h, 2)
+    prepare_car(p, b, work, n)
+    along(w, h, third)
     dampers_along(p, b, work, n, h, r3)
-    evaluate(force, p, b, work, n, w, BW.xs, zt, r4, 3)
+    evaluate_car(p, b, work, n, w, BW.xs, zt, r4, fourth)
     combine(w, h)
     dampers_advance(p, b, work, n, h)
 
@@ -360,12 +366,14 @@ def sample(p, b, state, work, n):
 
 
 @called
-def quantities(p, b, state, keys, work, out, n, clipped, first):
+def quantities(p, b, state, keys, work, out, n):
     """Car n's quantities (:data:`BQ`) at the state x0 (evaluated) to its output row, the
-    sensors' readings with them (``first``: the reading at a reset, whose height rate is 0)."""
+    sensors' readings with them (the first reading of an episode, at its reset, has no
+    previous height reading: its rate is 0)."""
     w, o = work[n, 0], out[n]
     m = BS.metrics
     j = keys[n, BK_READINGS]
+    first = j == 0
     keys[n, BK_READINGS] = j + np.uint64(1)
     noise, bias, gyro = P.sensor_noise, BS.sensor_bias, b[R0 + RIDE.gyro_noise]
     count = corners(b)
@@ -396,14 +404,18 @@ def quantities(p, b, state, keys, work, out, n, clipped, first):
         # the corner's three sensors: two normal pairs of the car's stream per corner
         n1, n2 = normal_pair(keys[n, BK_SENSOR], np.uint64(READING_PAIRS) * j + np.uint64(2 * c))
         n3, _ = normal_pair(keys[n, BK_SENSOR], np.uint64(READING_PAIRS) * j + np.uint64(2 * c + 1))
-        o[BQ.measured_body_acceleration + c] = (o[BQ.body_acceleration + c]
-                                                + state[n, bias + 3 * c] + p[noise] * n1)
-        o[BQ.measured_wheel_acceleration + c] = (o[BQ.wheel_acceleration + c]
-                                                 + state[n, bias + 3 * c + 1] + p[noise + 1] * n2)
+        o[BQ.measured_body_acceleration + c] = (
+            o[BQ.body_acceleration + c] + state[n, bias + 3 * c] + p[noise] * n1
+        )
+        o[BQ.measured_wheel_acceleration + c] = (
+            o[BQ.wheel_acceleration + c] + state[n, bias + 3 * c + 1] + p[noise + 1] * n2
+        )
         height = d + state[n, bias + 3 * c + 2] + p[noise + 2] * n3  # fmt: skip
         o[BQ.measured_deflection + c] = height
         last = BS.sensor_last + c
-        o[BQ.measured_deflection_rate + c] = 0.0 if first else (height - state[n, last]) / p[P.period]
+        o[BQ.measured_deflection_rate + c] = (
+            0.0 if first else (height - state[n, last]) / p[P.period]
+        )
         state[n, last] = height
     for j2 in range(BODY_DOF):
         o[BQ.heave + j2] = w[BW.x0 + X.q + j2]
@@ -421,11 +433,11 @@ def quantities(p, b, state, keys, work, out, n, clipped, first):
     g1, g2 = normal_pair(keys[n, BK_SENSOR], np.uint64(READING_PAIRS) * j + np.uint64(2 * C4))
     o[BQ.measured_pitch_rate] = o[BQ.pitch_rate] + state[n, bias + 3 * C4] + gyro * g1
     o[BQ.measured_roll_rate] = o[BQ.roll_rate] + state[n, bias + 3 * C4 + 1] + gyro * g2
-    o[BQ.action_clipped] = 1.0 if clipped else 0.0
+    o[BQ.action_clipped] = w[BW.clipped]
     o[BQ.time] = state[n, BS.time]
 
 
-@jit
+@called
 def load(p, b, state, work, n):
     """Car n's state, currents and damper states from its state row into its work rows."""
     w = work[n, 0]
@@ -439,7 +451,7 @@ def load(p, b, state, work, n):
             row[z + e] = state[n, BS_SIZE + c * k + e]
 
 
-@jit
+@called
 def store(p, b, state, work, n):
     """Car n's state, currents and damper states back to its state row; whether the state is
     finite and within :data:`~.period.BOUNDS`."""
@@ -474,20 +486,20 @@ def rewards(p, b, out, work, n, steps):
     out[n, BQ.reward] = total
 
 
-@jit
+@called
 def begin(p, b, state, action, work, n):
-    """The period's commands from car n's actions (clipped to the action space: counted);
-    the reward sums zeroed. Returns whether an action was clipped."""
+    """The period's commands from car n's actions (clipped to the action space: flagged and
+    counted); the reward sums zeroed."""
     w = work[n, 0]
     clipped = False
     for c in range(corners(b)):
         cmd, clip = command(p, action[n, c])
         w[BW.command + c] = cmd
         clipped = clipped or clip
-    state[n, BS.metrics + BM.clips] += 1.0 if clipped else 0.0
+    w[BW.clipped] = 1.0 if clipped else 0.0
+    state[n, BS.metrics + BM.clips] += w[BW.clipped]
     for j in range(len(TERMS)):
         w[BW.terms + j] = 0.0
-    return clipped
 
 
 @called

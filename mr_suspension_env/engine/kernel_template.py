@@ -7,6 +7,7 @@ names the linear damper's form, so it imports and compiles as an ordinary module
 """
 
 import numba
+import numpy as np
 
 from mr_suspension_env.base.records import M, P, S
 
@@ -167,28 +168,39 @@ def ride(p, commands, road_z, road_v, samples, jac, work):
 # damper, the period and the action (the quarter car's vector), ``b`` the vehicle and the ride,
 # ``grid`` each car's road tracks, ``work`` a row for the car and one for each damper.
 @numba.njit(_nrt=False, **_OPTIONS)
+def body_evaluate(p, b, work, n, x, xo, z, rate, k):
+    _body.evaluate(force, p, b, work, n, x, xo, z, rate, k)
+
+
+@numba.njit(_nrt=False, **_OPTIONS)
+def body_prepare(p, b, work, n):
+    _body.prepare_all(prepare, p, b, work, n)
+
+
+@numba.njit(_nrt=False, **_OPTIONS)
 def body_period(p, b, state, keys, grid, action, out, work, n):
     """Advance car n by one control period and write its output row; 1 if its state became
     non-finite or left its physical bounds, else 0."""
-    clipped = _body.begin(p, b, state, action, work, n)
+    _body.begin(p, b, state, action, work, n)
     _body.load(p, b, state, work, n)
     w = work[n, 0]
     t = state[n, _body.BS.time]
     _body.stage_inputs(p, b, state, grid, work, n, 0.0, t)
-    _body.prepare_all(prepare, p, b, work, n)
+    body_prepare(p, b, work, n)
     _, z, r1, _, _, _, _ = rk4.offsets(p)
     substeps = int(p[P.substeps])
+    first = np.int64(0)  # a variable, not a literal: see body_period.rk4_step
     for s in range(substeps):
         m = _body.refined(stiffness, p, b, work, n)
         for r in range(m):
-            _body.evaluate(force, p, b, work, n, w, _body.BW.x0, z, r1, 0)
+            body_evaluate(p, b, work, n, w, _body.BW.x0, z, r1, first)
             if r == 0:  # metrics and reward terms sample at the nominal step rate
                 _body.sample(p, b, state, work, n)
-            _body.rk4_step(prepare, force, p, b, state, grid, work, n, s, r, m, t)
+            _body.rk4_step(body_evaluate, body_prepare, p, b, state, grid, work, n, s, r, m, t)
     state[n, _body.BS.time] = t + p[P.period]
-    _body.evaluate(force, p, b, work, n, w, _body.BW.x0, z, r1, 0)
+    body_evaluate(p, b, work, n, w, _body.BW.x0, z, r1, first)
     sane = _body.store(p, b, state, work, n)
-    _body.quantities(p, b, state, keys, work, out, n, clipped, False)
+    _body.quantities(p, b, state, keys, work, out, n)
     _body.rewards(p, b, out, work, n, substeps)
     return 0 if sane else 1
 
@@ -200,11 +212,12 @@ def body_look_at(p, b, state, keys, grid, out, work, n):
     w = work[n, 0]
     for c in range(_body.corners(b)):
         w[_body.BW.command + c] = w[_body.BW.i0 + c]
+    w[_body.BW.clipped] = 0.0
     _body.stage_inputs(p, b, state, grid, work, n, 0.0, state[n, _body.BS.time])
-    _body.prepare_all(prepare, p, b, work, n)
+    body_prepare(p, b, work, n)
     _, z, r1, _, _, _, _ = rk4.offsets(p)
-    _body.evaluate(force, p, b, work, n, w, _body.BW.x0, z, r1, 0)
-    _body.quantities(p, b, state, keys, work, out, n, False, True)
+    body_evaluate(p, b, work, n, w, _body.BW.x0, z, r1, np.int64(0))
+    _body.quantities(p, b, state, keys, work, out, n)
     _body.rewards(p, b, out, work, n, 0)
 
 

@@ -15,9 +15,12 @@ from mr_suspension_env.base.records import (
 )
 from mr_suspension_env.dampers.base import parameter_vector
 from mr_suspension_env.dampers.forms import compiled_form
+from mr_suspension_env.engine import body_period as bp
 from mr_suspension_env.engine.observe import Q_SIZE, QUANTITIES
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, we_filter, wk_filter
 from mr_suspension_env.roads import kernel as road_kernel
 from mr_suspension_env.sensors import pack as pack_sensors
+from mr_suspension_env.vehicle import body
 from mr_suspension_env.vehicle import equations as car
 
 
@@ -106,10 +109,6 @@ def pack_body(config) -> tuple[np.ndarray, np.ndarray, int]:
     with the damper, the period, the action, the Wk sections and the sensors' noise (its
     vehicle and table fields unused), ``b`` the vehicle block and the ride block
     (:mod:`mr_suspension_env.engine.body_period`)."""
-    from mr_suspension_env.engine import body_period as bp
-    from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, we_filter, wk_filter
-    from mr_suspension_env.vehicle import body
-
     damper_params, scratch = compiled_form(config.damper).pack(config.damper)
     p = np.zeros(DAMPER + damper_params.size)
     p[DAMPER:] = damper_params

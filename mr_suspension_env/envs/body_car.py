@@ -30,9 +30,15 @@ from mr_suspension_env.engine import body_period as bp
 from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.params import pack_body
 from mr_suspension_env.engine.period import BOUNDS
-from mr_suspension_env.envs.spec import ACTION_MODES, _number, check_action, check_timing, check_weights
+from mr_suspension_env.envs.spec import (
+    ACTION_MODES,
+    _number,
+    check_action,
+    check_timing,
+    check_weights,
+)
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
-from mr_suspension_env.roads import ISO8608Road, SpatialRoad, make_road
+from mr_suspension_env.roads import FlatRoad, ISO8608Road, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
 from mr_suspension_env.sensors import SensorSpec, make_sensors
 from mr_suspension_env.vehicle.body import X_SIZE
@@ -117,6 +123,10 @@ def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
     if kind == "half" and tracks != "identical":
         raise ValueError("a half car runs on one track: tracks must be 'identical'")
     params = dict(road_kwargs or {})
+    if road == "flat" or type(road) is FlatRoad:
+        if params or road_class is not None:
+            raise TypeError("the flat road takes no road_class or road_kwargs")
+        return SidedTracks(None, None, speed=speed)
     if isinstance(road, str):
         if road in ("iso8608", "iso8608_harmonic"):
             params.setdefault("road_class", "C" if road_class is None else road_class)
@@ -126,7 +136,8 @@ def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
             if road != "iso8608":
                 raise ValueError("tracks='isotropic' takes the road 'iso8608'")
             return ISO8608Tracks(speed=speed, **params)
-        params.setdefault("speed", speed)
+        if road in ("iso8608", "iso8608_harmonic", "bump", "pothole", "profile"):
+            params.setdefault("speed", speed)
         road = make_road(road, **params)
     elif tracks == "isotropic":
         raise ValueError("tracks='isotropic' takes the road 'iso8608' by name (with road_class, "
@@ -468,7 +479,7 @@ class MRBodyCarEnv(gym.Env):
 
     ## Arguments
     ``damper``, ``road`` (a name of :func:`mr_suspension_env.roads.make_road` given over
-    distance: "iso8608" (default), "bump", "pothole", "profile"; a SpatialRoad; or a
+    distance: "iso8608" (default), "bump", "pothole", "profile", or "flat"; a SpatialRoad; a
     :class:`~mr_suspension_env.roads.tracks.TrackRoad`), ``road_class``, ``speed``,
     ``road_kwargs``, ``tracks`` (:data:`TRACKS`: "isotropic", the full car's default on an ISO
     road, "identical", "left", "right"), ``vehicle`` (a HalfCarParams or FullCarParams),

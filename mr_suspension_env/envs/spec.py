@@ -115,7 +115,9 @@ def make_config(
     return config
 
 
-def check_timing(episode_length: Any, control_period: Any, substeps: Any) -> tuple[float, float, int]:
+def check_timing(
+    episode_length: Any, control_period: Any, substeps: Any
+) -> tuple[float, float, int]:
     """(episode_length [s], control_period [s], substeps) checked; ``substeps`` None gives RK4
     steps of at most 2 ms."""
     episode_length = _number("episode_length [s]", episode_length)

@@ -128,17 +128,25 @@ class SameTracks(TrackRoad):
 
 class SidedTracks(TrackRoad):
     """A road of its own under each track; None is a level track. A bump on one side:
-    ``SidedTracks(BumpRoad(), None)``. The roads share their speed (and grid, if they have
-    one); random roads draw independent realisations, left first."""
+    ``SidedTracks(BumpRoad(), None)``; a level road: ``SidedTracks(None, None, speed=20)``.
+    The roads share their speed (and grid, if they have one); random roads draw independent
+    realisations, left first."""
 
     name = "sided"
 
-    def __init__(self, left: SpatialRoad | None, right: SpatialRoad | None) -> None:
+    def __init__(
+        self, left: SpatialRoad | None, right: SpatialRoad | None, speed: float | None = None
+    ) -> None:
         self.left, self.right = left, right
         roads = [road for road in (left, right) if road is not None]
-        if not roads:
-            raise ValueError("SidedTracks needs a road under at least one track")
-        self.speed, self.dx = _speed(roads), _spacing(roads)
+        if roads:
+            self.speed, self.dx = _speed(roads), _spacing(roads)
+            if speed is not None and speed != self.speed:
+                raise ValueError(f"speed {speed} differs from the roads' {self.speed} m/s")
+        elif speed is None:
+            raise ValueError("a level road (no road under either track) needs its speed")
+        else:
+            self.speed, self.dx = _positive("speed [m/s]", speed), DEFAULT_DX
 
     def reset(self, rng: np.random.Generator) -> None:
         for road in (self.left, self.right):
@@ -170,15 +178,15 @@ def isotropic_coherence(n, track_width: float) -> FloatArray:
 class ISO8608Tracks(TrackRoad):
     """Two ISO 8608 tracks of one class, correlated as on an isotropic surface (module
     docstring); each track's PSD is the shaping filter's of :class:`ISO8608Road` (the class
-    PSD between ``n_min`` and ``n_max``), on its grid. ``coherence="identical"`` puts one
-    realisation under both tracks (the same PSD; coherence 1).
+    PSD between ``n_min`` and ``n_max``), on its grid. (Identical tracks of the ISO road are
+    ``SameTracks(ISO8608Road(...))``: the filter's own realisation, the quarter car's.)
 
     Each realisation is periodic over the next power of two of grid points past the ride
     (so it does not repeat within a ride) and starts level on both tracks.
     """
 
     name = "iso8608_tracks"
-    COHERENCES = ("isotropic", "identical")
+    COHERENCES = ("isotropic",)
 
     def __init__(
         self,
@@ -214,7 +222,7 @@ class ISO8608Tracks(TrackRoad):
         n = np.arange(size // 2 + 1) * dn
         power = 2.0 * self.psd(n) * dn  # a cosine of amplitude a has variance a^2 / 2
         power[0] = 0.0
-        gamma = 1.0 if self.coherence == "identical" else isotropic_coherence(n, track_width)
+        gamma = isotropic_coherence(n, track_width)
         common = _harmonic(np.sqrt(power * (1 + gamma) / 2), rng, n, size, self.dx)
         difference = _harmonic(np.sqrt(power * (1 - gamma) / 2), rng, n, size, self.dx)
         tracks = np.stack([common + difference, common - difference])[:, :, :count]
@@ -240,9 +248,9 @@ def track_at(grid, n, track, dx, speed, behind, t):
     if x < 0.0:
         return 0.0, 0.0
     u = x / dx
-    k = int(math.floor(u))
+    k = math.floor(u)
     if k + 1 >= grid.shape[3]:
         return math.nan, math.nan
-    e, g = hermite(u - np.float64(k), grid[n, track, ELEVATION, k], grid[n, track, ELEVATION, k + 1],
-                   grid[n, track, SLOPE, k], grid[n, track, SLOPE, k + 1], dx)  # fmt: skip
+    z, slope = grid[n, track, ELEVATION], grid[n, track, SLOPE]
+    e, g = hermite(u - np.float64(k), z[k], z[k + 1], slope[k], slope[k + 1], dx)
     return e, speed * g

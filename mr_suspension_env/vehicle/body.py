@@ -31,6 +31,8 @@ import numpy as np
 
 from mr_suspension_env.base.jit import jit
 from mr_suspension_env.base.records import offsets
+from mr_suspension_env.vehicle.full_car import FullCarParams
+from mr_suspension_env.vehicle.half_car import HalfCarParams
 
 #: The most corners a body stands on.
 MAX_CORNERS = 4
@@ -80,9 +82,6 @@ def pack(vehicle) -> np.ndarray:
     """The vehicle block of a :class:`~mr_suspension_env.vehicle.half_car.HalfCarParams` (two
     corners: front, rear) or a :class:`~mr_suspension_env.vehicle.full_car.FullCarParams`
     (four: :data:`~mr_suspension_env.vehicle.full_car.CORNERS`)."""
-    from mr_suspension_env.vehicle.full_car import FullCarParams
-    from mr_suspension_env.vehicle.half_car import HalfCarParams
-
     b = np.zeros(BODY_SIZE)
     if isinstance(vehicle, HalfCarParams):
         axles, full = vehicle, False
@@ -171,8 +170,9 @@ def accelerations(b, x, xo, force, fo, road, ro, acc, ao, loads, lo):
                       + b[k + CORNER.bar_stiffness] * (d - d_partner)
                       + r * (force[fo + c] + bump))  # fmt: skip
         wheel = BODY_DOF + c
-        tyre = (b[k + CORNER.tyre_stiffness] * (x[xo + X.q + wheel] - road[ro + 2 * c])
-                + b[k + CORNER.tyre_damping] * (x[xo + X.dq + wheel] - road[ro + 2 * c + 1]))
+        tyre = b[k + CORNER.tyre_stiffness] * (x[xo + X.q + wheel] - road[ro + 2 * c]) + b[
+            k + CORNER.tyre_damping
+        ] * (x[xo + X.dq + wheel] - road[ro + 2 * c + 1])
         tyre = min(tyre, b[k + CORNER.static_load])  # fmt: skip
         for j in range(BODY_DOF):
             acc[ao + j] -= b[k + CORNER.lever + j] * suspension
