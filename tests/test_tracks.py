@@ -3,6 +3,7 @@ the grids the half and full car ride."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -53,7 +54,7 @@ def test_generated_tracks_have_the_class_psd_and_the_isotropic_coherence() -> No
     band = (n > 0.05) & (n < 3.0)
     np.testing.assert_allclose(psd[band] / 24, road.psd(n[band]), rtol=0.1)
     edges = np.geomspace(0.05, 3.0, 9)
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+    for lo, hi in itertools.pairwise(edges):
         inside = (n >= lo) & (n < hi)
         estimate = np.mean(cross[inside] / psd[inside])
         assert estimate == pytest.approx(np.mean(isotropic_coherence(n[inside], 1.6)), abs=0.02)
