@@ -8,10 +8,13 @@ Build one for an environment, then drive it::
 
 Every controller works on one observation or a batch (a vector environment's), and says
 which quantities it needs (:attr:`Controller.needs`); built for an observation mode that
-lacks them, it raises and names the modes that have them.
+lacks them, it raises and names the modes that have them. On the half and full car
+(``MRHalfCar-v0``, ``MRFullCar-v0``): :class:`PerCorner` runs a quarter-car law on each
+corner, :class:`BodyLQR` the LQR of the whole linear body.
 """
 
 from mr_suspension_env.controllers.base import Controller, Readings, env_config
+from mr_suspension_env.controllers.corners import BodyLQR, PerCorner
 from mr_suspension_env.controllers.lqr import LQR
 from mr_suspension_env.controllers.mpc import MPC
 from mr_suspension_env.controllers.semi_active import (
@@ -29,10 +32,12 @@ __all__ = [
     "LQR",
     "MPC",
     "SHADD",
+    "BodyLQR",
     "Constant",
     "Controller",
     "Groundhook",
     "HybridSkyGround",
+    "PerCorner",
     "Readings",
     "Skyhook",
     "SkyhookOnOff",

@@ -358,19 +358,24 @@ class BodyCarBatch:
         )
 
     def info(self, rows: FloatArray) -> dict[str, Any]:
-        """The step's info of the cars of ``rows`` (output rows, (k, BQ_SIZE)): per-corner
-        values as (k, corners) arrays, the body's as (k,)."""
+        """The step's info from output rows: of one car (``rows`` (BQ_SIZE,)) per-corner
+        values as (corners,) arrays and the body's as floats; of k cars ((k, BQ_SIZE)) as
+        (k, corners) and (k,) arrays."""
         corners = self.config.corners
+        rows = rows.copy()  # the info's arrays are views of this copy
+        single = rows.ndim == 1
+        scalars = rows.tolist() if single else None
         info: dict[str, Any] = {}
         for name in CORNER_INFO:
-            values = rows[:, getattr(bp.BQ, name) : getattr(bp.BQ, name) + corners]
-            info[name] = values != 0.0 if name in FLAGS else values.copy()
+            at = getattr(bp.BQ, name)
+            values = rows[..., at : at + corners]
+            info[name] = values != 0.0 if name in FLAGS else values
         for name in BODY_INFO:
-            values = rows[:, getattr(bp.BQ, name)]
-            info[name] = values != 0.0 if name in FLAGS else values.copy()
-        info["reward_terms"] = {
-            name: rows[:, bp.BQ.terms + j].copy() for j, name in enumerate(bp.TERMS)
-        }
+            at = getattr(bp.BQ, name)
+            value = scalars[at] if single else rows[:, at]
+            info[name] = value != 0.0 if name in FLAGS else value
+        terms = scalars[bp.BQ.terms :] if single else rows[:, bp.BQ.terms :].T
+        info["reward_terms"] = dict(zip(bp.TERMS, terms, strict=True))
         return info
 
     def episode_metrics(self, car: int) -> dict[str, Any]:
@@ -528,8 +533,7 @@ class MRBodyCarEnv(gym.Env):
         except FloatingPointError:
             self._needs_reset = True
             raise
-        info = {k: v[0] if not isinstance(v, dict) else {t: x[0] for t, x in v.items()}
-                for k, v in self.batch.info(rows).items()}  # fmt: skip
+        info = self.batch.info(rows[0])
         self._steps += 1
         truncated = self._steps >= self.config.max_steps
         if truncated:

@@ -32,6 +32,7 @@ import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.vehicle.corners import CORNER_FIELDS, check_damping, checked, linear_model
+from mr_suspension_env.vehicle.quarter_car import QuarterCarParams
 
 #: The axles, front first, in every per-axle field and array.
 AXLES = ("front", "rear")
@@ -87,6 +88,26 @@ class HalfCarParams:
     def half_stroke(self) -> float:
         """Damper travel [m] from mid-stroke to either end."""
         return 0.5 * self.damper_stroke
+
+    def quarter_car(self, axle: int) -> QuarterCarParams:
+        """The quarter car of axle 0 (front) or 1 (rear): its static share of the body, its
+        wheel, spring, tyre, damper and coil (what a corner's controller designs for; the
+        corner is that quarter car exactly at a dynamic index of 1)."""
+        if axle not in (0, 1):
+            raise ValueError(f"axle must be 0 (front) or 1 (rear); got {axle!r}")
+        return QuarterCarParams(
+            sprung_mass=self.axle_sprung_mass[axle],
+            unsprung_mass=self.unsprung_mass[axle],
+            spring_stiffness=self.spring_stiffness[axle],
+            tyre_stiffness=self.tyre_stiffness[axle],
+            tyre_damping=self.tyre_damping[axle],
+            motion_ratio=self.motion_ratio[axle],
+            damper_stroke=self.damper_stroke,
+            bump_stop_stiffness=self.bump_stop_stiffness,
+            coil_time_constant=self.coil_time_constant,
+            coil_resistance=self.coil_resistance,
+            gravity=self.gravity,
+        )
 
     @property
     def static_tyre_load(self) -> tuple[float, float]:

@@ -1,0 +1,224 @@
+"""Controllers of the half and the full car (``MRHalfCar-v0``, ``MRFullCar-v0``).
+
+* :class:`PerCorner`: a quarter-car law of :mod:`.semi_active` (or :class:`~.semi_active.
+  Constant`) on each corner, on that corner's own readings. A corner's entries of the body
+  car's observation are the quarter car's in the same order and scales ("sensors": the body
+  and hub accelerometers, the height sensor and its rate, the current; "privileged": the
+  deflection, the body's and the wheel's velocities, the tyre deflection, the current, which
+  are the quarter car's "full" mode), so each corner's law is the quarter car's, built for the
+  quarter car of that corner (:meth:`~mr_suspension_env.vehicle.half_car.HalfCarParams.
+  quarter_car`: its static share of the body, its spring, tyre and motion ratio).
+* :class:`BodyLQR`: LQR on the whole linear body (``control.lqr``, one input a damper:
+  :func:`mr_suspension_env.vehicle.half_car.linear_state_space`,
+  :func:`~mr_suspension_env.vehicle.full_car.linear_state_space`), on the true state
+  ("privileged"), each damper's force reached through the inverse damper model.
+
+The body car's sensors give no body velocity; the laws that need it (skyhook, groundhook,
+hybrid, SH-ADD, LQR) run on "privileged" (the benchmark names them so); ADD runs on the
+sensors.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from mr_suspension_env.controllers.base import Controller
+from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.engine.inverse import current_for_force
+from mr_suspension_env.envs.body_car import BodyCarConfig, observation_names
+from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
+from mr_suspension_env.vehicle import body, full_car, half_car
+
+#: The quarter car's observation mode of each body car mode, and the entries per corner.
+CORNER_MODES = {"sensors": "sensors", "privileged": "full"}
+CORNER_ENTRIES = 5
+
+
+def body_config(env: Any) -> BodyCarConfig:
+    """The configuration of a (possibly wrapped) half or full car environment, single or
+    vector, or the configuration itself."""
+    if isinstance(env, BodyCarConfig):
+        return env
+    config = getattr(getattr(env, "unwrapped", env), "config", None)
+    if not isinstance(config, BodyCarConfig):
+        raise TypeError(
+            "expected a half or full car environment (gym.make or gym.make_vec of "
+            f"'MRHalfCar-v0' or 'MRFullCar-v0') or its BodyCarConfig; got {type(env).__name__}"
+        )
+    return config
+
+
+def _actions(config: BodyCarConfig, current: FloatArray) -> FloatArray:
+    """Coil currents [A] (n, corners) as actions of the environment's action mode."""
+    lo, hi = config.damper.current_range
+    current = np.clip(current, lo, hi)
+    if config.action_mode == "normalized":
+        current = 2.0 * (current - lo) / (hi - lo) - 1.0
+    return current.astype(np.float32)
+
+
+def _batch(observation: Any, size: int, name: str) -> tuple[FloatArray, bool]:
+    obs = np.asarray(observation, dtype=float)
+    single = obs.ndim == 1
+    obs = obs[None] if single else obs
+    if obs.ndim != 2 or obs.shape[1] != size:
+        raise ValueError(f"{name} expects observations of shape ({size},) or (n, {size}); "
+                         f"got {np.shape(observation)}")  # fmt: skip
+    if not np.all(np.isfinite(obs)):
+        raise ValueError("observations must be finite")
+    return obs, single
+
+
+class PerCorner:
+    """``law(corner's quarter-car configuration, **params)`` on every corner of a half or full
+    car, each on its corner's readings; ``predict`` as the quarter car's controllers, with
+    actions (n, corners)."""
+
+    def __init__(self, env: Any, law: type[Controller], **params: Any) -> None:
+        self.config = config = body_config(env)
+        if config.observation not in CORNER_MODES:
+            raise ValueError(f"PerCorner reads the modes {sorted(CORNER_MODES)}; got "
+                             f"{config.observation!r}")  # fmt: skip
+        self.size = len(observation_names(config))
+        self.law = law
+        self.laws = [
+            law(make_config(damper=config.damper, vehicle=self._quarter(c),
+                            observation=CORNER_MODES[config.observation],
+                            action_mode="physical", control_period=config.control_period,
+                            sensor_noise=config.sensors), **params)
+            for c in range(config.corners)
+        ]  # fmt: skip
+
+    def _quarter(self, c: int):
+        axles = self.config.axles
+        return axles.quarter_car(c if self.config.kind == "half" else c // 2)
+
+    def reset(self) -> None:
+        for law in self.laws:
+            law.reset()
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        obs, single = _batch(observation, self.size, f"PerCorner({self.law.__name__})")
+        currents = np.empty((obs.shape[0], len(self.laws)))
+        for c, law in enumerate(self.laws):
+            part = obs[:, c * CORNER_ENTRIES : (c + 1) * CORNER_ENTRIES]
+            currents[:, c] = law.predict(part, episode_start=episode_start)[0][:, 0]
+        action = _actions(self.config, currents)
+        return (action[0] if single else action), state
+
+    def parameters(self) -> dict[str, Any]:
+        return self.laws[0].parameters()
+
+    def __repr__(self) -> str:
+        return f"PerCorner({self.law.__name__}, {self.parameters()})"
+
+
+#: The references of the body LQR's cost: accelerations [m/s^2], deflection [m], tyre load
+#: [of the static], force [N] (the quarter car LQR's).
+REFERENCES = {"comfort": 1.0, "deflection": 0.02, "tyre_load": 0.3, "force": 1e3}
+
+
+class Design(NamedTuple):
+    gain: FloatArray  # K of F = -K x (corners, states)
+    a: FloatArray  # the linear body with the damper forces as its inputs
+    b: FloatArray
+    q: FloatArray  # the cost x^T Q x + 2 x^T N F + F^T R F
+    r: FloatArray
+    n: FloatArray
+
+
+def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: float) -> Design:
+    """The LQR of the linear body with the damper forces as inputs: the cost weighs the seat's
+    vertical acceleration, the pitch and roll accelerations times ISO 2631-1's seat factors
+    (unweighted in frequency), each corner's deflection and dynamic tyre load and damper force,
+    on the state of ``linear_state_space``."""
+    import control
+
+    vehicle, n = config.vehicle, config.corners
+    model = half_car if config.kind == "half" else full_car
+    a, b, c, d = model.linear_state_space(vehicle)
+    k = c.shape[0] - 3 * n  # the body's coordinates
+    b_f, d_f = b[:, :n], d[:, :n]
+    levers = body.pack(vehicle)[body.BODY.seat : body.BODY.seat + k]
+    factors = np.array([1.0, SEAT_ROTATION_FACTORS["pitch"], SEAT_ROTATION_FACTORS["roll"]])[:k]
+    static = np.array(config.axles.static_tyre_load).repeat(n // 2)
+    # performance outputs z = Cz x + Dz F, each over its reference
+    rows_c = [levers @ c[:k], *(factors[1:, None] * c[1:k])]
+    rows_d = [levers @ d_f[:k], *(factors[1:, None] * d_f[1:k])]
+    cz = np.vstack([np.vstack(rows_c) / REFERENCES["comfort"],
+                    c[k : k + n] / REFERENCES["deflection"],
+                    c[k + 2 * n :] / (REFERENCES["tyre_load"] * static[:, None])])  # fmt: skip
+    dz = np.vstack([np.vstack(rows_d) / REFERENCES["comfort"], np.zeros((n, n)),
+                    d_f[k + 2 * n :] / (REFERENCES["tyre_load"] * static[:, None])])  # fmt: skip
+    comfort_rows = cz.shape[0] - 2 * n
+    weights = np.diag([1.0] * comfort_rows + [deflection] * n + [tyre_load] * n)
+    q = cz.T @ weights @ cz
+    cross = cz.T @ weights @ dz
+    r = dz.T @ weights @ dz + force / REFERENCES["force"] ** 2 * np.eye(n)
+    gain, _, _ = control.lqr(a, b_f, q, r, cross)
+    return Design(np.asarray(gain), a, b_f, q, r, cross)
+
+
+class BodyLQR:
+    """LQR on the linear half or full car, on the true state (``observation="privileged"``),
+    each damper's desired force reached through the inverse damper model where it resists the
+    damper's motion (the least current elsewhere): the quarter car's continuous mapping.
+    ``deflection``, ``tyre_load`` and ``force`` weigh the cost's terms against comfort (the
+    quarter car's tuned continuous weights by default; not tuned on these vehicles)."""
+
+    def __init__(self, env: Any, deflection: float = 0.03, tyre_load: float = 0.3,
+                 force: float = 0.3) -> None:  # fmt: skip
+        self.config = config = body_config(env)
+        if config.observation != "privileged":
+            raise ValueError(f"BodyLQR reads the true state: observation='privileged'; got "
+                             f"{config.observation!r}")  # fmt: skip
+        for name, value in (("deflection", deflection), ("tyre_load", tyre_load)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} weight must be finite and >= 0; got {value}")
+        if not (math.isfinite(force) and force > 0):
+            raise ValueError(f"force weight must be finite and > 0; got {force}")
+        self.weights = {"deflection": deflection, "tyre_load": tyre_load, "force": force}
+        self.gain = design(config, **self.weights).gain
+        names = [name for name, _, _ in observation_names(config)]
+        self.size, n = len(names), config.corners
+        self.scales = np.array([scale for _, _, scale in observation_names(config)])
+        corner = config.corner_names
+
+        def cols(entry: str) -> list[int]:
+            return [names.index(f"{c}_{entry}") for c in corner]
+
+        rates = ["heave_velocity", "pitch_rate", "roll_rate"][: self.gain.shape[1] - 3 * n]
+        # the state of linear_state_space: deflections, body rates, tyre deflections, wheels
+        self.state_columns = np.array([*cols("deflection"), *(names.index(r) for r in rates),
+                                       *cols("tyre_deflection"), *cols("wheel_velocity")])  # fmt: skip
+        self.body_velocity, self.wheel_velocity = np.array(cols("body_velocity")), np.array(
+            cols("wheel_velocity"))  # fmt: skip
+        self.ratio = np.array([r for r in config.axles.motion_ratio]).repeat(n // 2)
+
+    def reset(self) -> None:
+        """Stateless."""
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        obs, single = _batch(observation, self.size, "BodyLQR")
+        values = obs * self.scales
+        wanted = -(values[:, self.state_columns] @ self.gain.T)  # (cars, corners) [N]
+        n = self.config.corners
+        d = values[:, self.state_columns[:n]] * self.ratio
+        v = (values[:, self.body_velocity] - values[:, self.wheel_velocity]) * self.ratio
+        lo, _ = self.config.damper.current_range
+        current = np.full(wanted.shape, lo)
+        passive = wanted * v > 0
+        if passive.any():
+            current[passive] = current_for_force(self.config.damper, wanted[passive], d[passive],
+                                                 v[passive])  # fmt: skip
+        action = _actions(self.config, current)
+        return (action[0] if single else action), state
+
+    def parameters(self) -> dict[str, Any]:
+        return dict(self.weights)

@@ -1,0 +1,93 @@
+"""Controllers of the half and full car: the quarter-car laws on each corner, the body LQR."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import mr_suspension_env  # noqa: F401 - registers the environments
+from mr_suspension_env.controllers import ADD, BodyLQR, Constant, PerCorner, Skyhook
+from mr_suspension_env.controllers.corners import design
+from mr_suspension_env.envs.body_car import make_body_config
+from mr_suspension_env.vehicle.half_car import HalfCarParams
+
+QUARTERS = HalfCarParams(sprung_mass=900.0, pitch_inertia=900.0 * 1.4 * 1.4, front_distance=1.4,
+                         rear_distance=1.4, spring_stiffness=(35e3, 35e3))  # fmt: skip
+
+
+@pytest.mark.parametrize("law, quarter_mode, body_mode", [
+    (Skyhook, "full", "privileged"), (ADD, "sensors", "sensors"),
+])  # fmt: skip
+def test_a_corner_law_drives_as_the_quarter_cars_on_that_corner(law, quarter_mode, body_mode):
+    """A half car of two quarter cars (dynamic index 1): the front corner's law reads what the
+    quarter car's law reads on the same road, and sets the same currents, step by step."""
+    kwargs = {"sensor_noise": False}
+    quarter = gym.make("MRQuarterCar-v0", observation=quarter_mode, **kwargs)
+    half = gym.make("MRHalfCar-v0", vehicle=QUARTERS, observation=body_mode, **kwargs)
+    q_law, h_law = law(quarter), PerCorner(half, law)
+    q_obs, _ = quarter.reset(seed=9)
+    h_obs, _ = half.reset(seed=9)
+    for _ in range(150):
+        q_action, _ = q_law.predict(q_obs)
+        h_action, _ = h_law.predict(h_obs)
+        np.testing.assert_allclose(h_action[0], q_action[0], rtol=0, atol=1e-6)
+        q_obs, *_ = quarter.step(q_action)
+        h_obs, *_ = half.step(h_action)
+    assert np.ptp(q_obs) > 0
+
+
+def test_per_corner_batches_and_action_modes():
+    env = gym.make_vec("MRFullCar-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                       action_mode="physical")  # fmt: skip
+    obs, _ = env.reset(seed=0)
+    action, _ = PerCorner(env, Constant, current=0.3).predict(obs)
+    assert action.shape == (3, 4) and np.allclose(action, 0.3)
+    single = gym.make("MRFullCar-v0")
+    action, _ = PerCorner(single, Constant, current=0.8).predict(single.reset(seed=0)[0])
+    assert action.shape == (4,) and np.allclose(action, 1.0)  # normalized: 0.8 A is +1
+    with pytest.raises(ValueError, match="shape"):
+        PerCorner(single, Constant).predict(np.zeros(3))
+    with pytest.raises(TypeError, match="half or full car"):
+        PerCorner(gym.make("MRQuarterCar-v0"), Constant)
+
+
+@pytest.mark.parametrize("kind", ["half"])
+def test_the_body_lqr_gain_minimises_its_cost(kind):
+    """Under white road velocity at every wheel the stationary cost of F = -K x is
+    tr(Sigma (Q - N K - K^T N^T + K^T R K)), Sigma from python-control's Lyapunov solver (not
+    the Riccati equation the design solves): the design's K costs less than gains changed
+    by 10 % either way and than random changes of 5 % of each entry. (The half car only: the
+    full car's state has eight corner positions for seven degrees of freedom, and their
+    redundant combination, the road's warp, is a random walk under white road velocity, so
+    no gain has a finite stationary cost there.)"""
+    import control
+
+    from mr_suspension_env.vehicle import full_car, half_car
+
+    config = make_body_config(kind, observation="privileged")
+    lqr = design(config, deflection=0.03, tyre_load=0.3, force=0.3)
+    n = config.corners
+    road = (half_car if kind == "half" else full_car).linear_state_space(config.vehicle)[1][:, n:]
+
+    def cost(gain):
+        sigma = control.lyap(lqr.a - lqr.b @ gain, road @ road.T)
+        weight = lqr.q - lqr.n @ gain - gain.T @ lqr.n.T + gain.T @ lqr.r @ gain
+        return np.trace(sigma @ weight)
+
+    best = cost(lqr.gain)
+    assert np.all(np.linalg.eigvals(lqr.a - lqr.b @ lqr.gain).real < 0)
+    rng = np.random.default_rng(0)
+    others = [
+        lqr.gain * 0.9,
+        lqr.gain * 1.1,
+        *(lqr.gain * (1 + 0.05 * rng.standard_normal(lqr.gain.shape)) for _ in range(5)),
+    ]
+    assert all(best < cost(k) for k in others)
+
+
+def test_the_body_lqr_needs_the_true_state():
+    with pytest.raises(ValueError, match="privileged"):
+        BodyLQR(gym.make("MRFullCar-v0"))
+    with pytest.raises(ValueError, match="force weight"):
+        BodyLQR(gym.make("MRFullCar-v0", observation="privileged"), force=0.0)
