@@ -194,11 +194,13 @@ class BodyLQR:
 
         rates = ["heave_velocity", "pitch_rate", "roll_rate"][: self.gain.shape[1] - 3 * n]
         # the state of linear_state_space: deflections, body rates, tyre deflections, wheels
-        self.state_columns = np.array([*cols("deflection"), *(names.index(r) for r in rates),
-                                       *cols("tyre_deflection"), *cols("wheel_velocity")])  # fmt: skip
-        self.body_velocity, self.wheel_velocity = np.array(cols("body_velocity")), np.array(
-            cols("wheel_velocity"))  # fmt: skip
-        self.ratio = np.array([r for r in config.axles.motion_ratio]).repeat(n // 2)
+        rate_columns = [names.index(r) for r in rates]
+        self.state_columns = np.array(
+            [*cols("deflection"), *rate_columns, *cols("tyre_deflection"), *cols("wheel_velocity")]
+        )
+        self.body_velocity = np.array(cols("body_velocity"))
+        self.wheel_velocity = np.array(cols("wheel_velocity"))
+        self.ratio = np.array(config.axles.motion_ratio).repeat(n // 2)
 
     def reset(self) -> None:
         """Stateless."""
