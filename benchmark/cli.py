@@ -23,11 +23,13 @@ from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_f
 from mr_suspension_env.benchmark.aggregate import markdown as aggregate_markdown
 from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
 from mr_suspension_env.benchmark.protocol import (
+    BODY_CONTROLLERS,
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
     PASSIVE_CURRENTS,
     PREVIEW_CONTROLLERS,
     SCENARIOS,
+    body_controller_policies,
     controller_policies,
     parse_scenario,
     passive_policies,
@@ -38,8 +40,9 @@ from mr_suspension_env.benchmark.robustness import robustness
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
 from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_policies
+from mr_suspension_env.controllers.evaluate import VECTOR_ENVS
+from mr_suspension_env.envs.body_car import make_body_config
 from mr_suspension_env.envs.spec import make_config
-from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
 #: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.
 LOWEST, HIGHEST = 0.5, 20.0
@@ -211,15 +214,82 @@ def _output_folder(text: str) -> Path:
     return folder
 
 
-def _compile_first(env_kwargs: dict[str, str]) -> None:
-    """One step of two cars with the Kalman observation: whatever kernels the run needs and the
-    cache lacks compile now, announced on lines of their own, not under the progress bar
-    (whose first estimate of the time left would count the compilation)."""
-    env = MRQuarterCarVectorEnv(
-        num_envs=2, observation="kalman", **env_kwargs
-    )  # the parallel kernel
+def _compile_first(env_kwargs: dict[str, str], car: str) -> None:
+    """One step of two cars (the quarter car with the Kalman observation): whatever kernels
+    the run needs and the cache lacks compile now, announced on lines of their own, not under
+    the progress bar (whose first estimate of the time left would count the compilation)."""
+    mode = "kalman" if car == "quarter" else "privileged"
+    env = VECTOR_ENVS[car](num_envs=2, observation=mode, **env_kwargs)  # the parallel kernel
     env.reset(seed=EVALUATION_SEEDS_FROM)
-    env.step(np.zeros((2, 1), dtype=np.float32))
+    env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+
+
+def _one_car(scenarios: list) -> str:
+    """The one vehicle of the scenarios (a run compares policies on one vehicle)."""
+    cars = sorted({scenario.car for scenario in scenarios})
+    if len(cars) > 1:
+        raise ValueError(f"one vehicle per compare run; the scenarios name {cars} (run one "
+                         "compare per vehicle)")  # fmt: skip
+    return cars[0]
+
+
+def _quarter_car_policies(args: argparse.Namespace, scenarios: list) -> tuple[list, dict, dict]:
+    """The quarter car's policies, environment arguments and sweep groups."""
+    env_kwargs = {"damper": args.damper, "vehicle": args.vehicle, "preview": args.preview}
+    for scenario in scenarios:  # a bad name or length fails before anything loads
+        make_config(**env_kwargs, **scenario.env_kwargs())
+    every = [c for c in CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
+    chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
+    policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
+    policies += controller_policies(chosen, reference=not args.no_reference, preview=args.preview)
+    taken: dict[str, Path | None] = {policy.name: None for policy in policies}
+    mismatch = args.allow_mismatch
+    policies += agent_policies(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
+    if args.agents_from and not any(scenario.random for scenario in scenarios):
+        raise ValueError("--agents-from aggregates over random-road scenarios: name one")
+    groups = sweep_agent_policies(args.agents_from, env_kwargs, taken, mismatch)
+    policies += [agent for agents in groups.values() for agent in agents]
+    groups = {group: [agent.name for agent in agents] for group, agents in groups.items()}
+    if not args.no_shipped:
+        shipped = shipped_agents()
+        policies += agent_policies(
+            shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch
+        )
+    return policies, env_kwargs, groups
+
+
+#: Options of compare that the half and full car do not take yet, and why.
+_QUARTER_ONLY = {
+    "agent": "no agent is trained on them yet",
+    "agents_from": "no agent is trained on them yet",
+    "robustness": "the model-mismatch cases are the quarter car's",
+    "preview": "the road-preview sensor is the quarter car's",
+}
+
+
+def _body_car_policies(
+    args: argparse.Namespace, scenarios: list, car: str
+) -> tuple[list, dict, dict]:
+    """The half or full car's policies (the passive frontier with every damper at one current,
+    the per-corner laws and the body LQR) and environment arguments."""
+    for option, why in _QUARTER_ONLY.items():
+        if getattr(args, option):
+            raise ValueError(f"--{option.replace('_', '-')} runs on the quarter car only ({why})")
+    if args.vehicle != "suv":
+        raise ValueError("the half and full car are the SUV's (HalfCarParams, FullCarParams): "
+                         "leave out --vehicle")  # fmt: skip
+    env_kwargs = {"damper": args.damper}
+    for scenario in scenarios:
+        make_body_config(car, **env_kwargs, **scenario.env_kwargs())
+    every = list(BODY_CONTROLLERS)
+    chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
+    if args.no_reference:
+        chosen = [
+            c for c in chosen if c not in BODY_CONTROLLERS or BODY_CONTROLLERS[c][2] != "privileged"
+        ]
+    policies = passive_policies(args.currents or list(PASSIVE_CURRENTS), car)
+    policies += body_controller_policies(chosen)
+    return policies, env_kwargs, {}
 
 
 def compare(args: argparse.Namespace) -> int:
@@ -231,35 +301,18 @@ def compare(args: argparse.Namespace) -> int:
         scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
         if not scenarios:
             raise ValueError("--scenarios needs at least one ROAD@SPEED")
-        env_kwargs = {"damper": args.damper, "vehicle": args.vehicle, "preview": args.preview}
-        for scenario in scenarios:  # a bad name or length fails before anything loads
-            make_config(**env_kwargs, **scenario.env_kwargs())
-        every = [c for c in CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
-        chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
-        policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
-        policies += controller_policies(
-            chosen, reference=not args.no_reference, preview=args.preview
-        )
-        taken: dict[str, Path | None] = {policy.name: None for policy in policies}
-        mismatch = args.allow_mismatch
-        policies += agent_policies(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
-        if args.agents_from and not any(scenario.random for scenario in scenarios):
-            raise ValueError("--agents-from aggregates over random-road scenarios: name one")
-        groups = sweep_agent_policies(args.agents_from, env_kwargs, taken, mismatch)
-        policies += [agent for agents in groups.values() for agent in agents]
-        groups = {group: [agent.name for agent in agents] for group, agents in groups.items()}
-        if not args.no_shipped:
-            shipped = shipped_agents()
-            policies += agent_policies(
-                shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch
-            )
+        car = _one_car(scenarios)
+        if car == "quarter":
+            policies, env_kwargs, groups = _quarter_car_policies(args, scenarios)
+        else:
+            policies, env_kwargs, groups = _body_car_policies(args, scenarios, car)
         out = _output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     bounds: dict = {}
-    if not args.no_bound:
+    if not args.no_bound and car == "quarter":  # the bounds are the quarter car's
         # the bound is the damper's, the car's and the roads' (not the sensors')
         match = {"damper": args.damper, "vehicle": args.vehicle}
         match["control_period"] = make_config(**match).control_period
@@ -270,12 +323,14 @@ def compare(args: argparse.Namespace) -> int:
             return 2
         for why in missing:
             print(f"note: no bound rows: {why} (mr-suspension bound computes it)", file=sys.stderr)
-    frequencies = list(np.geomspace(LOWEST, HIGHEST, args.frequencies)) if args.frequencies else []
+    # the transmissibility's sine roads are the quarter car's
+    sweep = args.frequencies if car == "quarter" else 0
+    frequencies = list(np.geomspace(LOWEST, HIGHEST, sweep)) if sweep else []
     if len(frequencies) == 1:
         frequencies = [LOWEST]
     per_scenario = len(next(iter(bounds.values()), []))
     steps = work(scenarios, policies, seeds, frequencies, bounds=per_scenario)
-    _compile_first(env_kwargs)
+    _compile_first(env_kwargs, car)
     start = time.perf_counter()
     with tqdm(
         total=steps,
@@ -300,7 +355,7 @@ def compare(args: argparse.Namespace) -> int:
         if sys.argv[1:2] == ["compare"]
         else "mr-suspension compare",
         "damper": args.damper,
-        "vehicle": args.vehicle,
+        "vehicle": args.vehicle if car == "quarter" else car,
         "preview": args.preview,
         "episode_length_s": args.episode_length,
         **result.settings,

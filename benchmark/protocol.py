@@ -78,20 +78,37 @@ BUMP_METRICS: dict[str, tuple[str, str, float]] = {
 SINE_SCHEDULE = (3, 3, 2.0)
 #: The frontier's quantities.
 COMFORT, DEFLECTION, TYRE = "weighted_rms", "deflection_rms", "dynamic_tyre_load_rms"
+#: Metrics of the half and full car's scenarios added to the table (ISO 2631-1 at the seat;
+#: a_w above is the seat's vertical Wk-weighted RMS, the deflection and tyre load the RMS over
+#: the corners).
+BODY_METRICS: dict[str, tuple[str, str, float]] = {
+    "vibration_total_value": ("a_v (vertical, pitch, roll)", "m/s^2", 1.0),
+    "pitch_weighted_rms": ("pitch We RMS", "rad/s^2", 1.0),
+    "roll_weighted_rms": ("roll We RMS", "rad/s^2", 1.0),
+}
+#: The vehicles of the scenarios: the quarter car (no prefix), ``half:`` and ``full:``.
+CARS = ("quarter", "half", "full")
+#: The sides of a one-sided event on the full car (``full:bump-left@10``).
+SIDES = ("left", "right")
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A road and speed to evaluate on. ``road`` is an ISO 8608 class letter or the name of
-    a deterministic road (``bump``, ``pothole``)."""
+    """A road and speed to evaluate on, on a vehicle. ``road`` is an ISO 8608 class letter or
+    the name of a deterministic road (``bump``, ``pothole``); ``car`` one of :data:`CARS`;
+    ``side`` a one-sided event's side on the full car (None: both tracks)."""
 
     road: str
     speed: float
     episode_length: float
+    car: str = "quarter"
+    side: str | None = None
 
     @property
     def name(self) -> str:
-        return f"{self.road}@{self.speed:g}"
+        prefix = "" if self.car == "quarter" else f"{self.car}:"
+        road = self.road if self.side is None else f"{self.road}-{self.side}"
+        return f"{prefix}{road}@{self.speed:g}"
 
     @property
     def random(self) -> bool:
@@ -100,25 +117,37 @@ class Scenario:
     @property
     def label(self) -> str:
         road = f"ISO 8608 class {self.road}" if self.random else f"a {self.road}"
-        return f"{road} at {self.speed:g} m/s"
+        if self.side is not None:
+            road += f" under the {self.side} wheels"
+        car = "" if self.car == "quarter" else f", {self.car} car"
+        return f"{road} at {self.speed:g} m/s{car}"
 
     def env_kwargs(self) -> dict[str, Any]:
+        kwargs: dict[str, Any] = {"speed": self.speed, "episode_length": self.episode_length}
         if self.random:
-            return {
-                "road": "iso8608",
-                "road_class": self.road,
-                "speed": self.speed,
-                "episode_length": self.episode_length,
-            }
-        return {"road": self.road, "speed": self.speed, "episode_length": self.episode_length}
+            kwargs |= {"road": "iso8608", "road_class": self.road}
+        else:
+            kwargs["road"] = self.road
+        if self.side is not None:
+            kwargs["tracks"] = self.side
+        return kwargs
 
 
 def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
     """``C@20`` (ISO 8608 class C at 20 m/s, for ``episode_length`` s), ``bump@10`` or
-    ``pothole@10`` (4 s: the event at 0.5 s and the settling after it)."""
-    road, sep, speed_text = text.partition("@")
+    ``pothole@10`` (4 s: the event at 0.5 s and the settling after it), on the quarter car; a
+    prefix ``half:`` or ``full:`` puts it on the half or full car, and on the full car
+    ``bump-left``, ``pothole-right`` (...) lay the event under one side's wheels."""
+    car, colon, rest = text.partition(":")
+    car = car.strip().lower()
+    if not colon:
+        car, rest = "quarter", text
+    elif car not in CARS[1:]:
+        raise ValueError(f"unknown vehicle {car!r} in scenario {text!r}; prefix half: or full:")
+    road, sep, speed_text = rest.partition("@")
     road = road.strip()
     road = road.upper() if len(road) == 1 else road.lower()
+    event, _, side = road.partition("-")
     try:
         speed = float(speed_text)
     except ValueError:
@@ -128,17 +157,22 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
             f"a scenario is ROAD@SPEED with a speed in m/s > 0, e.g. C@20; got {text!r}"
         )
     if road in ISO8608_CLASSES:
-        return Scenario(road, speed, episode_length)
-    if road in ("bump", "pothole"):
-        event = make_road(road)  # the default event: where it starts and how long it is
-        slowest = (event.start + event.length) / (EVENT_EPISODE - SETTLE_TIME)
+        return Scenario(road, speed, episode_length, car)
+    if event in ("bump", "pothole"):
+        if side and (side not in SIDES or car != "full"):
+            raise ValueError(
+                f"a one-sided {event} is {event}-left or {event}-right on the full car "
+                f"(full:{event}-left@10); got {text!r}"
+            )
+        shape = make_road(event)  # the default event: where it starts and how long it is
+        slowest = (shape.start + shape.length) / (EVENT_EPISODE - SETTLE_TIME)
         if speed < slowest:
             raise ValueError(
-                f"a {road} scenario needs a speed of at least {slowest:.2f} m/s, so that the "
-                f"wheel passes the {road} ({event.start:g} m ahead) with {SETTLE_TIME:g} s of "
+                f"a {event} scenario needs a speed of at least {slowest:.2f} m/s, so that the "
+                f"wheel passes the {event} ({shape.start:g} m ahead) with {SETTLE_TIME:g} s of "
                 f"the {EVENT_EPISODE:g} s run left to settle; got {text!r}"
             )
-        return Scenario(road, speed, EVENT_EPISODE)
+        return Scenario(event, speed, EVENT_EPISODE, car, side or None)
     raise ValueError(
         f"unknown road {road!r} in scenario {text!r}; choose an ISO 8608 class "
         f"{'/'.join(ISO8608_CLASSES)} or bump or pothole"
@@ -149,16 +183,25 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
 SCENARIOS = ("C@20", "B@30", "D@10", "bump@10")
 
 
-def passive_policies(currents: Iterable[float] = PASSIVE_CURRENTS) -> list[Policy]:
+def passive_policies(
+    currents: Iterable[float] = PASSIVE_CURRENTS, car: str = "quarter"
+) -> list[Policy]:
+    """The constant currents; on the half and full car every damper at the current."""
+    if car == "quarter":
+        return [
+            Policy(
+                f"{c:.1f} A",
+                lambda env, c=c: controllers.Constant(env, c),
+                kind="passive",
+                parameters={"current": c},
+            )
+            for c in currents
+        ]
     return [
-        Policy(
-            f"{c:.1f} A",
-            lambda env, c=c: controllers.Constant(env, c),
-            kind="passive",
-            parameters={"current": c},
-        )
+        Policy(f"{c:.1f} A", lambda env, c=c: controllers.PerCorner(env, controllers.Constant,
+               current=c), observation="sensors", kind="passive", parameters={"current": c})
         for c in currents
-    ]
+    ]  # fmt: skip
 
 
 #: The classical controllers by command-line name: (class, keyword arguments). Their gains
@@ -212,4 +255,38 @@ def controller_policies(
                 kind="reference",
             )
         )
+    return out
+
+
+#: The controllers of the half and full car by command-line name: (class, keyword arguments,
+#: observation mode). The laws are the quarter car's on each corner (their tuned gains);
+#: those needing the body's velocity read the true state (the body car has no Kalman filter
+#: yet), and their names say ``[privileged]``.
+BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any], str]] = {
+    "skyhook-on-off": (controllers.SkyhookOnOff, {}, "privileged"),
+    "skyhook": (controllers.Skyhook, {}, "privileged"),
+    "groundhook": (controllers.Groundhook, {}, "privileged"),
+    "hybrid": (controllers.HybridSkyGround, {}, "privileged"),
+    "add": (controllers.ADD, {}, "sensors"),
+    "sh-add": (controllers.SHADD, {}, "privileged"),
+    "lqr": (controllers.BodyLQR, {}, "privileged"),
+}
+
+
+def body_controller_policies(names: Iterable[str]) -> list[Policy]:
+    """The named controllers of the half and full car (:data:`BODY_CONTROLLERS`)."""
+    out = []
+    for name in names:
+        if name not in BODY_CONTROLLERS:
+            raise ValueError(f"unknown controller {name!r} for the half and full car; choose "
+                             f"from {list(BODY_CONTROLLERS)}")  # fmt: skip
+        cls, kwargs, mode = BODY_CONTROLLERS[name]
+        if cls is controllers.BodyLQR:
+            make = lambda env, kw=kwargs: controllers.BodyLQR(env, **kw)  # noqa: E731
+        else:
+            make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731
+        privileged = mode == "privileged"
+        out.append(Policy(f"{name} [privileged]" if privileged else name, make, observation=mode,
+                          kind="reference" if privileged else "controller",
+                          parameters=dict(kwargs)))  # fmt: skip
     return out

@@ -22,6 +22,7 @@ import numpy as np
 
 from mr_suspension_env.benchmark.figures import draw_all
 from mr_suspension_env.benchmark.protocol import (
+    BODY_METRICS,
     BUMP_METRICS,
     COMFORT,
     DEFLECTION,
@@ -30,6 +31,7 @@ from mr_suspension_env.benchmark.protocol import (
 )
 from mr_suspension_env.benchmark.results import Result
 from mr_suspension_env.controllers.evaluate import Policy
+from mr_suspension_env.envs.body_car import make_body_config
 from mr_suspension_env.envs.spec import make_config
 
 #: The columns of the terminal summary (the Markdown file has every metric).
@@ -59,7 +61,7 @@ def tables(
 ) -> list[tuple[str, list[list[str]]]]:
     """(title, rows) per scenario and for the frontier gains; the first row is the header.
     ``metrics`` selects the metric columns (default: all of the scenario's)."""
-    units = {**METRICS, **BUMP_METRICS}
+    units = {**METRICS, **BUMP_METRICS, **BODY_METRICS}
     rows = {(r["scenario"], r["policy"], r["metric"]): r for r in result.rows()}
     out = []
     for scenario in result.scenarios:
@@ -170,8 +172,13 @@ def _beats_reference(result: Result, name: str) -> list[str]:
 def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
     """A policy's parameters as run: a controller's own (its tuned gains), built once for the
     configuration of the run."""
-    env = {key: settings[key] for key in ("damper", "vehicle", "preview") if key in settings}
-    built = policy.make(make_config(observation=policy.observation, **env))
+    if settings.get("vehicle") in ("half", "full"):
+        config = make_body_config(settings["vehicle"], damper=settings.get("damper", "anfis"),
+                                  observation=policy.observation or "sensors")  # fmt: skip
+    else:
+        env = {key: settings[key] for key in ("damper", "vehicle", "preview") if key in settings}
+        config = make_config(observation=policy.observation, **env)
+    built = policy.make(config)
     own = built.parameters() if hasattr(built, "parameters") else {}
     return {**policy.parameters, **own}
 

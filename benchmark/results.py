@@ -11,6 +11,7 @@ import numpy as np
 from mr_suspension_env.benchmark.bound import GOALS
 from mr_suspension_env.benchmark.bounds import bound_name
 from mr_suspension_env.benchmark.protocol import (
+    BODY_METRICS,
     BUMP_METRICS,
     COMFORT,
     DEFLECTION,
@@ -52,6 +53,8 @@ class Result:
 
     def metric_names(self, scenario: Scenario) -> list[str]:
         extra = [] if scenario.random else list(BUMP_METRICS)
+        if scenario.car != "quarter":
+            extra += [m for m in BODY_METRICS if scenario.car == "full" or m != "roll_weighted_rms"]
         return [*METRICS, *extra]
 
     def change(self, scenario: str, policy: str, metric: str) -> tuple[float, float, float]:

@@ -34,7 +34,7 @@ def ride(
     (None on a random road). ``progress(car_steps)`` is called after each step."""
     event = not scenario.random
     metrics, times, series = run_policies(
-        policies, seeds, event, progress, **scenario.env_kwargs(), **env_kwargs
+        policies, seeds, event, progress, car=scenario.car, **scenario.env_kwargs(), **env_kwargs
     )
     if not event:
         return metrics, None

@@ -4,8 +4,9 @@
   Constant`) on each corner, on that corner's own readings. A corner's entries of the body
   car's observation are the quarter car's in the same order and scales ("sensors": the body
   and hub accelerometers, the height sensor and its rate, the current; "privileged": the
-  deflection, the body's and the wheel's velocities, the tyre deflection, the current, which
-  are the quarter car's "full" mode), so each corner's law is the quarter car's, built for the
+  deflection, the body's velocity, the tyre deflection, the wheel's velocity, the body's and
+  the wheel's accelerations, the current), so each corner's law is the quarter car's, built
+  for the
   quarter car of that corner (:meth:`~mr_suspension_env.vehicle.half_car.HalfCarParams.
   quarter_car`: its static share of the body, its spring, tyre and motion ratio).
 * :class:`BodyLQR`: LQR on the whole linear body (``control.lqr``, one input a damper:
@@ -33,9 +34,8 @@ from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body, full_car, half_car
 
-#: The quarter car's observation mode of each body car mode, and the entries per corner.
-CORNER_MODES = {"sensors": "sensors", "privileged": "full"}
-CORNER_ENTRIES = 5
+#: The quarter car's observation mode of each body car mode, with the same entries per corner.
+CORNER_MODES = {"sensors": "sensors", "privileged": "privileged"}
 
 
 def body_config(env: Any) -> BodyCarConfig:
@@ -105,8 +105,9 @@ class PerCorner:
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
         obs, single = _batch(observation, self.size, f"PerCorner({self.law.__name__})")
         currents = np.empty((obs.shape[0], len(self.laws)))
+        width = len(self.laws[0].names)  # a corner's entries
         for c, law in enumerate(self.laws):
-            part = obs[:, c * CORNER_ENTRIES : (c + 1) * CORNER_ENTRIES]
+            part = obs[:, c * width : (c + 1) * width]
             currents[:, c] = law.predict(part, episode_start=episode_start)[0][:, 0]
         action = _actions(self.config, currents)
         return (action[0] if single else action), state

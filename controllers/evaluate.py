@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from mr_suspension_env.controllers.base import Controller
+from mr_suspension_env.envs.body_car import BODY_FIGURES, MRFullCarVectorEnv, MRHalfCarVectorEnv
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 from mr_suspension_env.metrics import FIGURES
 
@@ -31,19 +32,27 @@ class Policy:
     parameters: dict[str, Any] = field(default_factory=dict)
 
 
+#: The native vector environment of each vehicle (mr_suspension_env.benchmark.protocol.CARS).
+VECTOR_ENVS = {"quarter": MRQuarterCarVectorEnv, "half": MRHalfCarVectorEnv,
+               "full": MRFullCarVectorEnv}  # fmt: skip
+
+
 def run_policies(
     policies: Sequence[Policy],
     seeds: Sequence[int],
     record: bool = False,
     progress: Callable[[int], None] = lambda car_steps: None,
+    car: str = "quarter",
     **env_kwargs: Any,
 ) -> tuple[dict[str, dict[str, np.ndarray]], np.ndarray, dict[str, np.ndarray]]:
     """Drive each policy on one car per seed to the end of the episode; policies that share an
     observation mode share one vector environment (car k * len(seeds) + i is policy k on seed
     i), so that every policy drives the same roads. Returns the episode metrics {policy:
     {metric: (seeds,)}} and, if ``record``, the times [s] and each policy's body acceleration
-    {policy: (steps, seeds)}. ``progress(car_steps)`` is called after every step; a policy's
-    observation None is the environment's default mode."""
+    {policy: (steps, seeds)} (the seat's on the half and full car). ``progress(car_steps)`` is
+    called after every step; a policy's observation None is the environment's default mode.
+    ``car`` is the vehicle (:data:`VECTOR_ENVS`); the half and full car's metrics add
+    :data:`BODY_FIGURES`."""
     n = len(seeds)
     metrics: dict[str, dict[str, np.ndarray]] = {}
     series: dict[str, np.ndarray] = {}
@@ -51,7 +60,7 @@ def run_policies(
     for mode in dict.fromkeys(p.observation for p in policies):
         group = [p for p in policies if p.observation == mode]
         observation = {} if mode is None else {"observation": mode}
-        env = MRQuarterCarVectorEnv(n * len(group), **observation, **env_kwargs)
+        env = VECTOR_ENVS[car](n * len(group), **observation, **env_kwargs)
         built = [p.make(env) for p in group]
         for policy in built:
             getattr(policy, "reset", lambda: None)()
@@ -64,7 +73,9 @@ def run_policies(
             obs, _, _, truncated, info = env.step(action)
             progress(env.num_envs)
             if record:
-                history.append(info["body_acceleration"])
+                history.append(
+                    info["body_acceleration" if car == "quarter" else "seat_acceleration"]
+                )
                 clock.append(info["time"][0])
             if truncated.all():
                 break
@@ -73,7 +84,8 @@ def run_policies(
         for k, policy in enumerate(group):
             cars = slice(k * n, (k + 1) * n)
             episode = info["episode_metrics"]
-            metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in FIGURES}
+            figures = FIGURES if car == "quarter" else (*FIGURES, *BODY_FIGURES)
+            metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in figures}
             if record:
                 series[policy.name] = np.array(history)[:, cars]
     return metrics, times, series
@@ -81,7 +93,7 @@ def run_policies(
 
 def _predict(policy: Any, obs: np.ndarray) -> np.ndarray:
     action, _ = policy.predict(obs, deterministic=True)
-    return np.asarray(action, dtype=np.float32).reshape(len(obs), 1)
+    return np.asarray(action, dtype=np.float32).reshape(len(obs), -1)
 
 
 def rollout(

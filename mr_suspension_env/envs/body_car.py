@@ -222,6 +222,8 @@ OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
          ("body_velocity", "body_velocity", 0.5),
          ("tyre_deflection", "tyre_deflection", 0.01),
          ("wheel_velocity", "wheel_velocity", 1.0),
+         ("body_acceleration", "body_acceleration", 5.0),
+         ("wheel_acceleration", "wheel_acceleration", 50.0),
          ("current", "current", 0.8)),
         (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
          ("roll_rate", "roll_rate", 0.2), ("heave_acceleration", "heave_acceleration", 5.0),
@@ -235,6 +237,9 @@ CORNER_INFO = ("deflection", "tyre_force", "current", "command", "damper_force",
 BODY_INFO = ("heave_acceleration", "pitch_acceleration", "roll_acceleration",
              "seat_acceleration", "action_clipped", "time")  # fmt: skip
 FLAGS = frozenset({"out_of_domain", "action_clipped"})
+#: The episode metrics of a half or full car beyond the quarter car's
+#: (:data:`mr_suspension_env.metrics.FIGURES`, which it has too).
+BODY_FIGURES = ("vibration_total_value", "pitch_weighted_rms", "roll_weighted_rms")
 
 
 def observation_names(config: BodyCarConfig) -> tuple[tuple[str, int, float], ...]:
@@ -404,7 +409,7 @@ class BodyCarBatch:
             "duration": float(row[bp.BM.samples] * h),
             "weighted_rms": aw,
             "vdv": float((row[bp.BM.seat_aw4] * h) ** 0.25),
-            "seat_acceleration_rms": math.sqrt(row[bp.BM.seat_acc2] / samples),
+            "body_acceleration_rms": math.sqrt(row[bp.BM.seat_acc2] / samples),
             "pitch_weighted_rms": pitch,
             "roll_weighted_rms": roll,
             "vibration_total_value": total,
@@ -463,9 +468,10 @@ class MRBodyCarEnv(gym.Env):
 
     ``observation="privileged"``: per corner the deflection (0.05 m), the body's vertical
     velocity over the corner (0.5 m/s), the tyre deflection (0.01 m), the wheel velocity
-    (1 m/s), the current (0.8 A); then heave velocity (0.5 m/s), pitch and roll rates
-    (0.2 rad/s), heave (5 m/s^2), pitch and roll (5 rad/s^2) accelerations (no roll on the half
-    car). True values, for reference controllers.
+    (1 m/s), the body's and the wheel's vertical accelerations (5, 50 m/s^2), the current
+    (0.8 A): the quarter car's "privileged" entries; then heave velocity (0.5 m/s), pitch and
+    roll rates (0.2 rad/s), heave (5 m/s^2), pitch and roll (5 rad/s^2) accelerations (no roll
+    on the half car). True values, for reference controllers.
 
     ## Rewards
     Named terms (``info["reward_terms"]``, weights by ``reward_weights``), each -weight x its

@@ -17,7 +17,7 @@ QUARTERS = HalfCarParams(sprung_mass=900.0, pitch_inertia=900.0 * 1.4 * 1.4, fro
 
 
 @pytest.mark.parametrize("law, quarter_mode, body_mode", [
-    (Skyhook, "full", "privileged"), (ADD, "sensors", "sensors"),
+    (Skyhook, "privileged", "privileged"), (ADD, "sensors", "sensors"),
 ])  # fmt: skip
 def test_a_corner_law_drives_as_the_quarter_cars_on_that_corner(law, quarter_mode, body_mode):
     """A half car of two quarter cars (dynamic index 1): the front corner's law reads what the
