@@ -1,0 +1,85 @@
+"""compare on the half and full car: the scenarios, the policies, the pairing, a tiny run."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from mr_suspension_env.benchmark.protocol import (
+    BODY_CONTROLLERS,
+    EVALUATION_SEEDS_FROM,
+    body_controller_policies,
+    parse_scenario,
+    passive_policies,
+)
+from mr_suspension_env.benchmark.runner import ride
+from mr_suspension_env.cli import main
+from mr_suspension_env.controllers import Constant, PerCorner
+
+SEEDS = [EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 1]
+
+
+def test_body_scenarios_parse_round_trip_and_refuse():
+    for text in ("half:C@20", "full:C@20", "full:bump-left@10", "full:pothole-right@12"):
+        scenario = parse_scenario(text)
+        assert scenario.name == text and parse_scenario(scenario.name) == scenario
+    assert parse_scenario("full:bump-left@10").env_kwargs()["tracks"] == "left"
+    assert parse_scenario("C@20").car == "quarter"
+    for bad, words in (("truck:C@20", "unknown vehicle"), ("half:bump-left@10", "full car"),
+                       ("full:bump-up@10", "bump-left"), ("C@20-left", "ROAD@SPEED")):  # fmt: skip
+        with pytest.raises(ValueError, match=words):
+            parse_scenario(bad)
+
+
+def test_a_ride_is_paired_and_equals_single_environments():
+    """The frontier's cars and a controller's ride the same roads as single environments of
+    the same seeds (the vector run's metrics are the single runs')."""
+    scenario = parse_scenario("full:C@20", 0.5)
+    policies = [*passive_policies([0.0], "full"), *body_controller_policies(["add"])]
+    metrics, _ = ride(scenario, policies, SEEDS)
+    for i, seed in enumerate(SEEDS):
+        env = gym.make("MRFullCar-v0", observation="sensors", **scenario.env_kwargs())
+        obs, _ = env.reset(seed=seed)
+        law = PerCorner(env, Constant, current=0.0)
+        done = False
+        while not done:
+            obs, _, _, done, info = env.step(law.predict(obs)[0])
+        single = info["episode_metrics"]
+        for name in ("weighted_rms", "vibration_total_value", "deflection_rms"):
+            assert metrics["0.0 A"][name][i] == pytest.approx(single[name], rel=1e-12)
+    assert not np.allclose(metrics["add"]["weighted_rms"], metrics["0.0 A"]["weighted_rms"])
+
+
+def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
+    run = ["compare", "--no-progress", "--scenarios", "half:C@20", "--seeds", "2",
+           "--episode-length", "0.5", "--currents", "0,0.8", "--controllers", "add,lqr",
+           "--out", str(tmp_path)]  # fmt: skip
+    assert main(run) == 0
+    result = json.loads((tmp_path / "results.json").read_text())
+    names = [p["name"] for p in result["policies"]]
+    assert names == ["0.0 A", "0.8 A", "add", "lqr [privileged]"]
+    metrics = {row["metric"] for row in result["rows"]}
+    assert {"vibration_total_value", "pitch_weighted_rms"} <= metrics
+    assert "roll_weighted_rms" not in metrics  # the half car has no roll
+    assert result["settings"]["vehicle"] == "half"
+    assert "half car" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("args", "words"), [
+    (["--scenarios", "C@20,full:C@20"], "one vehicle"),
+    (["--scenarios", "full:C@20", "--robustness"], "quarter car only"),
+    (["--scenarios", "full:C@20", "--agent", "x"], "quarter car only"),
+    (["--scenarios", "full:C@20", "--vehicle", "compact"], "SUV"),
+    (["--scenarios", "full:C@20", "--controllers", "mpc"], "unknown controller"),
+])  # fmt: skip
+def test_body_compare_refuses_what_it_cannot_run(args, words, capsys):
+    assert main(["compare", "--no-progress", *args]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_the_body_controllers_say_what_they_read():
+    for policy in body_controller_policies(list(BODY_CONTROLLERS)):
+        assert (policy.observation == "privileged") == policy.name.endswith("[privileged]")
