@@ -16,6 +16,7 @@ from mr_suspension_env.agents import ALGOS
 from mr_suspension_env.base.arguments import count, names, positive
 from mr_suspension_env.benchmark.cli import add_compare
 from mr_suspension_env.benchmark.protocol import CONTROLLERS, parse_scenario
+from mr_suspension_env.envs import check_env_kwargs
 from mr_suspension_env.envs.spec import make_config
 
 #: The environment options a sweep's benchmark takes from its --env-kwargs: the model the
@@ -76,7 +77,8 @@ def _training_options(run: argparse.ArgumentParser, budget: str) -> None:
     run.add_argument(
         "--env-kwargs",
         default="{}",
-        help='environment arguments as JSON, e.g. \'{"observation": "kalman"}\'',
+        help='environment arguments as JSON, e.g. \'{"observation": "kalman"}\'; "car": "half" '
+        'or "full" trains on the half or full car (MRHalfCar-v0, MRFullCar-v0)',
     )
     run.add_argument("--hyperparams", default=None, help="an rl-zoo3 YAML file (default ours)")
     run.add_argument(
@@ -109,7 +111,7 @@ def train_command(args: argparse.Namespace) -> int:
         return 2
     try:
         env_kwargs = parse_env_kwargs(args.env_kwargs)
-        make_config(**env_kwargs)  # a bad argument fails now, not after the set-up
+        check_env_kwargs(env_kwargs)  # a bad argument fails now, not after the set-up
         run = train(
             args.algo,
             args.timesteps,

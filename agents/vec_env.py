@@ -22,12 +22,15 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
+from mr_suspension_env.envs import VECTOR_ENVS
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
 
 class NativeVecEnv(VecEnv):
     """``num_envs`` cars of ``MRQuarterCarVectorEnv(num_envs, **env_kwargs)`` (or the vector
-    environment ``env``) as a Stable-Baselines3 ``VecEnv``."""
+    environment ``env``) as a Stable-Baselines3 ``VecEnv``; ``car="half"`` or ``"full"`` among
+    the keyword arguments makes the half or full car's (:data:`mr_suspension_env.envs.
+    VECTOR_ENVS`)."""
 
     def __init__(
         self,
@@ -39,7 +42,8 @@ class NativeVecEnv(VecEnv):
         if env is None:
             if num_envs is None:
                 raise TypeError("give num_envs (and the environment's keyword arguments) or env")
-            env = MRQuarterCarVectorEnv(num_envs, **env_kwargs)
+            kwargs = dict(env_kwargs)
+            env = VECTOR_ENVS[kwargs.pop("car", "quarter")](num_envs, **kwargs)
         elif env_kwargs or (num_envs is not None and num_envs != env.num_envs):
             raise TypeError("give either env or num_envs with keyword arguments, not both")
         self.env = env
@@ -63,7 +67,7 @@ class NativeVecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 1)
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, reward, terminated, truncated, info = self.env.step(self._actions)

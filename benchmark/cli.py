@@ -40,7 +40,7 @@ from mr_suspension_env.benchmark.robustness import robustness
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
 from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_policies
-from mr_suspension_env.controllers.evaluate import VECTOR_ENVS
+from mr_suspension_env.envs import VECTOR_ENVS
 from mr_suspension_env.envs.body_car import make_body_config
 from mr_suspension_env.envs.spec import make_config
 
@@ -244,24 +244,22 @@ def _quarter_car_policies(args: argparse.Namespace, scenarios: list) -> tuple[li
     policies += controller_policies(chosen, reference=not args.no_reference, preview=args.preview)
     taken: dict[str, Path | None] = {policy.name: None for policy in policies}
     mismatch = args.allow_mismatch
-    policies += agent_policies(args.agent, env_kwargs, taken, allow_mismatch=mismatch)
+    match = {**env_kwargs, "car": "quarter"}  # what an agent was trained on, to match
+    policies += agent_policies(args.agent, match, taken, allow_mismatch=mismatch)
     if args.agents_from and not any(scenario.random for scenario in scenarios):
         raise ValueError("--agents-from aggregates over random-road scenarios: name one")
-    groups = sweep_agent_policies(args.agents_from, env_kwargs, taken, mismatch)
+    groups = sweep_agent_policies(args.agents_from, match, taken, mismatch)
     policies += [agent for agents in groups.values() for agent in agents]
     groups = {group: [agent.name for agent in agents] for group, agents in groups.items()}
     if not args.no_shipped:
         shipped = shipped_agents()
-        policies += agent_policies(
-            shipped, env_kwargs, taken, shipped=True, allow_mismatch=mismatch
-        )
+        policies += agent_policies(shipped, match, taken, shipped=True, allow_mismatch=mismatch)
     return policies, env_kwargs, groups
 
 
 #: Options of compare that the half and full car do not take yet, and why.
 _QUARTER_ONLY = {
-    "agent": "no agent is trained on them yet",
-    "agents_from": "no agent is trained on them yet",
+    "agents_from": "mr-suspension sweep trains on the quarter car",
     "robustness": "the model-mismatch cases are the quarter car's",
     "preview": "the road-preview sensor is the quarter car's",
 }
@@ -289,6 +287,11 @@ def _body_car_policies(
         ]
     policies = passive_policies(args.currents or list(PASSIVE_CURRENTS), car)
     policies += body_controller_policies(chosen)
+    taken: dict[str, Path | None] = {policy.name: None for policy in policies}
+    match = {"damper": args.damper, "vehicle": "suv", "preview": False, "car": car}
+    policies += agent_policies(args.agent, match, taken, allow_mismatch=args.allow_mismatch)
+    if not args.no_shipped:
+        policies += agent_policies(shipped_agents(), match, taken, shipped=True)
     return policies, env_kwargs, {}
 
 

@@ -259,16 +259,16 @@ def controller_policies(
 
 
 #: The controllers of the half and full car by command-line name: (class, keyword arguments,
-#: observation mode). The laws are the quarter car's on each corner (their tuned gains);
-#: those needing the body's velocity read the true state (the body car has no Kalman filter
-#: yet), and their names say ``[privileged]``.
+#: observation mode). The laws are the quarter car's on each corner (their tuned gains, not
+#: tuned again for these vehicles), on each corner's Kalman estimate as the quarter car's;
+#: the body LQR reads the true state, and its name says ``[privileged]``.
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any], str]] = {
-    "skyhook-on-off": (controllers.SkyhookOnOff, {}, "privileged"),
-    "skyhook": (controllers.Skyhook, {}, "privileged"),
-    "groundhook": (controllers.Groundhook, {}, "privileged"),
-    "hybrid": (controllers.HybridSkyGround, {}, "privileged"),
-    "add": (controllers.ADD, {}, "sensors"),
-    "sh-add": (controllers.SHADD, {}, "privileged"),
+    "skyhook-on-off": (controllers.SkyhookOnOff, {}, "kalman"),
+    "skyhook": (controllers.Skyhook, {}, "kalman"),
+    "groundhook": (controllers.Groundhook, {}, "kalman"),
+    "hybrid": (controllers.HybridSkyGround, {}, "kalman"),
+    "add": (controllers.ADD, {}, "kalman"),
+    "sh-add": (controllers.SHADD, {}, "kalman"),
     "lqr": (controllers.BodyLQR, {}, "privileged"),
 }
 

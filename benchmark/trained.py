@@ -10,9 +10,12 @@ from pathlib import Path
 
 from mr_suspension_env.benchmark.aggregate import sweep_groups
 
-#: The damper, vehicle and preview sensor of an agent whose configuration names none of them:
-#: the environment's.
-TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv", "preview": False}
+#: The damper, vehicle, preview sensor and car of an agent whose configuration names none of
+#: them: the environment's.
+TRAINED_DEFAULTS = {"damper": "anfis", "vehicle": "suv", "preview": False, "car": "quarter"}
+#: What an agent must share with the run whatever --allow-mismatch says: its observation and
+#: action have another size otherwise.
+SIZES = ("preview", "car")
 
 
 def agent_policies(
@@ -24,9 +27,10 @@ def agent_policies(
     labels: list[str] | None = None,
 ) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
-    than ``env_kwargs`` name is refused, or, for the ``shipped`` agents, left out with a note;
-    with ``allow_mismatch`` it runs, its name saying what it was trained on. One trained with
-    or without the preview sensor, unlike the run, is refused or left out always: its
+    than ``env_kwargs`` name (its keys those of :data:`TRAINED_DEFAULTS`) is refused, or, for
+    the ``shipped`` agents, left out with a note; with ``allow_mismatch`` it runs, its name
+    saying what it was trained on. One trained with or without the preview sensor, or on
+    another car (quarter, half, full), unlike the run, is refused or left out always: its
     observation has another size. Names are unique: ``taken`` maps the names in use to their
     run folders (None for other policies) and gains the new ones; ``labels``, if given, name
     the agents (one per path) instead of their run folders."""
@@ -45,7 +49,7 @@ def agent_policies(
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         wrong = [key for key in trained if trained[key] != env_kwargs[key]]
-        runs = not wrong or (allow_mismatch and "preview" not in wrong)
+        runs = not wrong or (allow_mismatch and not set(SIZES) & set(wrong))
         name = agent.name
         if name in taken:  # two run folders of one name: the parent folder tells them apart
             name = f"agent:{run.parent.name}/{run.name}"
@@ -63,7 +67,9 @@ def agent_policies(
             continue
         ran = ", ".join(f"{key}={env_kwargs[key]!r}" for key in wrong)
         hint = (
-            "its observation has another size" if "preview" in wrong else "--allow-mismatch runs it"
+            "its observation has another size"
+            if set(SIZES) & set(wrong)
+            else "--allow-mismatch runs it"
         )
         raise ValueError(f"{path} was trained with {what}; compare runs {ran} ({hint})")
     return agents

@@ -14,9 +14,9 @@
   :func:`~mr_suspension_env.vehicle.full_car.linear_state_space`), on the true state
   ("privileged"), each damper's force reached through the inverse damper model.
 
-The body car's sensors give no body velocity; the laws that need it (skyhook, groundhook,
-hybrid, SH-ADD, LQR) run on "privileged" (the benchmark names them so); ADD runs on the
-sensors.
+The laws that need the body's velocity (skyhook, groundhook, hybrid, SH-ADD) read it from
+the "kalman" mode (a quarter car's filter on each corner) or the true state ("privileged");
+ADD runs on the sensors.
 """
 
 from __future__ import annotations
@@ -29,13 +29,12 @@ import numpy as np
 from mr_suspension_env.controllers.base import Controller
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import current_for_force
-from mr_suspension_env.envs.body_car import BodyCarConfig, observation_names
-from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.envs.body_car import BodyCarConfig, corner_config, observation_names
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body, full_car, half_car
 
 #: The quarter car's observation mode of each body car mode, with the same entries per corner.
-CORNER_MODES = {"sensors": "sensors", "privileged": "privileged"}
+CORNER_MODES = {"sensors": "sensors", "kalman": "kalman", "privileged": "privileged"}
 
 
 def body_config(env: Any) -> BodyCarConfig:
@@ -85,17 +84,8 @@ class PerCorner:
                              f"{config.observation!r}")  # fmt: skip
         self.size = len(observation_names(config))
         self.law = law
-        self.laws = [
-            law(make_config(damper=config.damper, vehicle=self._quarter(c),
-                            observation=CORNER_MODES[config.observation],
-                            action_mode="physical", control_period=config.control_period,
-                            sensor_noise=config.sensors), **params)
-            for c in range(config.corners)
-        ]  # fmt: skip
-
-    def _quarter(self, c: int):
-        axles = self.config.axles
-        return axles.quarter_car(c if self.config.kind == "half" else c // 2)
+        mode = CORNER_MODES[config.observation]
+        self.laws = [law(corner_config(config, c, mode), **params) for c in range(config.corners)]
 
     def reset(self) -> None:
         for law in self.laws:

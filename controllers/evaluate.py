@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from mr_suspension_env.controllers.base import Controller
-from mr_suspension_env.envs.body_car import BODY_FIGURES, MRFullCarVectorEnv, MRHalfCarVectorEnv
-from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
+from mr_suspension_env.envs import VECTOR_ENVS
+from mr_suspension_env.envs.body_car import BODY_FIGURES
 from mr_suspension_env.metrics import FIGURES
 
 
@@ -30,11 +30,6 @@ class Policy:
     observation: str | None = "kalman"
     kind: str = "controller"
     parameters: dict[str, Any] = field(default_factory=dict)
-
-
-#: The native vector environment of each vehicle (mr_suspension_env.benchmark.protocol.CARS).
-VECTOR_ENVS = {"quarter": MRQuarterCarVectorEnv, "half": MRHalfCarVectorEnv,
-               "full": MRFullCarVectorEnv}  # fmt: skip
 
 
 def run_policies(

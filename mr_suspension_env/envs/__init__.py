@@ -1,6 +1,45 @@
-"""Gymnasium environments: the single quarter car and its native vector version."""
+"""Gymnasium environments: the quarter car (single and native vector) and the half and full
+car (:mod:`~mr_suspension_env.envs.body_car`)."""
 
+from typing import Any
+
+from mr_suspension_env.envs.body_car import (
+    MRFullCarEnv,
+    MRFullCarVectorEnv,
+    MRHalfCarEnv,
+    MRHalfCarVectorEnv,
+    make_body_config,
+)
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
+from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
-__all__ = ["MRQuarterCarEnv", "MRQuarterCarVectorEnv"]
+#: The native vector environment of each vehicle: the ``car`` of a scenario or a training run
+#: ("quarter", "half", "full").
+VECTOR_ENVS = {"quarter": MRQuarterCarVectorEnv, "half": MRHalfCarVectorEnv,
+               "full": MRFullCarVectorEnv}  # fmt: skip
+
+
+def check_env_kwargs(env_kwargs: dict[str, Any]) -> None:
+    """Resolve the keyword arguments of a vehicle's environment (``car`` among them names the
+    vehicle, default "quarter"): their errors now, before any work starts."""
+    kwargs = dict(env_kwargs)
+    car = kwargs.pop("car", "quarter")
+    if car not in VECTOR_ENVS:
+        raise ValueError(f"unknown car {car!r}; choose one of {list(VECTOR_ENVS)}")
+    if car == "quarter":
+        make_config(**kwargs)
+    else:
+        make_body_config(car, **kwargs)
+
+
+__all__ = [
+    "VECTOR_ENVS",
+    "MRFullCarEnv",
+    "MRFullCarVectorEnv",
+    "MRHalfCarEnv",
+    "MRHalfCarVectorEnv",
+    "MRQuarterCarEnv",
+    "MRQuarterCarVectorEnv",
+    "check_env_kwargs",
+]

@@ -28,6 +28,7 @@ from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import body_period as bp
 from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.outputs import observation_table
 from mr_suspension_env.engine.params import pack_body
 from mr_suspension_env.engine.period import BOUNDS
 from mr_suspension_env.envs.spec import (
@@ -36,7 +37,9 @@ from mr_suspension_env.envs.spec import (
     check_action,
     check_timing,
     check_weights,
+    make_config,
 )
+from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
 from mr_suspension_env.roads import FlatRoad, ISO8608Road, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
@@ -181,9 +184,9 @@ def make_body_config(
                                                             substeps)  # fmt: skip
     if road_kwargs is not None and not isinstance(road_kwargs, Mapping):
         raise TypeError(f"road_kwargs must be a dict (name: value); got {road_kwargs!r}")
-    if observation not in OBSERVATIONS:
+    if observation not in OBSERVATIONS and observation not in ESTIMATED:
         raise ValueError(f"unknown observation mode {observation!r}; choose one of "
-                         f"{sorted(OBSERVATIONS)}")  # fmt: skip
+                         f"{sorted([*OBSERVATIONS, *ESTIMATED])}")  # fmt: skip
     if action_mode not in ACTION_MODES:
         raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {list(ACTION_MODES)}")
     sensors = make_sensors(sensor_noise)
@@ -203,6 +206,23 @@ def make_body_config(
         gyro_noise=0.0 if exact else GYRO_NOISE,
         gyro_offset=0.0 if exact else GYRO_OFFSET,
     )
+
+
+def corner_config(config: BodyCarConfig, corner: int, observation: str = "sensors"):
+    """The quarter car's configuration of a corner (an EnvConfig): the corner's quarter car
+    (:meth:`~mr_suspension_env.vehicle.half_car.HalfCarParams.quarter_car`), the damper, the
+    control period, the sensors and, for the Kalman filter's road noise, the road's ISO 8608
+    class at its speed (class C for other roads); what a corner's controller and filter are
+    designed for."""
+    axle = corner if config.kind == "half" else corner // 2
+    road = config.road
+    iso = getattr(road, "road", road)
+    road_class = getattr(iso, "road_class", "C")
+    return make_config(damper=config.damper, vehicle=config.axles.quarter_car(axle),
+                       road="iso8608", road_class=road_class, speed=road.speed,
+                       control_period=config.control_period, substeps=config.substeps,
+                       observation=observation, action_mode="physical",
+                       sensor_noise=config.sensors)  # fmt: skip
 
 
 # ------------------------------------------------------------------ observations and info
@@ -231,6 +251,17 @@ OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
          ("roll_acceleration", "roll_acceleration", 5.0)),
     ),
 }  # fmt: skip
+#: A corner's entries of the "sensors" mode.
+SENSOR_ENTRIES = len(OBSERVATIONS["sensors"][0])
+#: Modes the core does not compute, from the one it does: "kalman", a quarter car's Kalman
+#: filter on each corner (decentralised: :class:`~mr_suspension_env.estimation.BatchEstimator`
+#: designed for the corner's quarter car, on that corner's three sensors), each corner's
+#: entries those of the quarter car's "kalman" mode, then the gyro's readings. The filter of
+#: the whole linear body (which would use the gyro and the coupling) is not built yet.
+ESTIMATED = {"kalman": "sensors"}
+#: The quarter car's "kalman" entries, each corner's in the body car's "kalman" mode.
+KALMAN_ENTRIES = tuple((name, scale) for name, _, scale in observation_table("kalman"))
+
 #: Info values of every step: per corner (arrays over the corners), then the body's.
 CORNER_INFO = ("deflection", "tyre_force", "current", "command", "damper_force",
                "out_of_domain", "domain_excess")  # fmt: skip
@@ -242,11 +273,21 @@ FLAGS = frozenset({"out_of_domain", "action_clipped"})
 BODY_FIGURES = ("vibration_total_value", "pitch_weighted_rms", "roll_weighted_rms")
 
 
-def observation_names(config: BodyCarConfig) -> tuple[tuple[str, int, float], ...]:
-    """The observation entries of ``config``: (name, output column, scale), the corners'
-    entries corner by corner (``front_left_deflection``, ...), then the body's (a half car has
-    no roll)."""
-    per_corner, per_body = OBSERVATIONS[config.observation]
+def observation_names(
+    config: BodyCarConfig, mode: str | None = None
+) -> tuple[tuple[str, int, float], ...]:
+    """The observation entries of ``config`` (or of ``mode``): (name, output column, scale),
+    the corners' entries corner by corner (``front_left_deflection``, ...), then the body's (a
+    half car has no roll). The "kalman" entries of an estimate have no output column (-1)."""
+    mode = config.observation if mode is None else mode
+    if mode in ESTIMATED:
+        corner_part = [(name, -1, scale) for name, scale in KALMAN_ENTRIES]
+        sensors = observation_names(config, ESTIMATED[mode])
+        body_part = sensors[len(sensors) - (1 if config.kind == "half" else 2) :]
+        entries = [(f"{corner}_{name}", column, scale) for corner in config.corner_names
+                   for name, column, scale in corner_part]  # fmt: skip
+        return (*entries, *body_part)
+    per_corner, per_body = OBSERVATIONS[mode]
     entries = []
     for c, corner in enumerate(config.corner_names):
         entries += [(f"{corner}_{name}", getattr(bp.BQ, q) + c, s) for name, q, s in per_corner]
@@ -282,10 +323,15 @@ class BodyCarBatch:
         self.grid = np.zeros((self.n, 2, 2, config.road.nodes(config.ride_length)))
         self.out = np.zeros((self.n, bp.BQ_SIZE))
         self.work = np.zeros((self.n, 1 + corners, width))
-        entries = observation_names(config)
-        self.observation_names = tuple(name for name, _, _ in entries)
-        self._columns = np.array([column for _, column, _ in entries])
-        self._scales = np.array([scale for _, _, scale in entries])
+        self.observation_names = tuple(name for name, _, _ in observation_names(config))
+        core = observation_names(config, ESTIMATED.get(config.observation))
+        self._columns = np.array([column for _, column, _ in core])
+        self._scales = np.array([scale for _, _, scale in core])
+        #: the per-corner Kalman filters of the "kalman" mode (None otherwise)
+        self.estimators = None
+        if config.observation in ESTIMATED:
+            self.estimators = [BatchEstimator(corner_config(config, c), self.n)
+                               for c in range(config.corners)]  # fmt: skip
         self._fixed_grid = None if config.road.is_random else self._road_grid()
         self.kernels = kernels(form_name(config.damper))
         self._announce = True
@@ -316,6 +362,8 @@ class BodyCarBatch:
             gyro = config.gyro_offset * generator.standard_normal(2)
             self.keys[car] = key, 0
             self.state[car, bias : bias + 3 * bp.C4] = 0.0
+            for estimator in self.estimators or ():
+                estimator.reset(car)
             self.state[car, bias : bias + 3 * config.corners] = offsets.ravel()
             self.state[car, bias + 3 * bp.C4 : bias + 3 * bp.C4 + 2] = gyro
 
@@ -327,7 +375,15 @@ class BodyCarBatch:
         return self.observations(cars)
 
     def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
-        return self.out[cars][:, self._columns] / self._scales
+        core = self.out[cars][:, self._columns] / self._scales
+        if self.estimators is None:
+            return core
+        width = SENSOR_ENTRIES
+        parts = [
+            kalman_observation(estimator.x[cars], core[:, c * width : (c + 1) * width])
+            for c, estimator in enumerate(self.estimators)
+        ]
+        return np.hstack([*parts, core[:, self.config.corners * width :]])
 
     def step(self, actions: FloatArray) -> FloatArray:
         """Advance every car by one control period; ``actions`` (N, corners) in the action
@@ -343,6 +399,11 @@ class BodyCarBatch:
             status = kernel(*args)
         if status:
             self._fail(status, actions)
+        if self.estimators is not None:
+            core = self.out[:, self._columns] / self._scales
+            width = SENSOR_ENTRIES
+            for c, estimator in enumerate(self.estimators):
+                estimator.update(*readings(core[:, c * width : (c + 1) * width]))
         return self.out
 
     def _fail(self, status: int, actions: FloatArray) -> None:

@@ -71,7 +71,7 @@ def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
 @pytest.mark.parametrize(("args", "words"), [
     (["--scenarios", "C@20,full:C@20"], "one vehicle"),
     (["--scenarios", "full:C@20", "--robustness"], "quarter car only"),
-    (["--scenarios", "full:C@20", "--agent", "x"], "quarter car only"),
+    (["--scenarios", "full:C@20", "--agents-from", "x"], "quarter car only"),
     (["--scenarios", "full:C@20", "--vehicle", "compact"], "SUV"),
     (["--scenarios", "full:C@20", "--controllers", "mpc"], "unknown controller"),
 ])  # fmt: skip

@@ -18,10 +18,12 @@ QUARTERS = HalfCarParams(sprung_mass=900.0, pitch_inertia=900.0 * 1.4 * 1.4, fro
 
 @pytest.mark.parametrize("law, quarter_mode, body_mode", [
     (Skyhook, "privileged", "privileged"), (ADD, "sensors", "sensors"),
+    (Skyhook, "kalman", "kalman"),
 ])  # fmt: skip
 def test_a_corner_law_drives_as_the_quarter_cars_on_that_corner(law, quarter_mode, body_mode):
     """A half car of two quarter cars (dynamic index 1): the front corner's law reads what the
-    quarter car's law reads on the same road, and sets the same currents, step by step."""
+    quarter car's law reads on the same road, and sets the same currents, step by step (on
+    "kalman" through the same filter: the corner's quarter-car filter)."""
     kwargs = {"sensor_noise": False}
     quarter = gym.make("MRQuarterCar-v0", observation=quarter_mode, **kwargs)
     half = gym.make("MRHalfCar-v0", vehicle=QUARTERS, observation=body_mode, **kwargs)

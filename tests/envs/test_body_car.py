@@ -173,13 +173,19 @@ def test_the_reward_terms_sum_to_the_vibration_total_value_squared_at_their_weig
     assert -total / env.config.max_steps == pytest.approx(m["vibration_total_value"] ** 2, rel=1e-9)
 
 
-def test_the_vector_env_equals_single_envs_seeded_in_turn():
+@pytest.mark.parametrize("observation", ["sensors", "kalman"])
+def test_the_vector_env_equals_single_envs_seeded_in_turn(observation):
+    kwargs = {"episode_length": 0.3, "observation": observation}
+    # bitwise, but the Kalman filters' matrix products round by the batch's size (1e-16)
+    tolerance = (
+        {"rtol": 0, "atol": 0} if observation == "sensors" else {"rtol": 1e-12, "atol": 1e-15}
+    )
     vec = gym.make_vec("MRFullCar-v0", num_envs=3, vectorization_mode="vector_entry_point",
-                       episode_length=0.3)  # fmt: skip
+                       **kwargs)  # fmt: skip
     obs, _ = vec.reset(seed=20)
-    singles = [gym.make("MRFullCar-v0", episode_length=0.3) for _ in range(3)]
+    singles = [gym.make("MRFullCar-v0", **kwargs) for _ in range(3)]
     first = [env.reset(seed=20 + i)[0] for i, env in enumerate(singles)]
-    np.testing.assert_array_equal(obs, np.array(first))
+    np.testing.assert_allclose(obs, np.array(first), **tolerance)
     actions = np.random.default_rng(0).uniform(-1, 1, (40, 3, 4)).astype(np.float32)
     for k in range(40):  # past the autoreset at step 30
         obs, reward, _, truncated, _ = vec.step(actions[k])
@@ -189,7 +195,7 @@ def test_the_vector_env_equals_single_envs_seeded_in_turn():
             else:
                 o, r, _, t, _ = env.step(actions[k, i])
                 assert t == truncated[i]
-            np.testing.assert_array_equal(obs[i], o)
+            np.testing.assert_allclose(obs[i], o, **tolerance)
             assert reward[i] == r
 
 
@@ -232,7 +238,7 @@ def test_the_environments_pass_gymnasiums_checker():
     ({"road": "iso8608_harmonic", "tracks": "isotropic"}, ValueError, "isotropic"),
     ({"road": "sine"}, TypeError, "over distance"),
     ({"road_class": "Z"}, ValueError, "road class"),
-    ({"observation": "kalman"}, ValueError, "observation mode"),
+    ({"observation": "kalman-wk"}, ValueError, "observation mode"),
     ({"vehicle": HalfCarParams()}, TypeError, "FullCarParams"),
     ({"reward_weights": {"comfort_unweighted": 1}}, ValueError, "unknown reward term"),
     ({"substeps": 0}, ValueError, "substeps"),
