@@ -18,6 +18,7 @@ exclude_docs: |
 nav:
   - Overview: index.md
   - The environment: environment.md
+  - The half and full car: vehicles.md
   - The damper models: dampers.md
   - Classical controllers: controllers.md
   - Sensors and the Kalman filter: estimation.md

@@ -6,10 +6,11 @@
 A generated block is everything between a line ``<!-- generated: SPEC -->`` and the next line
 ``<!-- /generated -->``. SPEC names what goes there:
 
-* ``headline``: the headline scenario of ``experiments/results/compare/results.json`` (the
-  first scenario of the run): a_w, RMS deflection and RMS tyre load of the 0 A reference, the
-  middle and the highest constant current and every other policy, with the paired change
-  against 0 A;
+* ``headline [RESULTS.json]``: the headline scenario of ``experiments/results/compare/
+  results.json`` (or of RESULTS.json; the first scenario of the run): a_w, RMS deflection and
+  RMS tyre load (and on the half and full car the vibration total value a_v) of the 0 A
+  reference, the middle and the highest constant current and every other policy, with the
+  paired change against 0 A;
 * ``against [RESULTS.json] REFERENCE POLICY ...``: each policy's paired change against
   REFERENCE on the same roads, per random-road scenario of results.json (default: the
   recorded compare run's; what ``experiments/against.py`` prints);
@@ -71,12 +72,19 @@ def _seeds(result: dict) -> str:
     return f"{len(seeds)} roads, seeds {seeds[0]:,}-{seeds[-1]:,}"
 
 
-def headline(_: str) -> str:
-    result = _read_json(COMPARE)
+#: The half and full car's comfort figure added to the headline table.
+VIBRATION_TOTAL = ("vibration_total_value", "a_v", "m/s²", 1.0)
+
+
+def headline(spec: str) -> str:
+    result = _read_json(ROOT / spec if spec else COMPARE)
     scenario = result["scenarios"][0]
     rows = {
         (r["policy"], r["metric"]): r for r in result["rows"] if r["scenario"] == scenario["name"]
     }
+    metrics = METRICS
+    if any(metric == VIBRATION_TOTAL[0] for _, metric in rows):
+        metrics = (*METRICS[:1], VIBRATION_TOTAL, *METRICS[1:])
     passive = [p["name"] for p in result["policies"] if p["kind"] == "passive"]
     shown = [passive[0], passive[len(passive) // 2], passive[-1]]
     names = [p["name"] for p in result["policies"] if p["kind"] != "passive" or p["name"] in shown]
@@ -86,7 +94,7 @@ def headline(_: str) -> str:
     body = []
     for name in names:
         cells = [name]
-        for metric, _, _, factor in METRICS:
+        for metric, _, _, factor in metrics:
             row = rows[(name, metric)]
             text = f"{row['mean'] * factor:.3g}"
             reference = row["mean"] - row["change"]
@@ -103,7 +111,7 @@ def headline(_: str) -> str:
         f"mean over the roads and, in brackets, the paired change against {passive[0]} on "
         "the same roads with its 95 % interval"
     )
-    header = ["policy", *(f"{label} [{unit}]" for _, label, unit, _ in METRICS)]
+    header = ["policy", *(f"{label} [{unit}]" for _, label, unit, _ in metrics)]
     if best is not None:
         header.append("a_w: share of bound")
         caption += (

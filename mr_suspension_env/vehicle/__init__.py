@@ -8,7 +8,8 @@
 * :mod:`~mr_suspension_env.vehicle.half_car` and :mod:`~mr_suspension_env.vehicle.full_car`:
   the half and the full car's parameters and linear models, built by
   :mod:`~mr_suspension_env.vehicle.corners` (a rigid body on suspended corners): the first
-  part of the half and full cars, no environment on them yet.
+  linear models; :mod:`~mr_suspension_env.vehicle.body` their nonlinear equations, compiled
+  (the environments ``MRHalfCar-v0``, ``MRFullCar-v0``).
 """
 
 from mr_suspension_env.vehicle.quarter_car import (

@@ -1,7 +1,7 @@
 """The full car (heave, pitch, roll, four corners): its parameters and its linear model.
 
-The second part of the half and full cars (issue 26), beside :mod:`.half_car`: the
-environment and the compiled equations on this vehicle come next.
+Its nonlinear equations are :mod:`~mr_suspension_env.vehicle.body`'s, its environment
+``MRFullCar-v0`` (:mod:`mr_suspension_env.envs.body_car`).
 
 The whole body: mass m, pitch inertia I_y, roll inertia I_x, on four corners (front left,
 front right, rear left, rear right: :data:`CORNERS`), each a quarter car's suspension. ISO 8855

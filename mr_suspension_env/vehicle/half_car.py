@@ -1,9 +1,8 @@
 """The half car (pitch plane): its parameters and its linear model for python-control.
 
-The first part of the half and full cars (issue 26): the environment, the compiled equations
-and the benchmark scenarios on this vehicle come next; this module is what they and the MIMO
-LQR will share. The linear model is :func:`~mr_suspension_env.vehicle.corners.linear_model`'s
-body on two corners.
+Its nonlinear equations are :mod:`~mr_suspension_env.vehicle.body`'s, its environment
+``MRHalfCar-v0`` (:mod:`mr_suspension_env.envs.body_car`). The linear model is
+:func:`~mr_suspension_env.vehicle.corners.linear_model`'s body on two corners.
 
 One side of the vehicle: a rigid body of mass m (half the body's) and pitch inertia I (half
 the body's) on a front and a rear corner, each a quarter car's suspension (spring at the wheel,
