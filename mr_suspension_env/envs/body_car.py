@@ -17,9 +17,6 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
-from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
 from numpy.random import Generator
 
 from mr_suspension_env.base.jit import compile_announced
@@ -39,6 +36,7 @@ from mr_suspension_env.envs.spec import (
     check_weights,
     make_config,
 )
+from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
 from mr_suspension_env.roads import FlatRoad, ISO8608Road, SpatialRoad, make_road
@@ -367,7 +365,7 @@ class BodyCarBatch:
             self.state[car, bias : bias + 3 * config.corners] = offsets.ravel()
             self.state[car, bias + 3 * bp.C4 : bias + 3 * bp.C4 + 2] = gyro
 
-    def look(self, index: int | Sequence[int]) -> FloatArray:
+    def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
         """Observations of cars ``index`` at their present state (after a reset: at rest)."""
         cars = np.atleast_1d(np.asarray(index, dtype=np.int64))
         self.kernels.body_look(self.p, self.b, self.state, self.keys, self.grid, self.out,
@@ -589,7 +587,7 @@ class MRBodyCarEnv(gym.Env):
         super().reset(seed=seed)
         self.batch.reset(0, self.np_random)
         self._steps, self._needs_reset = 0, False
-        return self.batch.look(0)[0], {"time": 0.0}
+        return self.batch.observation_at_rest(0)[0], {"time": 0.0}
 
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
@@ -623,82 +621,21 @@ class MRFullCarEnv(MRBodyCarEnv):
     kind = "full"
 
 
-class MRBodyCarVectorEnv(VectorEnv):
+class MRBodyCarVectorEnv(MRQuarterCarVectorEnv):
     """``num_envs`` half or full cars with the arguments of :class:`MRBodyCarEnv`; results equal
-    single environments seeded ``seed, seed + 1, ...``; next-step autoreset, as the quarter
-    car's vector environment."""
+    single environments seeded ``seed, seed + 1, ...``; the quarter car's vector environment
+    (seeds, next-step autoreset, ``reset_cars``) over the body car's batch."""
 
-    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP,
-                                          "render_modes": []}  # fmt: skip
     kind: ClassVar[str] = "full"
 
-    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        if int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer; got {num_envs}")
-        kwargs.pop("render_mode", None)
-        self.num_envs = int(num_envs)
+    def _build(self, kwargs: dict[str, Any]) -> None:
         self.config = make_body_config(self.kind, **kwargs)
         self.single_observation_space, self.single_action_space = body_spaces(self.config)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.batch = BodyCarBatch(self.config, self.num_envs)
         self.observation_names = self.batch.observation_names
-        self._rngs: list[np.random.Generator] = []
-        self._steps = np.zeros(self.num_envs, dtype=np.int64)
-        self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._failed = False
 
-    def reset(
-        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[FloatArray, dict[str, Any]]:
-        if seed is None or isinstance(seed, int):
-            seeds = [None if seed is None else seed + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"need {self.num_envs} seeds; got {len(seeds)}")
-        if seed is not None or not self._rngs:
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        self._failed = False
-        return self.reset_cars(np.arange(self.num_envs)), {}
-
-    def reset_cars(self, cars: Any) -> FloatArray:
-        """Start a new episode for the cars ``cars`` now and return their observations."""
-        cars = np.asarray(cars, dtype=np.int64).reshape(-1)
-        if not self._rngs:
-            raise RuntimeError("call reset() before reset_cars()")
-        self.batch.reset(cars, [self._rngs[i] for i in cars])
-        self._steps[cars] = 0
-        self._autoreset[cars] = False
-        return self.batch.look(cars)
-
-    def episode_metrics(self, car: int) -> dict[str, Any]:
-        return self.batch.episode_metrics(car)
-
-    def step(self, actions: Any):
-        if not self._rngs or self._failed:
-            raise RuntimeError("call reset() before step() (and after a failed step)")
-        values = check_action(actions, ((self.num_envs, self.config.corners),))
-        try:
-            out = self.batch.step(values)
-        except FloatingPointError:
-            self._failed = True
-            raise
-        restart = self._autoreset.copy()
-        self._steps += 1
-        observations = self.batch.observations()
-        reward = out[:, bp.BQ.reward].copy()
-        infos = self.batch.info(out)
-        truncated = self._steps >= self.config.max_steps
-        for i in np.flatnonzero(truncated & ~restart):
-            infos = self._add_info(infos, {"episode_metrics": self.batch.episode_metrics(i)}, i)
-        if restart.any():
-            again = np.flatnonzero(restart)
-            observations[again] = self.reset_cars(again)
-            reward[again] = 0.0
-        truncated &= ~restart
-        self._autoreset = truncated.copy()
-        return observations, reward, np.zeros(self.num_envs, dtype=bool), truncated, infos
+    def _outputs(self, out: FloatArray) -> tuple[FloatArray, dict[str, Any]]:
+        return out[:, bp.BQ.reward].copy(), self.batch.info(out)
 
 
 class MRHalfCarVectorEnv(MRBodyCarVectorEnv):

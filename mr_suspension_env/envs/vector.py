@@ -35,15 +35,33 @@ class MRQuarterCarVectorEnv(VectorEnv):
             raise ValueError(f"num_envs must be a positive integer; got {num_envs}")
         kwargs.pop("render_mode", None)
         self.num_envs = int(num_envs)
-        self.config = make_config(**kwargs)
-        self.single_observation_space, self.single_action_space = single_spaces(self.config)
+        self._build(kwargs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.batch = QuarterCarBatch(self.config, self.num_envs)
         self._rngs: list[np.random.Generator] = []
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._failed = False
+
+    def _build(self, kwargs: dict[str, Any]) -> None:
+        """The configuration, the single car's spaces and the batch of the cars (a vehicle's
+        vector environment overrides it)."""
+        self.config = make_config(**kwargs)
+        self.single_observation_space, self.single_action_space = single_spaces(self.config)
+        self.batch = QuarterCarBatch(self.config, self.num_envs)
+
+    def _outputs(self, out: FloatArray) -> tuple[FloatArray, dict[str, Any]]:
+        """The rewards and the info of a step from the batch's output rows."""
+        layout = self.batch.layout
+        info_values = out[:, layout.info]
+        infos: dict[str, Any] = {
+            name: info_values[:, k] != 0.0 if flag else info_values[:, k].copy()
+            for k, (name, flag) in enumerate(zip(layout.info_names, layout.flags, strict=True))
+        }
+        infos["reward_terms"] = {
+            name: out[:, layout.terms][:, k].copy() for k, name in enumerate(layout.term_names)
+        }
+        return out[:, layout.reward].copy(), infos
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -59,7 +77,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
         self._failed = False
         observations = self.reset_cars(np.arange(self.num_envs))
         infos: dict[str, Any] = {}
-        if self.config.randomise is not None:  # each car's draws, an array per value
+        if getattr(self.config, "randomise", None) is not None:  # each car's draws, by value
             for i, values in enumerate(self.batch.drawn):
                 infos = self._add_info(infos, randomisation.info(values), i)
         return observations, infos
@@ -88,24 +106,16 @@ class MRQuarterCarVectorEnv(VectorEnv):
     ) -> tuple[FloatArray, FloatArray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._rngs or self._failed:
             raise RuntimeError("call reset() before step() (and after a failed step)")
+        shape = (self.num_envs, *self.single_action_space.shape)
         try:
-            out = self.batch.step(check_action(actions, ((self.num_envs, 1),)))
+            out = self.batch.step(check_action(actions, (shape,)))
         except FloatingPointError:
             self._failed = True  # the cars' times have moved on, their step counts not: reset
             raise
         restart = self._autoreset.copy()
         self._steps += 1
-        layout = self.batch.layout
         observations = self.batch.observations()
-        reward = out[:, layout.reward].copy()
-        info_values = out[:, layout.info]
-        infos: dict[str, Any] = {
-            name: info_values[:, k] != 0.0 if flag else info_values[:, k].copy()
-            for k, (name, flag) in enumerate(zip(layout.info_names, layout.flags, strict=True))
-        }
-        infos["reward_terms"] = {
-            name: out[:, layout.terms][:, k].copy() for k, name in enumerate(layout.term_names)
-        }
+        reward, infos = self._outputs(out)
         truncated = self._steps >= self.config.max_steps
         for i in np.flatnonzero(truncated & ~restart):
             infos = self._add_info(infos, {"episode_metrics": self.batch.episode_metrics(i)}, i)
