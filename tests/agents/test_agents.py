@@ -422,3 +422,27 @@ def test_a_mismatch_runs_only_when_asked_and_says_so():
     lugre = {"damper": "lugre", "vehicle": "suv", "preview": False}
     (agent,) = _agents(shipped, lugre, {}, shipped=True, allow_mismatch=True)
     assert agent.name == "agent:ppo-kalman [trained on anfis]"
+
+
+def test_an_agent_trains_on_the_full_car_and_enters_its_benchmark_only(tmp_path, capsys):
+    """``"car": "full"`` trains through the full car's vector env (four currents an action);
+    the agent drives the full car's compare and is refused on the quarter car's whatever
+    --allow-mismatch says (its observation and action have other sizes)."""
+    run = train("ppo", 128, 0, {"car": "full", "episode_length": 0.3}, out=tmp_path / "runs",
+                eval_freq=64, n_eval=2, checkpoint_freq=64, progress_bar=False,
+                overrides={**TINY["ppo"], "policy_kwargs": {"net_arch": [8]}})  # fmt: skip
+    predictor, config = agent_policy.load(run)
+    assert config["env_kwargs"]["car"] == "full"
+    obs = NativeVecEnv(3, car="full").reset()
+    assert predictor.predict(obs)[0].shape == (3, 4)
+    tiny = ["compare", "--seeds", "2", "--episode-length", "0.3", "--controllers", "none",
+            "--no-reference", "--currents", "0,0.8", "--no-progress", "--no-shipped",
+            "--agent", str(run)]  # fmt: skip
+    assert main([*tiny, "--scenarios", "full:C@20", "--out", str(tmp_path / "full")]) == 0
+    names = [p["name"] for p in json.loads((tmp_path / "full/results.json").read_text())
+             ["policies"]]  # fmt: skip
+    assert names == ["0.0 A", "0.8 A", "agent:ppo-seed0"]
+    capsys.readouterr()
+    quarter = [*tiny, "--scenarios", "C@20", "--allow-mismatch", "--out", str(tmp_path / "q")]
+    assert main(quarter) == 2
+    assert "car='full'" in capsys.readouterr().err
