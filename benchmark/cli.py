@@ -281,12 +281,8 @@ def _body_car_policies(
         make_body_config(car, **env_kwargs, **scenario.env_kwargs())
     every = list(BODY_CONTROLLERS)
     chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
-    if args.no_reference:
-        chosen = [
-            c for c in chosen if c not in BODY_CONTROLLERS or BODY_CONTROLLERS[c][2] != "privileged"
-        ]
     policies = passive_policies(args.currents or list(PASSIVE_CURRENTS), car)
-    policies += body_controller_policies(chosen)
+    policies += body_controller_policies(chosen, reference=not args.no_reference)
     taken: dict[str, Path | None] = {policy.name: None for policy in policies}
     match = {"damper": args.damper, "vehicle": "suv", "preview": False, "car": car}
     policies += agent_policies(args.agent, match, taken, allow_mismatch=args.allow_mismatch)

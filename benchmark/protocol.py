@@ -46,6 +46,7 @@ from mr_suspension_env import controllers
 from mr_suspension_env.controllers.evaluate import Policy
 from mr_suspension_env.roads import make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
+from mr_suspension_env.vehicle.half_car import HalfCarParams
 
 #: The first evaluation road seed; tuning and training seeds lie below it.
 EVALUATION_SEEDS_FROM = 1_000_000
@@ -165,11 +166,13 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
                 f"(full:{event}-left@10); got {text!r}"
             )
         shape = make_road(event)  # the default event: where it starts and how long it is
-        slowest = (shape.start + shape.length) / (EVENT_EPISODE - SETTLE_TIME)
+        # the rear wheels of the half and full car meet it a wheelbase later
+        wheelbase = 0.0 if car == "quarter" else HalfCarParams().wheelbase
+        slowest = (shape.start + shape.length + wheelbase) / (EVENT_EPISODE - SETTLE_TIME)
         if speed < slowest:
             raise ValueError(
                 f"a {event} scenario needs a speed of at least {slowest:.2f} m/s, so that the "
-                f"wheel passes the {event} ({shape.start:g} m ahead) with {SETTLE_TIME:g} s of "
+                f"wheels pass the {event} ({shape.start:g} m ahead) with {SETTLE_TIME:g} s of "
                 f"the {EVENT_EPISODE:g} s run left to settle; got {text!r}"
             )
         return Scenario(event, speed, EVENT_EPISODE, car, side or None)
@@ -258,35 +261,31 @@ def controller_policies(
     return out
 
 
-#: The controllers of the half and full car by command-line name: (class, keyword arguments,
-#: observation mode). The laws are the quarter car's on each corner (their tuned gains, not
-#: tuned again for these vehicles), on each corner's Kalman estimate as the quarter car's;
-#: the body LQR reads the true state, and its name says ``[privileged]``.
-BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any], str]] = {
-    "skyhook-on-off": (controllers.SkyhookOnOff, {}, "kalman"),
-    "skyhook": (controllers.Skyhook, {}, "kalman"),
-    "groundhook": (controllers.Groundhook, {}, "kalman"),
-    "hybrid": (controllers.HybridSkyGround, {}, "kalman"),
-    "add": (controllers.ADD, {}, "kalman"),
-    "sh-add": (controllers.SHADD, {}, "kalman"),
-    "lqr": (controllers.BodyLQR, {}, "privileged"),
+#: The controllers of the half and full car by command-line name: (class, keyword arguments).
+#: They are the quarter car's laws on each corner (their tuned gains, not tuned again for these
+#: vehicles), on each corner's Kalman estimate, as the quarter car's.
+BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
+    "skyhook-on-off": (controllers.SkyhookOnOff, {}),
+    "skyhook": (controllers.Skyhook, {}),
+    "groundhook": (controllers.Groundhook, {}),
+    "hybrid": (controllers.HybridSkyGround, {}),
+    "add": (controllers.ADD, {}),
+    "sh-add": (controllers.SHADD, {}),
 }
 
 
-def body_controller_policies(names: Iterable[str]) -> list[Policy]:
-    """The named controllers of the half and full car (:data:`BODY_CONTROLLERS`)."""
+def body_controller_policies(names: Iterable[str], reference: bool = True) -> list[Policy]:
+    """The named controllers of the half and full car (:data:`BODY_CONTROLLERS`) and
+    (``reference``) the LQR of the whole body on the true state, ``lqr [privileged]``."""
     out = []
     for name in names:
         if name not in BODY_CONTROLLERS:
             raise ValueError(f"unknown controller {name!r} for the half and full car; choose "
                              f"from {list(BODY_CONTROLLERS)}")  # fmt: skip
-        cls, kwargs, mode = BODY_CONTROLLERS[name]
-        if cls is controllers.BodyLQR:
-            make = lambda env, kw=kwargs: controllers.BodyLQR(env, **kw)  # noqa: E731
-        else:
-            make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731
-        privileged = mode == "privileged"
-        out.append(Policy(f"{name} [privileged]" if privileged else name, make, observation=mode,
-                          kind="reference" if privileged else "controller",
-                          parameters=dict(kwargs)))  # fmt: skip
+        cls, kwargs = BODY_CONTROLLERS[name]
+        make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731
+        out.append(Policy(name, make, observation="kalman", parameters=dict(kwargs)))
+    if reference:
+        out.append(Policy(f"{REFERENCE} [privileged]", controllers.BodyLQR,
+                          observation="privileged", kind="reference"))  # fmt: skip
     return out

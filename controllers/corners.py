@@ -123,11 +123,22 @@ class Design(NamedTuple):
     n: FloatArray
 
 
-def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: float) -> Design:
+#: The design's discount [1/s]. The full car's state has eight corner positions for seven
+#: degrees of freedom: their redundant combination, the road's warp (the four corners'
+#: deflection plus tyre deflection, signs + - - +), is a mode at 0 that no damper moves and
+#: that the cost sees, so the undiscounted problem has no stabilising solution. Discounting
+#: by a rate far below the car's (a decay over eleven days) makes it well posed; the gain is
+#: the limit of a vanishing discount (tested).
+DISCOUNT = 1e-6
+
+
+def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: float,
+           discount: float = DISCOUNT) -> Design:  # fmt: skip
     """The LQR of the linear body with the damper forces as inputs: the cost weighs the seat's
     vertical acceleration, the pitch and roll accelerations times ISO 2631-1's seat factors
     (unweighted in frequency), each corner's deflection and dynamic tyre load and damper force,
-    on the state of ``linear_state_space``."""
+    on the state of ``linear_state_space``, discounted by ``discount`` [1/s]
+    (:data:`DISCOUNT`)."""
     import control
 
     vehicle, n = config.vehicle, config.corners
@@ -151,7 +162,7 @@ def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: fl
     q = cz.T @ weights @ cz
     cross = cz.T @ weights @ dz
     r = dz.T @ weights @ dz + force / REFERENCES["force"] ** 2 * np.eye(n)
-    gain, _, _ = control.lqr(a, b_f, q, r, cross)
+    gain, _, _ = control.lqr(a - discount * np.eye(a.shape[0]), b_f, q, r, cross)
     return Design(np.asarray(gain), a, b_f, q, r, cross)
 
 
@@ -187,7 +198,12 @@ class BodyLQR:
         # the state of linear_state_space: deflections, body rates, tyre deflections, wheels
         rate_columns = [names.index(r) for r in rates]
         self.state_columns = np.array(
-            [*cols("deflection"), *rate_columns, *cols("tyre_deflection"), *cols("wheel_velocity")]
+            [
+                *cols("suspension_deflection"),
+                *rate_columns,
+                *cols("tyre_deflection"),
+                *cols("wheel_velocity"),
+            ]
         )
         self.body_velocity = np.array(cols("body_velocity"))
         self.wheel_velocity = np.array(cols("wheel_velocity"))

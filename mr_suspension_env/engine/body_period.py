@@ -150,8 +150,8 @@ BW, BW_SIZE = offsets(
 #: gyro's readings [rad/s]; the clip flag and the time [s]; then the reward and its terms.
 BQ, BQ_SIZE = offsets(
     "BodyQuantities",
-    ("deflection", C4),
-    ("deflection_rate", C4),
+    ("suspension_deflection", C4),
+    ("suspension_velocity", C4),
     ("tyre_deflection", C4),
     ("wheel_velocity", C4),
     ("wheel_acceleration", C4),
@@ -378,7 +378,8 @@ def quantities(p, b, state, keys, work, out, n):
     noise, bias, gyro = P.sensor_noise, BS.sensor_bias, b[R0 + RIDE.gyro_noise]
     count = corners(b)
     for c in range(C4):
-        for col in (BQ.deflection, BQ.deflection_rate, BQ.tyre_deflection, BQ.wheel_velocity,
+        for col in (BQ.suspension_deflection, BQ.suspension_velocity, BQ.tyre_deflection,
+                    BQ.wheel_velocity,
                     BQ.wheel_acceleration, BQ.body_velocity, BQ.body_acceleration,
                     BQ.damper_force, BQ.tyre_force, BQ.dynamic_tyre_load, BQ.current,
                     BQ.command, BQ.out_of_domain, BQ.domain_excess,
@@ -390,7 +391,7 @@ def quantities(p, b, state, keys, work, out, n):
         d, rate = body.deflection(b, c, w, BW.x0)
         wheel = BODY_DOF + c
         static = b[k + CORNER.static_load]
-        o[BQ.deflection + c], o[BQ.deflection_rate + c] = d, rate
+        o[BQ.suspension_deflection + c], o[BQ.suspension_velocity + c] = d, rate
         o[BQ.tyre_deflection + c] = w[BW.x0 + X.q + wheel] - w[BW.road + 2 * c]
         o[BQ.wheel_velocity + c] = w[BW.x0 + X.dq + wheel]
         o[BQ.wheel_acceleration + c] = w[BW.acc + wheel]

@@ -39,7 +39,7 @@ from mr_suspension_env.envs.spec import (
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
-from mr_suspension_env.roads import FlatRoad, ISO8608Road, SpatialRoad, make_road
+from mr_suspension_env.roads import FlatRoad, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
 from mr_suspension_env.sensors import SensorSpec, make_sensors
 from mr_suspension_env.vehicle.body import X_SIZE
@@ -60,7 +60,8 @@ TRACKS = ("isotropic", "identical", "left", "right")
 #: about 0.014 deg/s/sqrt(Hz) over the 100 Hz reading's band (see mr_suspension_env.sensors), and
 #: an offset of 0.3 deg/s after calibration (assumed).
 GYRO_NOISE, GYRO_OFFSET = 2e-3, 5e-3
-#: Margin [m] of road grid past the ride's end.
+#: Margin [m] of road grid past the ride's end, besides two control periods' distance (a car
+#: of a vector env due for its next-step autoreset rides one period past its episode).
 ROAD_MARGIN = 5.0
 
 
@@ -105,8 +106,8 @@ class BodyCarConfig:
 
     @property
     def ride_length(self) -> float:
-        """The road [m] an episode's front wheels cover, with a margin."""
-        return self.road.speed * self.episode_length + ROAD_MARGIN
+        """The road [m] an episode's front wheels cover, with a margin (:data:`ROAD_MARGIN`)."""
+        return self.road.speed * (self.episode_length + 2 * self.control_period) + ROAD_MARGIN
 
 
 def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
@@ -115,15 +116,18 @@ def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
         if road_class is not None or road_kwargs or tracks is not None:
             raise TypeError("road_class, road_kwargs and tracks apply to a named road, not to a "
                             "TrackRoad (which holds its own)")  # fmt: skip
+        if kind == "half" and isinstance(road, ISO8608Tracks | SidedTracks):
+            raise TypeError("a half car runs on one track: give it SameTracks(road) or the road")
         return road
-    iso = road == "iso8608" or type(road) is ISO8608Road
-    if tracks is None:
-        tracks = "isotropic" if iso and kind == "full" else "identical"
+    if tracks is None:  # the full car's ISO road by name: two correlated tracks
+        tracks = "isotropic" if road == "iso8608" and kind == "full" else "identical"
     if tracks not in TRACKS:
         raise ValueError(f"unknown tracks {tracks!r}; choose one of {TRACKS}")
     if kind == "half" and tracks != "identical":
         raise ValueError("a half car runs on one track: tracks must be 'identical'")
     params = dict(road_kwargs or {})
+    if "speed" in params:
+        raise TypeError("road_kwargs takes no speed: it is an argument of its own")
     if road == "flat" or type(road) is FlatRoad:
         if params or road_class is not None:
             raise TypeError("the flat road takes no road_class or road_kwargs")
@@ -225,24 +229,19 @@ def corner_config(config: BodyCarConfig, corner: int, observation: str = "sensor
 
 # ------------------------------------------------------------------ observations and info
 #: Observation entries per mode: per corner (name, quantity of engine.body_period.BQ, scale),
-#: then the body's.
+#: the quarter car's entries of the mode (its names, in its order, at its scales), then the
+#: body's.
+def _corner_entries(mode: str) -> tuple[tuple[str, str, float], ...]:
+    return tuple((name, name, scale) for name, _, scale in observation_table(mode))
+
+
 OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
     "sensors": (
-        (("body_acceleration", "measured_body_acceleration", 5.0),
-         ("wheel_acceleration", "measured_wheel_acceleration", 50.0),
-         ("deflection", "measured_deflection", 0.05),
-         ("deflection_rate", "measured_deflection_rate", 0.5),
-         ("current", "current", 0.8)),
+        _corner_entries("sensors"),
         (("pitch_rate", "measured_pitch_rate", 0.2), ("roll_rate", "measured_roll_rate", 0.2)),
     ),
     "privileged": (
-        (("deflection", "deflection", 0.05),
-         ("body_velocity", "body_velocity", 0.5),
-         ("tyre_deflection", "tyre_deflection", 0.01),
-         ("wheel_velocity", "wheel_velocity", 1.0),
-         ("body_acceleration", "body_acceleration", 5.0),
-         ("wheel_acceleration", "wheel_acceleration", 50.0),
-         ("current", "current", 0.8)),
+        _corner_entries("privileged"),
         (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
          ("roll_rate", "roll_rate", 0.2), ("heave_acceleration", "heave_acceleration", 5.0),
          ("pitch_acceleration", "pitch_acceleration", 5.0),
@@ -261,8 +260,8 @@ ESTIMATED = {"kalman": "sensors"}
 KALMAN_ENTRIES = tuple((name, scale) for name, _, scale in observation_table("kalman"))
 
 #: Info values of every step: per corner (arrays over the corners), then the body's.
-CORNER_INFO = ("deflection", "tyre_force", "current", "command", "damper_force",
-               "out_of_domain", "domain_excess")  # fmt: skip
+CORNER_INFO = ("suspension_deflection", "body_acceleration", "wheel_acceleration", "tyre_force",
+               "current", "command", "damper_force", "out_of_domain", "domain_excess")  # fmt: skip
 BODY_INFO = ("heave_acceleration", "pitch_acceleration", "roll_acceleration",
              "seat_acceleration", "action_clipped", "time")  # fmt: skip
 FLAGS = frozenset({"out_of_domain", "action_clipped"})
@@ -359,7 +358,6 @@ class BodyCarBatch:
             offsets = config.sensors.offset * generator.standard_normal((config.corners, 3))
             gyro = config.gyro_offset * generator.standard_normal(2)
             self.keys[car] = key, 0
-            self.state[car, bias : bias + 3 * bp.C4] = 0.0
             for estimator in self.estimators or ():
                 estimator.reset(car)
             self.state[car, bias : bias + 3 * config.corners] = offsets.ravel()
@@ -557,7 +555,9 @@ class MRBodyCarEnv(gym.Env):
     ``action_mode``, ``sensor_noise``. Unknown keywords raise TypeError.
 
     ## Info
-    Every step, per corner (arrays over the corners): ``deflection`` [m], ``tyre_force`` [N],
+    Every step, per corner (arrays over the corners): ``suspension_deflection`` [m], the body's
+    (over the corner) and the wheel's ``body_acceleration``, ``wheel_acceleration`` [m/s^2],
+    ``tyre_force`` [N],
     ``current``, ``command`` [A], ``damper_force`` [N], ``out_of_domain``, ``domain_excess``;
     and ``heave_acceleration`` [m/s^2], ``pitch_acceleration``, ``roll_acceleration``
     [rad/s^2], ``seat_acceleration`` [m/s^2], ``action_clipped``, ``time`` [s],

@@ -24,7 +24,7 @@ slope), the cross-spectrum of two tracks B apart is G(n) gamma(n) with
     gamma(n) = x K_1(x),    x = 2 pi n B,
 
 K_1 the modified Bessel function of the second kind (the integral of the surface spectrum
-~ kappa^-3 along the other wavenumber; ``tests/roads/test_tracks.py`` checks it by
+~ kappa^-3 along the other wavenumber; ``tests/test_tracks.py`` checks it by
 quadrature). The tracks are z_L = c + d and z_R = c - d with c, d independent, of PSDs
 G (1 + gamma) / 2 and G (1 - gamma) / 2, made by harmonic superposition on a periodic grid
 longer than the ride.

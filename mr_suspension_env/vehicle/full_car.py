@@ -12,8 +12,8 @@ k_bar (d_left - d_right) to the left corner's suspension force and its opposite 
 
 Default vehicle: the half car's SUV on both sides (:class:`~.half_car.HalfCarParams`: the body
 twice its mass and pitch inertia), 1.6 m tracks front and rear and a roll inertia of 700 kg m^2
-(about a third of the pitch inertia, as for passenger cars and SUVs of this size: Gillespie,
-Fundamentals of Vehicle Dynamics, SAE 1992, ch. 5, assumed within its ranges), no anti-roll
+(about a fifth of the pitch inertia of 3,876 kg m^2, assumed within the ranges of passenger cars
+and SUVs of this size: Gillespie, Fundamentals of Vehicle Dynamics, SAE 1992, ch. 5), no anti-roll
 bars (the bars' rates are options: 0 keeps the left and the right side apart under a
 symmetric road).
 """
@@ -43,17 +43,20 @@ class FullCarParams:
     track: tuple[float, float] = (1.6, 1.6)  # m, front and rear
     anti_roll_bar: tuple[float, float] = (0.0, 0.0)  # N/m at the wheels, front and rear
     #: the driver's seat this far left of the centre line (``axles.seat_distance`` behind the
-    #: front axle; a left-hand-drive car's driver, half a 0.74 m seat spacing: assumed)
+    #: front axle; a left-hand-drive car's driver, half a 0.74 m seat spacing: assumed;
+    #: negative on the right)
     seat_lateral: float = 0.37  # m
 
     def __post_init__(self) -> None:
         if not isinstance(self.axles, HalfCarParams):
             raise TypeError(f"FullCarParams.axles must be a HalfCarParams; got {self.axles!r}")
         for name, pair, allow_zero in (("roll_inertia", False, False), ("track", True, False),
-                                       ("anti_roll_bar", True, True),
-                                       ("seat_lateral", False, True)):  # fmt: skip
+                                       ("anti_roll_bar", True, True)):  # fmt: skip
             value = checked("FullCarParams", name, getattr(self, name), pair, allow_zero)
             object.__setattr__(self, name, value)
+        side = self.seat_lateral  # either side of the centre line: its size is checked
+        size = abs(side) if isinstance(side, int | float) and not isinstance(side, bool) else side
+        checked("FullCarParams", "seat_lateral", size, False, True)
 
     @property
     def sprung_mass(self) -> float:

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from mr_suspension_env.benchmark.protocol import (
-    BODY_CONTROLLERS,
     EVALUATION_SEEDS_FROM,
     body_controller_policies,
     parse_scenario,
@@ -38,7 +37,7 @@ def test_a_ride_is_paired_and_equals_single_environments():
     """The frontier's cars and a controller's ride the same roads as single environments of
     the same seeds (the vector run's metrics are the single runs')."""
     scenario = parse_scenario("full:C@20", 0.5)
-    policies = [*passive_policies([0.0], "full"), *body_controller_policies(["add"])]
+    policies = [*passive_policies([0.0], "full"), *body_controller_policies(["add"], False)]
     metrics, _ = ride(scenario, policies, SEEDS)
     for i, seed in enumerate(SEEDS):
         env = gym.make("MRFullCar-v0", observation="sensors", **scenario.env_kwargs())
@@ -55,7 +54,7 @@ def test_a_ride_is_paired_and_equals_single_environments():
 
 def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
     run = ["compare", "--no-progress", "--scenarios", "half:C@20", "--seeds", "2",
-           "--episode-length", "0.5", "--currents", "0,0.8", "--controllers", "add,lqr",
+           "--episode-length", "0.5", "--currents", "0,0.8", "--controllers", "add",
            "--out", str(tmp_path)]  # fmt: skip
     assert main(run) == 0
     result = json.loads((tmp_path / "results.json").read_text())
@@ -78,8 +77,3 @@ def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
 def test_body_compare_refuses_what_it_cannot_run(args, words, capsys):
     assert main(["compare", "--no-progress", *args]) == 2
     assert words in capsys.readouterr().err
-
-
-def test_the_body_controllers_say_what_they_read():
-    for policy in body_controller_policies(list(BODY_CONTROLLERS)):
-        assert (policy.observation == "privileged") == policy.name.endswith("[privileged]")

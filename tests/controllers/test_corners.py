@@ -88,6 +88,23 @@ def test_the_body_lqr_gain_minimises_its_cost(kind):
     assert all(best < cost(k) for k in others)
 
 
+def test_the_full_cars_lqr_is_the_limit_of_a_vanishing_discount():
+    """The full car's road warp is a mode at 0 that no damper moves: the closed loop keeps it
+    and damps every other mode, and the gain is the limit of a vanishing discount."""
+    config = make_body_config("full", observation="privileged")
+    weights = {"deflection": 0.03, "tyre_load": 0.3, "force": 0.3}
+    lqr = design(config, **weights)
+    finer = design(config, **weights, discount=1e-7)
+    np.testing.assert_allclose(lqr.gain, finer.gain, rtol=1e-4, atol=1e-6 * np.abs(lqr.gain).max())
+    eigenvalues = np.linalg.eigvals(lqr.a - lqr.b @ lqr.gain)
+    slow = np.abs(eigenvalues) < 1e-6
+    assert slow.sum() == 1 and np.all(eigenvalues[~slow].real < -0.5)
+    warp = np.zeros(lqr.a.shape[0])
+    warp[[0, 3, 7, 10]], warp[[1, 2, 8, 9]] = 1.0, -1.0  # deflections + tyre deflections
+    np.testing.assert_allclose(warp @ lqr.a, 0.0, atol=1e-9)  # untouched by every state
+    np.testing.assert_allclose(warp @ lqr.b, 0.0, atol=1e-12)  # and by every damper
+
+
 def test_the_body_lqr_needs_the_true_state():
     with pytest.raises(ValueError, match="privileged"):
         BodyLQR(gym.make("MRFullCar-v0"))
