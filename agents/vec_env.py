@@ -43,7 +43,10 @@ class NativeVecEnv(VecEnv):
             if num_envs is None:
                 raise TypeError("give num_envs (and the environment's keyword arguments) or env")
             kwargs = dict(env_kwargs)
-            env = VECTOR_ENVS[kwargs.pop("car", "quarter")](num_envs, **kwargs)
+            car = kwargs.pop("car", "quarter")
+            if car not in VECTOR_ENVS:
+                raise ValueError(f"unknown car {car!r}; choose one of {list(VECTOR_ENVS)}")
+            env = VECTOR_ENVS[car](num_envs, **kwargs)
         elif env_kwargs or (num_envs is not None and num_envs != env.num_envs):
             raise TypeError("give either env or num_envs with keyword arguments, not both")
         self.env = env

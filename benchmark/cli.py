@@ -354,7 +354,8 @@ def compare(args: argparse.Namespace) -> int:
         if sys.argv[1:2] == ["compare"]
         else "mr-suspension compare",
         "damper": args.damper,
-        "vehicle": args.vehicle if car == "quarter" else car,
+        "vehicle": args.vehicle,
+        "car": car,
         "preview": args.preview,
         "episode_length_s": args.episode_length,
         **result.settings,

@@ -116,19 +116,26 @@ def tables(
 
 PREAMBLE = (
     "mean ± 95 % interval over the seeds; in brackets the paired change against 0 A on the "
-    "same roads, in % of 0 A (± its 95 % interval). Share of bound: the mean change against "
-    "0 A as a share of the clairvoyant bound's (the commands that minimise a_w, or the "
-    "deflection, knowing the road, with the other figures no worse than 0 A's). Frontier "
-    "gains: positive is better than the passive frontier (the constant currents) at the same "
-    "comfort or deflection."
+    "same roads, in % of 0 A (± its 95 % interval).{bound} Frontier gains: positive is better "
+    "than the passive frontier (the constant currents) at the same comfort or deflection."
 )
+#: The preamble's sentence on the bound, in a run that has one.
+BOUND_NOTE = (
+    " Share of bound: the mean change against 0 A as a share of the clairvoyant bound's (the "
+    "commands that minimise a_w, or the deflection, knowing the road, with the other figures "
+    "no worse than 0 A's)."
+)
+
+
+def _preamble(result: Result) -> str:
+    return PREAMBLE.format(bound=BOUND_NOTE if result.bounds else "")
 
 
 def markdown(result: Result) -> str:
     """Every table as Markdown."""
     lines = [
         f"Seeds {result.seeds[0]}-{result.seeds[-1]} ({len(result.seeds)} roads per "
-        f"scenario); {PREAMBLE}",
+        f"scenario); {_preamble(result)}",
         "",
     ]
     for title, body in tables(result):
@@ -146,7 +153,7 @@ def _markdown_row(cells: list[str]) -> str:
 def text(result: Result) -> str:
     """The summary for a terminal: the main metrics of every scenario and the frontier gains,
     in aligned columns."""
-    lines = [f"{len(result.seeds)} road seeds from {result.seeds[0]}; {PREAMBLE}", ""]
+    lines = [f"{len(result.seeds)} road seeds from {result.seeds[0]}; {_preamble(result)}", ""]
     for title, body in tables(result, SUMMARY):
         widths = [max(len(row[k]) for row in body) for k in range(len(body[0]))]
         lines.append(title)
@@ -172,8 +179,8 @@ def _beats_reference(result: Result, name: str) -> list[str]:
 def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
     """A policy's parameters as run: a controller's own (its tuned gains), built once for the
     configuration of the run."""
-    if settings.get("vehicle") in ("half", "full"):
-        config = make_body_config(settings["vehicle"], damper=settings.get("damper", "anfis"),
+    if settings.get("car", "quarter") != "quarter":
+        config = make_body_config(settings["car"], damper=settings.get("damper", "anfis"),
                                   observation=policy.observation or "sensors")  # fmt: skip
     else:
         env = {key: settings[key] for key in ("damper", "vehicle", "preview") if key in settings}

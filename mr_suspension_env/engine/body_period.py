@@ -32,7 +32,20 @@ from mr_suspension_env.engine.period import BOUNDS, STIFF_STEP, coil_current, co
 from mr_suspension_env.metrics import sos_peek, sos_step
 from mr_suspension_env.roads.tracks import track_at
 from mr_suspension_env.vehicle import body
-from mr_suspension_env.vehicle.body import BODY, BODY_DOF, BODY_SIZE, CORNER, MAX_CORNERS, X_SIZE, X
+from mr_suspension_env.vehicle.body import (
+    BODY,
+    BODY_DOF,
+    BODY_SIZE,
+    CORNER,
+    LOAD,
+    LOAD_SIZE,
+    MAX_CORNERS,
+    ROAD,
+    ROAD_SIZE,
+    X_SIZE,
+    Q,
+    X,
+)
 
 C4 = MAX_CORNERS
 
@@ -97,18 +110,23 @@ BM, BM_SIZE = offsets(
     ("we_roll", 2 * MAX_SECTIONS),
 )
 
+#: A corner's sensors, and the gyro's rates: the sensors' offsets in the state row.
+SENSOR, SENSOR_SIZE = offsets("CornerSensors", ("body", 1), ("wheel", 1), ("height", 1))
+GYRO, GYRO_SIZE = offsets("Gyro", ("pitch", 1), ("roll", 1))
+
 #: A car's state row: the car's state (:data:`~mr_suspension_env.vehicle.body.X`), each
 #: coil's actual current [A], the time [s], the running metrics, the sensors' offsets of this
-#: episode (per corner: body and wheel accelerometer [m/s^2], height [m]; then the gyro's
-#: pitch and roll rates [rad/s]) and each height sensor's last reading [m]; corner c's damper
-#: states follow at BS_SIZE + c k.
+#: episode (per corner, :data:`SENSOR`: body and wheel accelerometer [m/s^2], height [m]; the
+#: gyro's pitch and roll rates [rad/s], :data:`GYRO`) and each height sensor's last reading
+#: [m]; corner c's damper states follow at BS_SIZE + c k.
 BS, BS_SIZE = offsets(
     "BodyState",
     ("x", X_SIZE),
     ("current", C4),
     ("time", 1),
     ("metrics", BM_SIZE),
-    ("sensor_bias", 3 * C4 + 2),
+    ("sensor_bias", C4 * SENSOR_SIZE),  # each corner's (SENSOR)
+    ("gyro_bias", GYRO_SIZE),
     ("sensor_last", C4),
 )
 #: Columns of the per-car key array: the sensors' noise key, the readings taken.
@@ -127,8 +145,8 @@ BW, BW_SIZE = offsets(
     ("k", 4 * X_SIZE),
     ("acc", body.COORDINATES),
     ("force", C4),
-    ("road", 2 * C4),
-    ("loads", 2 * C4),
+    ("road", C4 * ROAD_SIZE),  # each corner's (vehicle.body.ROAD)
+    ("loads", C4 * LOAD_SIZE),  # each corner's (vehicle.body.LOAD)
     ("command", C4),
     ("i0", C4),
     ("current", C4),
@@ -206,7 +224,8 @@ def stage_inputs(p, b, state, grid, work, n, offset, t):
         w[BW.current + c] = coil_current(p, w[BW.command + c], w[BW.i0 + c], offset)
         z, v = track_at(grid, n, int(b[k + CORNER.track]), dx, speed, b[k + CORNER.behind],
                         t + offset)  # fmt: skip
-        w[BW.road + 2 * c], w[BW.road + 2 * c + 1] = z, v
+        w[BW.road + c * ROAD_SIZE + ROAD.elevation] = z
+        w[BW.road + c * ROAD_SIZE + ROAD.velocity] = v
     return t + offset
 
 
@@ -325,8 +344,8 @@ def sample(p, b, state, work, n):
     state[n, m + BM.seat_acc2] += seat * seat
     aw = sos_step(p, P.sos, int(p[P.sos_count]), state, n, m + BM.wk, seat)
     we = int(b[R0 + RIDE.we_count])
-    pitch = sos_step(b, R0 + RIDE.we_sos, we, state, n, m + BM.we_pitch, w[BW.acc + 1])
-    roll = sos_step(b, R0 + RIDE.we_sos, we, state, n, m + BM.we_roll, w[BW.acc + 2])
+    pitch = sos_step(b, R0 + RIDE.we_sos, we, state, n, m + BM.we_pitch, w[BW.acc + Q.pitch])
+    roll = sos_step(b, R0 + RIDE.we_sos, we, state, n, m + BM.we_roll, w[BW.acc + Q.roll])
     state[n, m + BM.seat_aw2] += aw * aw
     state[n, m + BM.seat_aw4] += aw * aw * aw * aw
     state[n, m + BM.pitch_we2] += pitch * pitch
@@ -336,7 +355,7 @@ def sample(p, b, state, work, n):
     for c in range(count):
         k = body.corner(c)
         d, _ = body.deflection(b, c, w, BW.x0)
-        load = w[BW.loads + 2 * c + 1]
+        load = w[BW.loads + c * LOAD_SIZE + LOAD.tyre]
         dyn = (load - b[k + CORNER.static_load]) / b[k + CORNER.static_load]
         i = w[BW.current + c]
         watts = p[P.coil_resistance] * i * i
@@ -349,7 +368,7 @@ def sample(p, b, state, work, n):
         if lifted and state[n, m + BM.airborne + c] == 0.0:
             state[n, m + BM.lift_offs + c] += 1.0
         state[n, m + BM.airborne + c] = 1.0 if lifted else 0.0
-        bump = w[BW.loads + 2 * c] != 0.0
+        bump = w[BW.loads + c * LOAD_SIZE + LOAD.bump_stop] != 0.0
         if bump and state[n, m + BM.in_bump + c] == 0.0:
             state[n, m + BM.contacts + c] += 1.0
         state[n, m + BM.in_bump + c] = 1.0 if bump else 0.0
@@ -389,29 +408,33 @@ def quantities(p, b, state, keys, work, out, n):
     for c in range(count):
         k = body.corner(c)
         d, rate = body.deflection(b, c, w, BW.x0)
-        wheel = BODY_DOF + c
+        wheel = Q.wheel + c
+        load = w[BW.loads + c * LOAD_SIZE + LOAD.tyre]
         static = b[k + CORNER.static_load]
         o[BQ.suspension_deflection + c], o[BQ.suspension_velocity + c] = d, rate
-        o[BQ.tyre_deflection + c] = w[BW.x0 + X.q + wheel] - w[BW.road + 2 * c]
+        o[BQ.tyre_deflection + c] = (
+            w[BW.x0 + X.q + wheel] - w[BW.road + c * ROAD_SIZE + ROAD.elevation]
+        )
         o[BQ.wheel_velocity + c] = w[BW.x0 + X.dq + wheel]
         o[BQ.wheel_acceleration + c] = w[BW.acc + wheel]
         o[BQ.body_velocity + c] = body.lever_sum(b, k + CORNER.lever, w, BW.x0 + X.dq)
         o[BQ.body_acceleration + c] = body.lever_sum(b, k + CORNER.lever, w, BW.acc)
         o[BQ.damper_force + c] = w[BW.force + c]
-        o[BQ.tyre_force + c] = w[BW.loads + 2 * c + 1]
-        o[BQ.dynamic_tyre_load + c] = (w[BW.loads + 2 * c + 1] - static) / static
+        o[BQ.tyre_force + c] = load
+        o[BQ.dynamic_tyre_load + c] = (load - static) / static
         o[BQ.current + c], o[BQ.command + c] = w[BW.current + c], w[BW.command + c]
         o[BQ.out_of_domain + c], o[BQ.domain_excess + c] = w[BW.outside + c], w[BW.excess + c]
         # the corner's three sensors: two normal pairs of the car's stream per corner
         n1, n2 = normal_pair(keys[n, BK_SENSOR], np.uint64(READING_PAIRS) * j + np.uint64(2 * c))
         n3, _ = normal_pair(keys[n, BK_SENSOR], np.uint64(READING_PAIRS) * j + np.uint64(2 * c + 1))
+        at = bias + c * SENSOR_SIZE  # this corner's offsets
         o[BQ.measured_body_acceleration + c] = (
-            o[BQ.body_acceleration + c] + state[n, bias + 3 * c] + p[noise] * n1
+            o[BQ.body_acceleration + c] + state[n, at + SENSOR.body] + p[noise] * n1
         )
         o[BQ.measured_wheel_acceleration + c] = (
-            o[BQ.wheel_acceleration + c] + state[n, bias + 3 * c + 1] + p[noise + 1] * n2
+            o[BQ.wheel_acceleration + c] + state[n, at + SENSOR.wheel] + p[noise + 1] * n2
         )
-        height = d + state[n, bias + 3 * c + 2] + p[noise + 2] * n3  # fmt: skip
+        height = d + state[n, at + SENSOR.height] + p[noise + 2] * n3
         o[BQ.measured_deflection + c] = height
         last = BS.sensor_last + c
         o[BQ.measured_deflection_rate + c] = (
@@ -428,12 +451,13 @@ def quantities(p, b, state, keys, work, out, n):
                                                 m + BM.wk, seat)  # fmt: skip
     we = int(b[R0 + RIDE.we_count])
     o[BQ.weighted_pitch_acceleration] = sos_peek(b, R0 + RIDE.we_sos, we, state, n,
-                                                 m + BM.we_pitch, w[BW.acc + 1])  # fmt: skip
+                                                 m + BM.we_pitch, w[BW.acc + Q.pitch])  # fmt: skip
     o[BQ.weighted_roll_acceleration] = sos_peek(b, R0 + RIDE.we_sos, we, state, n,
-                                                m + BM.we_roll, w[BW.acc + 2])  # fmt: skip
+                                                m + BM.we_roll, w[BW.acc + Q.roll])  # fmt: skip
     g1, g2 = normal_pair(keys[n, BK_SENSOR], np.uint64(READING_PAIRS) * j + np.uint64(2 * C4))
-    o[BQ.measured_pitch_rate] = o[BQ.pitch_rate] + state[n, bias + 3 * C4] + gyro * g1
-    o[BQ.measured_roll_rate] = o[BQ.roll_rate] + state[n, bias + 3 * C4 + 1] + gyro * g2
+    gyro_bias = BS.gyro_bias
+    o[BQ.measured_pitch_rate] = o[BQ.pitch_rate] + state[n, gyro_bias + GYRO.pitch] + gyro * g1
+    o[BQ.measured_roll_rate] = o[BQ.roll_rate] + state[n, gyro_bias + GYRO.roll] + gyro * g2
     o[BQ.action_clipped] = w[BW.clipped]
     o[BQ.time] = state[n, BS.time]
 

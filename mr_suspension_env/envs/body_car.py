@@ -218,8 +218,8 @@ def corner_config(config: BodyCarConfig, corner: int, observation: str = "sensor
     designed for."""
     axle = corner if config.kind == "half" else corner // 2
     road = config.road
-    iso = getattr(road, "road", road)
-    road_class = getattr(iso, "road_class", "C")
+    roads = [getattr(road, side, None) for side in ("road", "left", "right")]
+    road_class = next((r.road_class for r in (road, *roads) if hasattr(r, "road_class")), "C")
     return make_config(damper=config.damper, vehicle=config.axles.quarter_car(axle),
                        road="iso8608", road_class=road_class, speed=road.speed,
                        control_period=config.control_period, substeps=config.substeps,
@@ -355,13 +355,15 @@ class BodyCarBatch:
             else:
                 self.grid[car] = self._fixed_grid
             key = int(generator.integers(0, 2**63, dtype=np.int64))
-            offsets = config.sensors.offset * generator.standard_normal((config.corners, 3))
+            offsets = config.sensors.offset * generator.standard_normal(
+                (config.corners, bp.SENSOR_SIZE)
+            )
             gyro = config.gyro_offset * generator.standard_normal(2)
             self.keys[car] = key, 0
             for estimator in self.estimators or ():
                 estimator.reset(car)
-            self.state[car, bias : bias + 3 * config.corners] = offsets.ravel()
-            self.state[car, bias + 3 * bp.C4 : bias + 3 * bp.C4 + 2] = gyro
+            self.state[car, bias : bias + bp.SENSOR_SIZE * config.corners] = offsets.ravel()
+            self.state[car, bp.BS.gyro_bias : bp.BS.gyro_bias + bp.GYRO_SIZE] = gyro
 
     def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
         """Observations of cars ``index`` at their present state (after a reset: at rest)."""

@@ -40,8 +40,13 @@ MAX_CORNERS = 4
 BODY_DOF = 3
 COORDINATES = BODY_DOF + MAX_CORNERS
 
-#: A car's state: the coordinates and their rates.
+#: A car's state: the coordinates (:data:`Q`) and their rates.
 X, X_SIZE = offsets("BodyCarState", ("q", COORDINATES), ("dq", COORDINATES))
+#: The coordinates (and their rates, and accelerations) in order: the body's, then the wheels'.
+Q, _ = offsets("Coordinates", ("heave", 1), ("pitch", 1), ("roll", 1), ("wheel", MAX_CORNERS))
+#: A wheel's road input, and the loads :func:`accelerations` gives a corner.
+ROAD, ROAD_SIZE = offsets("WheelRoad", ("elevation", 1), ("velocity", 1))
+LOAD, LOAD_SIZE = offsets("CornerLoads", ("bump_stop", 1), ("tyre", 1))
 
 #: One corner's parameters in the vehicle block.
 CORNER, CORNER_SIZE = offsets(
@@ -136,8 +141,8 @@ def lever_sum(b, at, x, xo):
 def deflection(b, c, x, xo):
     """(deflection [m], its rate [m/s]) of corner c at the state x[xo:]."""
     k = corner(c) + CORNER.lever
-    d = lever_sum(b, k, x, xo + X.q) - x[xo + X.q + BODY_DOF + c]
-    rate = lever_sum(b, k, x, xo + X.dq) - x[xo + X.dq + BODY_DOF + c]
+    d = lever_sum(b, k, x, xo + X.q) - x[xo + X.q + Q.wheel + c]
+    rate = lever_sum(b, k, x, xo + X.dq) - x[xo + X.dq + Q.wheel + c]
     return d, rate
 
 
@@ -151,10 +156,10 @@ def damper_motion(b, c, x, xo):
 
 @jit
 def accelerations(b, x, xo, force, fo, road, ro, acc, ao, loads, lo):
-    """The car's accelerations at the state x[xo:], written to acc[ao:ao + 7] (the body's
-    three, then the wheels'), with corner c's damper force [N, damper axis] at force[fo + c]
-    and its road's elevation and velocity at road[ro + 2 c], road[ro + 2 c + 1]; each corner's
-    (bump-stop force [N, damper axis], tyre load [N]) to loads[lo + 2 c], loads[lo + 2 c + 1]."""
+    """The car's accelerations at the state x[xo:], written to acc[ao:ao + 7] (the coordinates
+    of :data:`Q`), with corner c's damper force [N, damper axis] at force[fo + c] and its
+    road's input (:data:`ROAD`) at road[ro + c ROAD_SIZE:]; each corner's loads (:data:`LOAD`:
+    bump-stop force [N, damper axis], tyre load [N]) to loads[lo + c LOAD_SIZE:]."""
     corners = int(b[BODY.corners])
     for j in range(BODY_DOF):
         acc[ao + j] = 0.0
@@ -166,20 +171,21 @@ def accelerations(b, x, xo, force, fo, road, ro, acc, ao, loads, lo):
         r = b[k + CORNER.motion_ratio]
         over = abs(r * d) - b[k + CORNER.half_stroke]
         bump = b[k + CORNER.bump_stop_stiffness] * np.sign(r * d) * max(over, 0.0)
-        suspension = (b[k + CORNER.spring_stiffness] * d
-                      + b[k + CORNER.bar_stiffness] * (d - d_partner)
-                      + r * (force[fo + c] + bump))  # fmt: skip
-        wheel = BODY_DOF + c
-        tyre = b[k + CORNER.tyre_stiffness] * (x[xo + X.q + wheel] - road[ro + 2 * c]) + b[
-            k + CORNER.tyre_damping
-        ] * (x[xo + X.dq + wheel] - road[ro + 2 * c + 1])
-        tyre = min(tyre, b[k + CORNER.static_load])  # fmt: skip
+        suspension = (
+            b[k + CORNER.spring_stiffness] * d
+            + b[k + CORNER.bar_stiffness] * (d - d_partner)
+            + r * (force[fo + c] + bump)
+        )
+        wheel, w = Q.wheel + c, ro + c * ROAD_SIZE
+        tyre = b[k + CORNER.tyre_stiffness] * (x[xo + X.q + wheel] - road[w + ROAD.elevation])
+        tyre += b[k + CORNER.tyre_damping] * (x[xo + X.dq + wheel] - road[w + ROAD.velocity])
+        tyre = min(tyre, b[k + CORNER.static_load])
         for j in range(BODY_DOF):
             acc[ao + j] -= b[k + CORNER.lever + j] * suspension
         acc[ao + wheel] = (suspension - tyre) * b[k + CORNER.inv_unsprung_mass]
-        loads[lo + 2 * c] = bump
-        loads[lo + 2 * c + 1] = b[k + CORNER.static_load] - tyre
+        loads[lo + c * LOAD_SIZE + LOAD.bump_stop] = bump
+        loads[lo + c * LOAD_SIZE + LOAD.tyre] = b[k + CORNER.static_load] - tyre
     for j in range(BODY_DOF):
         acc[ao + j] *= b[BODY.inv_inertia + j]
     for c in range(corners, MAX_CORNERS):
-        acc[ao + BODY_DOF + c] = 0.0
+        acc[ao + Q.wheel + c] = 0.0

@@ -63,7 +63,7 @@ def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
     metrics = {row["metric"] for row in result["rows"]}
     assert {"vibration_total_value", "pitch_weighted_rms"} <= metrics
     assert "roll_weighted_rms" not in metrics  # the half car has no roll
-    assert result["settings"]["vehicle"] == "half"
+    assert result["settings"]["car"] == "half"
     assert "half car" in capsys.readouterr().out
 
 
