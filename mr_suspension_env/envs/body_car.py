@@ -14,7 +14,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from numpy.random import Generator
@@ -28,10 +27,10 @@ from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.outputs import observation_table
 from mr_suspension_env.engine.params import pack_body
 from mr_suspension_env.engine.period import BOUNDS
+from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.envs.spec import (
     ACTION_MODES,
     _number,
-    check_action,
     check_timing,
     check_weights,
     make_config,
@@ -366,11 +365,13 @@ class BodyCarBatch:
             self.state[car, bp.BS.gyro_bias : bp.BS.gyro_bias + bp.GYRO_SIZE] = gyro
 
     def observation_at_rest(self, index: int | Sequence[int]) -> FloatArray:
-        """Observations of cars ``index`` at their present state (after a reset: at rest)."""
+        """Observations of cars ``index`` at their present state (after a reset: at rest), one
+        row per car, or one observation for an integer ``index``."""
         cars = np.atleast_1d(np.asarray(index, dtype=np.int64))
-        self.kernels.body_look(self.p, self.b, self.state, self.keys, self.grid, self.out,
-                               self.work, cars)  # fmt: skip
-        return self.observations(cars)
+        compile_announced(self.kernels.body_look, self.p, self.b, self.state, self.keys,
+                          self.grid, self.out, self.work, cars)  # fmt: skip
+        observations = self.observations(cars)
+        return observations[0] if np.ndim(index) == 0 else observations
 
     def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
         core = self.out[cars][:, self._columns] / self._scales
@@ -387,7 +388,7 @@ class BodyCarBatch:
         """Advance every car by one control period; ``actions`` (N, corners) in the action
         mode (clipped and counted if outside; non-finite ones raise ValueError before anything
         moves). Returns the output rows (the batch's own array)."""
-        actions = np.ascontiguousarray(actions, dtype=np.float64)
+        actions = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.n, -1)
         args = (self.p, self.b, self.state, self.keys, self.grid, actions, self.out, self.work)
         kernel = self.kernels.body_step_one if self.n == 1 else self.kernels.body_step_many
         if self._announce:
@@ -493,7 +494,7 @@ class BodyCarBatch:
 
 
 # ------------------------------------------------------------------ the environments
-class MRBodyCarEnv(gym.Env):
+class MRBodyCarEnv(MRQuarterCarEnv):
     """A half or a full car on a road, each corner's MR damper coil current set at every step.
 
     ## Description
@@ -572,45 +573,15 @@ class MRBodyCarEnv(gym.Env):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
     kind: ClassVar[str] = "full"
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
-        if render_mode is not None:
-            raise ValueError(f"the {self.kind} car has no render modes; got {render_mode!r}")
+    def _build(self, kwargs: dict[str, Any]) -> None:
         self.config = make_body_config(self.kind, **kwargs)
         self.observation_space, self.action_space = body_spaces(self.config)
+        self.action_shapes = (self.action_space.shape,)
         self.batch = BodyCarBatch(self.config, 1)
         self.observation_names = self.batch.observation_names
-        self._shape = (1, self.config.corners)
-        self._steps = 0
-        self._needs_reset = True
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[FloatArray, dict[str, Any]]:
-        super().reset(seed=seed)
-        self.batch.reset(0, self.np_random)
-        self._steps, self._needs_reset = 0, False
-        return self.batch.observation_at_rest(0)[0], {"time": 0.0}
-
-    def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
-        if self._needs_reset:
-            raise RuntimeError("call reset() before step() (and after an episode ends)")
-        values = check_action(action, (self._shape[1:],))
-        try:
-            rows = self.batch.step(values.reshape(self._shape))
-        except FloatingPointError:
-            self._needs_reset = True
-            raise
-        info = self.batch.info(rows[0])
-        self._steps += 1
-        truncated = self._steps >= self.config.max_steps
-        if truncated:
-            info["episode_metrics"] = self.batch.episode_metrics(0)
-            self._needs_reset = True
-        return self.batch.observations()[0], float(rows[0, bp.BQ.reward]), False, truncated, info
-
-    def episode_metrics(self) -> dict[str, Any]:
-        """The episode metrics so far."""
-        return self.batch.episode_metrics(0)
+    def _outputs(self, row: FloatArray) -> tuple[float, dict[str, Any]]:
+        return float(row[bp.BQ.reward]), self.batch.info(row)
 
 
 class MRHalfCarEnv(MRBodyCarEnv):

@@ -129,17 +129,31 @@ class MRQuarterCarEnv(gym.Env):
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
 
+    #: The action shapes step() takes (a vehicle's environment overrides it).
+    action_shapes: ClassVar[tuple[tuple[int, ...], ...]] = ((1,), ())
+
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
-        self.config = make_config(**kwargs)
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array'; got {render_mode!r}")
+        self._build(kwargs)
+        modes = (None, *self.metadata["render_modes"])
+        if render_mode not in modes:
+            raise ValueError(f"render_mode must be one of {modes}; got {render_mode!r}")
         self.render_mode = render_mode
-        self.observation_space, self.action_space = single_spaces(self.config)
-        self.batch = QuarterCarBatch(self.config, 1)
-        self._layout = self.batch.layout
         self._steps = 0
         self._max_steps = self.config.max_steps
         self._needs_reset = True
+
+    def _build(self, kwargs: dict[str, Any]) -> None:
+        """The configuration, the spaces and the batch of the one car (a vehicle's environment
+        overrides it)."""
+        self.config = make_config(**kwargs)
+        self.observation_space, self.action_space = single_spaces(self.config)
+        self.batch = QuarterCarBatch(self.config, 1)
+        self._layout = self.batch.layout
+
+    def _outputs(self, row: FloatArray) -> tuple[float, dict[str, Any]]:
+        """The reward and the info of a step from the car's output row."""
+        values = row.tolist()
+        return values[self._layout.reward], self._layout.info_dict(values)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -149,21 +163,20 @@ class MRQuarterCarEnv(gym.Env):
         self._steps = 0
         self._needs_reset = False
         info = {"time": 0.0}
-        if self.batch.drawn[0] is not None:
-            info.update(randomisation.info(self.batch.drawn[0]))
+        drawn = getattr(self.batch, "drawn", [None])[0]  # the domain randomisation's draws
+        if drawn is not None:
+            info.update(randomisation.info(drawn))
         return self.batch.observation_at_rest(0), info
 
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step() (and after an episode ends)")
         try:
-            row = self.batch.step(check_action(action, ((1,), ())))[0]
+            row = self.batch.step(check_action(action, self.action_shapes))[0]
         except FloatingPointError:
             self._needs_reset = True  # the car's time has moved on, its step count not
             raise
-        values = row.tolist()
-        info = self._layout.info_dict(values)
-        reward = values[self._layout.reward]
+        reward, info = self._outputs(row)
         self._steps += 1
         truncated = self._steps >= self._max_steps
         if truncated:
