@@ -28,7 +28,8 @@ def agent_policies(
 ) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
     than ``env_kwargs`` name (its keys those of :data:`TRAINED_DEFAULTS`) is refused, or, for
-    the ``shipped`` agents, left out with a note; with ``allow_mismatch`` it runs, its name
+    the ``shipped`` agents, left out with a note (silently if it is another car's); with
+    ``allow_mismatch`` it runs, its name
     saying what it was trained on. One trained with or without the preview sensor, or on
     another car (quarter, half, full), unlike the run, is refused or left out always: its
     observation has another size. Names are unique: ``taken`` maps the names in use to their
@@ -48,7 +49,8 @@ def agent_policies(
         agent = agent_policy(path, None if labels is None else labels[k])
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
-        wrong = [key for key in trained if trained[key] != env_kwargs[key]]
+        run_has = {key: env_kwargs.get(key, default) for key, default in TRAINED_DEFAULTS.items()}
+        wrong = [key for key in trained if trained[key] != run_has[key]]
         runs = not wrong or (allow_mismatch and not set(SIZES) & set(wrong))
         name = agent.name
         if name in taken:  # two run folders of one name: the parent folder tells them apart
@@ -61,11 +63,13 @@ def agent_policies(
             agents.append(agent)
             continue
         what = ", ".join(f"{key}={trained[key]!r}" for key in wrong)
+        if shipped and "car" in wrong:  # another vehicle's shipped agent: not this run's
+            continue
         if shipped:
             print(f"note: the shipped agent {agent.name} (trained with {what}) is left out",
                   file=sys.stderr)  # fmt: skip
             continue
-        ran = ", ".join(f"{key}={env_kwargs[key]!r}" for key in wrong)
+        ran = ", ".join(f"{key}={run_has[key]!r}" for key in wrong)
         hint = (
             "its observation has another size"
             if set(SIZES) & set(wrong)

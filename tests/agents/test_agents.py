@@ -268,8 +268,8 @@ def test_the_shipped_agent_loads_and_drives_one_episode():
 
 def test_an_agent_runs_only_on_the_damper_vehicle_and_sensors_it_was_trained_on(capsys):
     """The shipped agent's config names neither damper nor vehicle: trained on the defaults."""
-    shipped = shipped_agents()
-    assert [path.name for path in shipped] == ["ppo-kalman"]
+    assert [path.name for path in shipped_agents()] == ["ppo-full-kalman", "ppo-kalman"]
+    shipped = [ROOT / "agents" / "shipped" / "ppo-kalman"]  # the quarter car's
     assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv", "preview": False}, {})) == 1
     assert (
         _agents(shipped, {"damper": "lugre", "vehicle": "suv", "preview": False}, {}, shipped=True)
@@ -373,7 +373,8 @@ def test_agent_names_are_unique_by_construction(tmp_path):
     shipped = shipped_agents()
     suv = {"damper": "anfis", "vehicle": "suv", "preview": False}
     given = {}
-    assert len(_agents([shipped[0] / "model.zip"], suv, given)) == 1  # by path, as --agent
+    quarter = ROOT / "agents" / "shipped" / "ppo-kalman"
+    assert len(_agents([quarter / "model.zip"], suv, given)) == 1  # by path, as --agent
     assert _agents(shipped, suv, given, shipped=True) == []  # then not again
 
 
@@ -446,3 +447,21 @@ def test_an_agent_trains_on_the_full_car_and_enters_its_benchmark_only(tmp_path,
     quarter = [*tiny, "--scenarios", "C@20", "--allow-mismatch", "--out", str(tmp_path / "q")]
     assert main(quarter) == 2
     assert "car='full'" in capsys.readouterr().err
+
+
+def test_the_shipped_full_car_agent_drives_its_recorded_episode():
+    run = ROOT / "agents" / "shipped" / "ppo-full-kalman"
+    predictor, config = agent_policy.load(run)
+    kwargs = dict(config["env_kwargs"])
+    assert kwargs.pop("car") == "full" and config["timesteps"] == 4_000_000
+    env = gym.make("MRFullCar-v0", **kwargs)
+    obs, _ = env.reset(seed=1_000_000)
+    truncated = False
+    while not truncated:
+        action, _ = predictor.predict(obs[None])
+        obs, _, _, truncated, info = env.step(action[0])
+    # the recorded benchmark drove the same road (the first evaluation seed) in the vector
+    # environment, the policy on a batch of observations (float32 rounding may differ)
+    recorded = json.loads((ROOT / "experiments/results/compare-full/results.json").read_text())
+    figure = recorded["per_seed"]["full:C@20"]["agent:ppo-full-kalman"]["weighted_rms"][0]
+    assert info["episode_metrics"]["weighted_rms"] == pytest.approx(figure, rel=1e-4)
