@@ -21,7 +21,8 @@ A generated block is everything between a line ``<!-- generated: SPEC -->`` and 
 * ``collection``: ``speed/results/collection.json``;
 * ``anfis-speed``: ``speed/results/anfis.json``;
 * ``speed``: the floors of ``speed/results/run.json`` (``python -m speed.run --record``);
-* ``sweep-speed``: ``speed/results/sweep.json`` (``python -m speed.sweep --record``).
+* ``sweep-speed``: ``speed/results/sweep.json`` (``python -m speed.sweep --record``);
+* ``body-speed``: ``speed/results/body.json`` (``python -m speed.body --record``).
 
 The script reads files of the repository only (JSON, CSV, Markdown); of the package it uses
 the benchmark's scenario names, bound names and paired statistics.
@@ -254,6 +255,22 @@ def sweep_speed(_: str) -> str:
     return caption + "\n\n" + _table(["run", "steps/s, each run", "best"], body)
 
 
+def body_speed(_: str) -> str:
+    data = _read_json(ROOT / "speed/results/body.json")
+    single = data["single env steps/s"]
+    ratios = data["ratios to CartPole-v1 single-env steps/s"]
+    rows = [[f"{name} single env", _number(single[name]["median"]), "steps/s"]
+            for name in ("MRHalfCar-v0", "MRFullCar-v0", "CartPole-v1")]  # fmt: skip
+    rows += [[f"MRFullCar-v0 vector env, N = {n}", _number(rate["median"]), "car-steps/s"]
+             for n, rate in data["full car vector env car-steps/s"].items()]  # fmt: skip
+    floors = {"full car single env": 0.5, "full car vector env, N = 1024": 1.0}
+    rows += [[f"{name} / CartPole-v1 (floor {floors[name]:g})", f"{ratios[name]:.2f}",
+              "meets" if ratios[name] >= floors[name] else "misses"]
+             for name in floors if name in ratios]  # fmt: skip
+    caption = "`speed/results/body.json` (`python -m speed.body --record`), medians:"
+    return caption + "\n\n" + _table(["figure", "value", ""], rows)
+
+
 def speed(_: str) -> str:
     data = _read_json(ROOT / "speed/results/run.json")
     body = []
@@ -279,6 +296,7 @@ GENERATORS: dict[str, Callable[[str], str]] = {
     "anfis-speed": anfis_speed,
     "speed": speed,
     "sweep-speed": sweep_speed,
+    "body-speed": body_speed,
 }
 
 
