@@ -61,16 +61,17 @@ def main() -> None:
     cartpole = float(np.median(single["CartPole-v1"]))
     sizes = [64, 256] if args.quick else [64, 256, 1024]
     curve = vector(sizes, 30 if args.quick else 100, repeats)
+    ratios = {
+        "half car single env": float(np.median(single["MRHalfCar-v0"])) / cartpole,
+        "full car single env": float(np.median(single["MRFullCar-v0"])) / cartpole,
+    }
+    if "1024" in curve:
+        ratios["full car vector env, N = 1024"] = curve["1024"]["median"] / cartpole
     report = {
         "machine": f"{platform.machine()}, {platform.python_version()}",
         "single env steps/s": {k: spread(v) for k, v in single.items()},
         "full car vector env car-steps/s": curve,
-        "ratios to CartPole-v1 single-env steps/s": {
-            "half car single env": float(np.median(single["MRHalfCar-v0"])) / cartpole,
-            "full car single env": float(np.median(single["MRFullCar-v0"])) / cartpole,
-            **({"full car vector env, N = 1024": curve["1024"]["median"] / cartpole}
-               if "1024" in curve else {}),  # fmt: skip
-        },
+        "ratios to CartPole-v1 single-env steps/s": ratios,
     }
     for figure, floor in FLOORS.items():
         ratio = report["ratios to CartPole-v1 single-env steps/s"].get(figure)
