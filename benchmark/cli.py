@@ -41,7 +41,7 @@ from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
 from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_policies
 from mr_suspension_env.envs import VECTOR_ENVS
-from mr_suspension_env.envs.body_car import make_body_config
+from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.envs.spec import make_config
 
 #: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.

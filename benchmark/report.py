@@ -31,7 +31,7 @@ from mr_suspension_env.benchmark.protocol import (
 )
 from mr_suspension_env.benchmark.results import Result
 from mr_suspension_env.controllers.evaluate import Policy
-from mr_suspension_env.envs.body_car import make_body_config
+from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.envs.spec import make_config
 
 #: The columns of the terminal summary (the Markdown file has every metric).

@@ -29,7 +29,7 @@ import numpy as np
 from mr_suspension_env.controllers.base import Controller
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import current_for_force
-from mr_suspension_env.envs.body_car import BodyCarConfig, corner_config, observation_names
+from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body, full_car, half_car
 

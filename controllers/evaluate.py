@@ -15,7 +15,7 @@ import numpy as np
 
 from mr_suspension_env.controllers.base import Controller
 from mr_suspension_env.envs import VECTOR_ENVS
-from mr_suspension_env.envs.body_car import BODY_FIGURES
+from mr_suspension_env.envs.body_spec import BODY_FIGURES
 from mr_suspension_env.metrics import FIGURES
 
 

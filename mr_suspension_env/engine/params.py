@@ -105,7 +105,7 @@ def pack(config, sos: np.ndarray, layout) -> tuple[np.ndarray, int]:
 
 def pack_body(config) -> tuple[np.ndarray, np.ndarray, int]:
     """(p, b, work row size) of a half or full car's configuration
-    (:class:`~mr_suspension_env.envs.body_car.BodyCarConfig`): ``p`` the quarter car's vector
+    (:class:`~mr_suspension_env.envs.body_spec.BodyCarConfig`): ``p`` the quarter car's vector
     with the damper, the period, the action, the Wk sections and the sensors' noise (its
     vehicle and table fields unused), ``b`` the vehicle block and the ride block
     (:mod:`mr_suspension_env.engine.body_period`)."""

@@ -8,8 +8,8 @@ from mr_suspension_env.envs.body_car import (
     MRFullCarVectorEnv,
     MRHalfCarEnv,
     MRHalfCarVectorEnv,
-    make_body_config,
 )
+from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv

@@ -9,7 +9,7 @@ import pytest
 import mr_suspension_env  # noqa: F401 - registers the environments
 from mr_suspension_env.controllers import ADD, BodyLQR, Constant, PerCorner, Skyhook
 from mr_suspension_env.controllers.corners import design
-from mr_suspension_env.envs.body_car import make_body_config
+from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.vehicle.half_car import HalfCarParams
 
 QUARTERS = HalfCarParams(sprung_mass=900.0, pitch_inertia=900.0 * 1.4 * 1.4, front_distance=1.4,

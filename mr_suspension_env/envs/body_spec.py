@@ -1,0 +1,286 @@
+"""The half and the full car's arguments (:func:`make_body_config`), their roads by name, the
+observation and info tables and the spaces; what the batch and the environments of
+:mod:`mr_suspension_env.envs.body_car` share (as :mod:`.spec` is the quarter car's)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from mr_suspension_env.dampers import DamperModel, make_damper
+from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine.outputs import observation_table
+from mr_suspension_env.envs.spec import (
+    ACTION_MODES,
+    _number,
+    check_timing,
+    check_weights,
+    make_config,
+)
+from mr_suspension_env.roads import FlatRoad, SpatialRoad, make_road
+from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
+from mr_suspension_env.sensors import SensorSpec, make_sensors
+from mr_suspension_env.vehicle.full_car import CORNERS, FullCarParams
+from mr_suspension_env.vehicle.half_car import AXLES, HalfCarParams
+
+#: The vehicles: their parameter class and corner names.
+KINDS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "half": (HalfCarParams, AXLES),
+    "full": (FullCarParams, CORNERS),
+}
+#: How a road lies under the two tracks (``tracks``): "isotropic" two correlated ISO 8608
+#: tracks (:class:`~mr_suspension_env.roads.tracks.ISO8608Tracks`; the full car's default on
+#: an ISO road), "identical" the road under both (the default otherwise), "left" or "right"
+#: the road under one track and the other level.
+TRACKS = ("isotropic", "identical", "left", "right")
+#: The gyro's white noise and offset [rad/s]: an automotive MEMS rate sensor's noise density of
+#: about 0.014 deg/s/sqrt(Hz) over the 100 Hz reading's band (see mr_suspension_env.sensors), and
+#: an offset of 0.3 deg/s after calibration (assumed).
+GYRO_NOISE, GYRO_OFFSET = 2e-3, 5e-3
+#: Margin [m] of road grid past the ride's end, besides two control periods' distance (a car
+#: of a vector env due for its next-step autoreset rides one period past its episode).
+ROAD_MARGIN = 5.0
+
+
+@dataclass(frozen=True)
+class BodyCarConfig:
+    """Validated arguments of a half or full car environment (see :class:`MRBodyCarEnv`)."""
+
+    kind: str
+    vehicle: HalfCarParams | FullCarParams
+    damper: DamperModel
+    road: TrackRoad
+    episode_length: float
+    control_period: float
+    substeps: int
+    reward_weights: Mapping[str, float]
+    observation: str
+    action_mode: str
+    sensors: SensorSpec
+    gyro_noise: float
+    gyro_offset: float
+
+    @property
+    def axles(self) -> HalfCarParams:
+        return self.vehicle if isinstance(self.vehicle, HalfCarParams) else self.vehicle.axles
+
+    @property
+    def corner_names(self) -> tuple[str, ...]:
+        return KINDS[self.kind][1]
+
+    @property
+    def corners(self) -> int:
+        return len(self.corner_names)
+
+    @property
+    def max_steps(self) -> int:
+        return round(self.episode_length / self.control_period)
+
+    @property
+    def track_width(self) -> float:
+        """The distance between the wheel tracks [m] (the front track; a half car's: 0)."""
+        return self.vehicle.track[0] if isinstance(self.vehicle, FullCarParams) else 0.0
+
+    @property
+    def ride_length(self) -> float:
+        """The road [m] an episode's front wheels cover, with a margin (:data:`ROAD_MARGIN`)."""
+        return self.road.speed * (self.episode_length + 2 * self.control_period) + ROAD_MARGIN
+
+
+def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
+    """The track road of :func:`make_body_config`."""
+    if isinstance(road, TrackRoad):
+        if road_class is not None or road_kwargs or tracks is not None:
+            raise TypeError("road_class, road_kwargs and tracks apply to a named road, not to a "
+                            "TrackRoad (which holds its own)")  # fmt: skip
+        if kind == "half" and isinstance(road, ISO8608Tracks | SidedTracks):
+            raise TypeError("a half car runs on one track: give it SameTracks(road) or the road")
+        return road
+    if tracks is None:  # the full car's ISO road by name: two correlated tracks
+        tracks = "isotropic" if road == "iso8608" and kind == "full" else "identical"
+    if tracks not in TRACKS:
+        raise ValueError(f"unknown tracks {tracks!r}; choose one of {TRACKS}")
+    if kind == "half" and tracks != "identical":
+        raise ValueError("a half car runs on one track: tracks must be 'identical'")
+    params = dict(road_kwargs or {})
+    if "speed" in params:
+        raise TypeError("road_kwargs takes no speed: it is an argument of its own")
+    if road == "flat" or type(road) is FlatRoad:
+        if params or road_class is not None:
+            raise TypeError("the flat road takes no road_class or road_kwargs")
+        return SidedTracks(None, None, speed=speed)
+    if isinstance(road, str):
+        if road in ("iso8608", "iso8608_harmonic"):
+            params.setdefault("road_class", "C" if road_class is None else road_class)
+        elif road_class is not None:
+            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
+        if tracks == "isotropic":
+            if road != "iso8608":
+                raise ValueError("tracks='isotropic' takes the road 'iso8608'")
+            return ISO8608Tracks(speed=speed, **params)
+        if road in ("iso8608", "iso8608_harmonic", "bump", "pothole", "profile"):
+            params.setdefault("speed", speed)
+        road = make_road(road, **params)
+    elif tracks == "isotropic":
+        raise ValueError("tracks='isotropic' takes the road 'iso8608' by name (with road_class, "
+                         "speed and road_kwargs)")  # fmt: skip
+    if not isinstance(road, SpatialRoad):
+        raise TypeError(
+            f"a half or full car takes a road given over distance (ISO 8608, bump, pothole, "
+            f"recorded profile) or a TrackRoad; got {road!r}"
+        )
+    if tracks == "identical":
+        return SameTracks(road)
+    return SidedTracks(road, None) if tracks == "left" else SidedTracks(None, road)
+
+
+def make_body_config(
+    kind: str,
+    damper: str | DamperModel = "anfis",
+    road: str | SpatialRoad | TrackRoad = "iso8608",
+    road_class: str | None = None,
+    speed: float = 20.0,
+    road_kwargs: Mapping[str, Any] | None = None,
+    tracks: str | None = None,
+    vehicle: HalfCarParams | FullCarParams | None = None,
+    episode_length: float = 20.0,
+    control_period: float = 0.01,
+    substeps: int | None = None,
+    reward_weights: Mapping[str, float] | None = None,
+    observation: str = "sensors",
+    action_mode: str = "normalized",
+    sensor_noise: bool | SensorSpec | Mapping[str, Any] = True,
+) -> BodyCarConfig:
+    """Resolve and check a half (``kind="half"``) or full car's (``"full"``) arguments."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown vehicle kind {kind!r}; choose one of {sorted(KINDS)}")
+    params_class = KINDS[kind][0]
+    vehicle = params_class() if vehicle is None else vehicle
+    if not isinstance(vehicle, params_class):
+        raise TypeError(f"the {kind} car takes a {params_class.__name__}; got {vehicle!r}")
+    speed = _number("speed [m/s]", speed)
+    episode_length, control_period, substeps = check_timing(episode_length, control_period,
+                                                            substeps)  # fmt: skip
+    if road_kwargs is not None and not isinstance(road_kwargs, Mapping):
+        raise TypeError(f"road_kwargs must be a dict (name: value); got {road_kwargs!r}")
+    if observation not in OBSERVATIONS and observation not in ESTIMATED:
+        raise ValueError(f"unknown observation mode {observation!r}; choose one of "
+                         f"{sorted([*OBSERVATIONS, *ESTIMATED])}")  # fmt: skip
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {list(ACTION_MODES)}")
+    sensors = make_sensors(sensor_noise)
+    exact = sensors == make_sensors(False)
+    return BodyCarConfig(
+        kind=kind,
+        vehicle=vehicle,
+        damper=make_damper(damper),
+        road=_tracks(kind, road, road_class, speed, road_kwargs, tracks),
+        episode_length=episode_length,
+        control_period=control_period,
+        substeps=substeps,
+        reward_weights=check_weights(reward_weights, bp.WEIGHTS),
+        observation=observation,
+        action_mode=action_mode,
+        sensors=sensors,
+        gyro_noise=0.0 if exact else GYRO_NOISE,
+        gyro_offset=0.0 if exact else GYRO_OFFSET,
+    )
+
+
+def corner_config(config: BodyCarConfig, corner: int, observation: str = "sensors"):
+    """The quarter car's configuration of a corner (an EnvConfig): the corner's quarter car
+    (:meth:`~mr_suspension_env.vehicle.half_car.HalfCarParams.quarter_car`), the damper, the
+    control period, the sensors and, for the Kalman filter's road noise, the road's ISO 8608
+    class at its speed (class C for other roads); what a corner's controller and filter are
+    designed for."""
+    axle = corner if config.kind == "half" else corner // 2
+    road = config.road
+    roads = [getattr(road, side, None) for side in ("road", "left", "right")]
+    road_class = next((r.road_class for r in (road, *roads) if hasattr(r, "road_class")), "C")
+    return make_config(damper=config.damper, vehicle=config.axles.quarter_car(axle),
+                       road="iso8608", road_class=road_class, speed=road.speed,
+                       control_period=config.control_period, substeps=config.substeps,
+                       observation=observation, action_mode="physical",
+                       sensor_noise=config.sensors)  # fmt: skip
+
+
+# ------------------------------------------------------------------ observations and info
+#: Observation entries per mode: per corner (name, quantity of engine.body_period.BQ, scale),
+#: the quarter car's entries of the mode (its names, in its order, at its scales), then the
+#: body's.
+def _corner_entries(mode: str) -> tuple[tuple[str, str, float], ...]:
+    return tuple((name, name, scale) for name, _, scale in observation_table(mode))
+
+
+OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
+    "sensors": (
+        _corner_entries("sensors"),
+        (("pitch_rate", "measured_pitch_rate", 0.2), ("roll_rate", "measured_roll_rate", 0.2)),
+    ),
+    "privileged": (
+        _corner_entries("privileged"),
+        (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
+         ("roll_rate", "roll_rate", 0.2), ("heave_acceleration", "heave_acceleration", 5.0),
+         ("pitch_acceleration", "pitch_acceleration", 5.0),
+         ("roll_acceleration", "roll_acceleration", 5.0)),
+    ),
+}  # fmt: skip
+#: A corner's entries of the "sensors" mode.
+SENSOR_ENTRIES = len(OBSERVATIONS["sensors"][0])
+#: Modes the core does not compute, from the one it does: "kalman", a quarter car's Kalman
+#: filter on each corner (decentralised: :class:`~mr_suspension_env.estimation.BatchEstimator`
+#: designed for the corner's quarter car, on that corner's three sensors), each corner's
+#: entries those of the quarter car's "kalman" mode, then the gyro's readings. The filter of
+#: the whole linear body (which would use the gyro and the coupling) is not built yet.
+ESTIMATED = {"kalman": "sensors"}
+#: The quarter car's "kalman" entries, each corner's in the body car's "kalman" mode.
+KALMAN_ENTRIES = tuple((name, scale) for name, _, scale in observation_table("kalman"))
+
+#: Info values of every step: per corner (arrays over the corners), then the body's.
+CORNER_INFO = ("suspension_deflection", "body_acceleration", "wheel_acceleration", "tyre_force",
+               "current", "command", "damper_force", "out_of_domain", "domain_excess")  # fmt: skip
+BODY_INFO = ("heave_acceleration", "pitch_acceleration", "roll_acceleration",
+             "seat_acceleration", "action_clipped", "time")  # fmt: skip
+FLAGS = frozenset({"out_of_domain", "action_clipped"})
+#: The episode metrics of a half or full car beyond the quarter car's
+#: (:data:`mr_suspension_env.metrics.FIGURES`, which it has too).
+BODY_FIGURES = ("vibration_total_value", "pitch_weighted_rms", "roll_weighted_rms")
+
+
+def observation_names(
+    config: BodyCarConfig, mode: str | None = None
+) -> tuple[tuple[str, int, float], ...]:
+    """The observation entries of ``config`` (or of ``mode``): (name, output column, scale),
+    the corners' entries corner by corner (``front_left_deflection``, ...), then the body's (a
+    half car has no roll). The "kalman" entries of an estimate have no output column (-1)."""
+    mode = config.observation if mode is None else mode
+    if mode in ESTIMATED:
+        corner_part = [(name, -1, scale) for name, scale in KALMAN_ENTRIES]
+        sensors = observation_names(config, ESTIMATED[mode])
+        body_part = sensors[len(sensors) - (1 if config.kind == "half" else 2) :]
+        entries = [(f"{corner}_{name}", column, scale) for corner in config.corner_names
+                   for name, column, scale in corner_part]  # fmt: skip
+        return (*entries, *body_part)
+    per_corner, per_body = OBSERVATIONS[mode]
+    entries = []
+    for c, corner in enumerate(config.corner_names):
+        entries += [(f"{corner}_{name}", getattr(bp.BQ, q) + c, s) for name, q, s in per_corner]
+    for name, q, s in per_body:
+        if config.kind == "half" and name.startswith("roll"):
+            continue
+        entries.append((name, getattr(bp.BQ, q), s))
+    return tuple(entries)
+
+
+def body_spaces(config: BodyCarConfig) -> tuple[spaces.Box, spaces.Box]:
+    """Observation and action space of one car (one coil current a corner)."""
+    size = len(observation_names(config))
+    observation = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
+    lo, hi = config.damper.current_range
+    if config.action_mode == "normalized":
+        lo, hi = -1.0, 1.0
+    return observation, spaces.Box(lo, hi, shape=(config.corners,), dtype=np.float32)
