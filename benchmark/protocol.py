@@ -265,12 +265,8 @@ def controller_policies(
 #: They are the quarter car's laws on each corner (their tuned gains, not tuned again for these
 #: vehicles), on each corner's Kalman estimate, as the quarter car's.
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
-    "skyhook-on-off": (controllers.SkyhookOnOff, {}),
-    "skyhook": (controllers.Skyhook, {}),
-    "groundhook": (controllers.Groundhook, {}),
-    "hybrid": (controllers.HybridSkyGround, {}),
-    "add": (controllers.ADD, {}),
-    "sh-add": (controllers.SHADD, {}),
+    name: CONTROLLERS[name]
+    for name in ("skyhook-on-off", "skyhook", "groundhook", "hybrid", "add", "sh-add")
 }
 
 
