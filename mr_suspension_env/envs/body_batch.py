@@ -105,12 +105,17 @@ class BodyCarBatch:
         core = self.out[cars][:, self._columns] / self._scales
         if self.estimators is None:
             return core
-        width = SENSOR_ENTRIES
-        parts = [
-            kalman_observation(estimator.x[cars], core[:, c * width : (c + 1) * width])
-            for c, estimator in enumerate(self.estimators)
-        ]
-        return np.hstack([*parts, core[:, self.config.corners * width :]])
+        corners, gyro = self._split(core)
+        parts = [kalman_observation(estimator.x[cars], sensors)
+                 for estimator, sensors in zip(self.estimators, corners, strict=True)]  # fmt: skip
+        return np.hstack([*parts, gyro])
+
+    def _split(self, core: FloatArray) -> tuple[list[FloatArray], FloatArray]:
+        """A "sensors" observation (the core's, of the "kalman" mode) as each corner's, in the
+        quarter car's layout, and the gyro's readings after them."""
+        width, corners = SENSOR_ENTRIES, self.config.corners
+        parts = [core[:, c * width : (c + 1) * width] for c in range(corners)]
+        return parts, core[:, corners * width :]
 
     def step(self, actions: FloatArray) -> FloatArray:
         """Advance every car by one control period; ``actions`` (N, corners) in the action
@@ -127,10 +132,9 @@ class BodyCarBatch:
         if status:
             self._fail(status, actions)
         if self.estimators is not None:
-            core = self.out[:, self._columns] / self._scales
-            width = SENSOR_ENTRIES
-            for c, estimator in enumerate(self.estimators):
-                estimator.update(*readings(core[:, c * width : (c + 1) * width]))
+            corners, _ = self._split(self.out[:, self._columns] / self._scales)
+            for estimator, sensors in zip(self.estimators, corners, strict=True):
+                estimator.update(*readings(sensors))
         return self.out
 
     def _fail(self, status: int, actions: FloatArray) -> None:
