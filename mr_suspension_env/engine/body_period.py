@@ -215,8 +215,9 @@ def corners(b):
 
 @called
 def stage_inputs(p, b, state, grid, work, n, offset, t):
-    """Each coil's current at ``offset`` [s] into the period that began at t [s], prepared in
-    its damper's row, and each wheel's road there; returns the stage's time."""
+    """Each coil's current at ``offset`` [s] into the period that began at t [s] and each
+    wheel's road there, to the car's work row (:func:`prepare_all` then prepares the dampers
+    for the currents); returns the stage's time."""
     w = work[n, 0]
     speed, dx = b[R0 + RIDE.speed], b[R0 + RIDE.dx]
     for c in range(corners(b)):
