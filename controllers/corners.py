@@ -28,13 +28,14 @@ import numpy as np
 
 from mr_suspension_env.controllers.base import Controller
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.engine.inverse import current_for_force
+from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body, full_car, half_car
 
 #: The quarter car's observation mode of each body car mode, with the same entries per corner.
-CORNER_MODES = {"sensors": "sensors", "kalman": "kalman", "privileged": "privileged"}
+CORNER_MODES = {"sensors": "sensors", "kalman": "kalman", "privileged": "privileged",
+                "full": "full"}  # fmt: skip
 
 
 def body_config(env: Any) -> BodyCarConfig:
@@ -167,18 +168,26 @@ def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: fl
 
 
 class BodyLQR:
-    """LQR on the linear half or full car, on the true state (``observation="privileged"``),
-    each damper's desired force reached through the inverse damper model where it resists the
-    damper's motion (the least current elsewhere): the quarter car's continuous mapping.
-    ``deflection``, ``tyre_load`` and ``force`` weigh the cost's terms against comfort (the
-    quarter car's tuned continuous weights by default; not tuned on these vehicles)."""
+    """LQR on the linear half or full car, on the true state (``observation="privileged"`` or
+    ``"full"``), each damper's desired force F* reached as the quarter car's LQR reaches it
+    (``mapping``): ``"continuous"`` (the default) through the inverse damper model where F*
+    resists the damper's motion, the least current elsewhere; ``"clipped"`` (clipped-optimal,
+    Dyke et al. 1996) the largest current where (F* - F) F > 0, F the damper's force now at
+    the measured motion and current, the least elsewhere. ``deflection``, ``tyre_load`` and
+    ``force`` weigh the cost's terms against comfort (the quarter car's tuned continuous
+    weights by default; not tuned on these vehicles)."""
+
+    MAPPINGS = ("continuous", "clipped")
 
     def __init__(self, env: Any, deflection: float = 0.03, tyre_load: float = 0.3,
-                 force: float = 0.3) -> None:  # fmt: skip
+                 force: float = 0.3, mapping: str = "continuous") -> None:  # fmt: skip
         self.config = config = body_config(env)
-        if config.observation != "privileged":
-            raise ValueError(f"BodyLQR reads the true state: observation='privileged'; got "
-                             f"{config.observation!r}")  # fmt: skip
+        if config.observation not in ("privileged", "full"):
+            raise ValueError(f"BodyLQR reads the true state: observation='privileged' or "
+                             f"'full'; got {config.observation!r}")  # fmt: skip
+        if mapping not in self.MAPPINGS:
+            raise ValueError(f"mapping must be one of {self.MAPPINGS}; got {mapping!r}")
+        self.mapping = mapping
         for name, value in (("deflection", deflection), ("tyre_load", tyre_load)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} weight must be finite and >= 0; got {value}")
@@ -207,6 +216,7 @@ class BodyLQR:
         )
         self.body_velocity = np.array(cols("body_velocity"))
         self.wheel_velocity = np.array(cols("wheel_velocity"))
+        self.current_columns = np.array(cols("current"))
         self.ratio = np.array(config.axles.motion_ratio).repeat(n // 2)
 
     def reset(self) -> None:
@@ -220,14 +230,22 @@ class BodyLQR:
         n = self.config.corners
         d = values[:, self.state_columns[:n]] * self.ratio
         v = (values[:, self.body_velocity] - values[:, self.wheel_velocity]) * self.ratio
-        lo, _ = self.config.damper.current_range
-        current = np.full(wanted.shape, lo)
-        passive = wanted * v > 0
-        if passive.any():
-            current[passive] = current_for_force(self.config.damper, wanted[passive], d[passive],
-                                                 v[passive])  # fmt: skip
+        damper = self.config.damper
+        lo, hi = damper.current_range
+        if self.mapping == "clipped":
+            measured = np.clip(values[:, self.current_columns], lo, hi).reshape(-1, 1)
+            now = compiled_force(damper)(np.ascontiguousarray(d.ravel()),
+                                         np.ascontiguousarray(v.ravel()), measured,
+                                         None)[:, 0].reshape(wanted.shape)  # fmt: skip
+            current = np.where((wanted - now) * now > 0, hi, lo)
+        else:
+            current = np.full(wanted.shape, lo)
+            passive = wanted * v > 0
+            if passive.any():
+                current[passive] = current_for_force(damper, wanted[passive], d[passive],
+                                                     v[passive])  # fmt: skip
         action = _actions(self.config, current)
         return (action[0] if single else action), state
 
     def parameters(self) -> dict[str, Any]:
-        return dict(self.weights)
+        return {**self.weights, "mapping": self.mapping}

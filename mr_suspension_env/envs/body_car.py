@@ -48,6 +48,12 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     (:mod:`mr_suspension_env.sensors`), the gyro's :data:`GYRO_NOISE`, :data:`GYRO_OFFSET`;
     ``sensor_noise=False`` reads exactly.
 
+    ``observation="kalman"``: per corner a quarter car's Kalman filter on the corner's three
+    sensors (the quarter car's "kalman" entries), then the gyro's rates.
+    ``observation="full"``: the state of the linear model (per corner the quarter car's "full"
+    entries: deflection, body velocity over the corner, tyre deflection, wheel velocity, current;
+    then heave velocity, pitch and roll rates).
+
     ``observation="privileged"``: per corner the deflection (0.05 m), the body's vertical
     velocity over the corner (0.5 m/s), the tyre deflection (0.01 m), the wheel velocity
     (1 m/s), the body's and the wheel's vertical accelerations (5, 50 m/s^2), the current

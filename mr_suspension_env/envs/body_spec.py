@@ -221,6 +221,12 @@ OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
         _corner_entries("sensors"),
         (("pitch_rate", "measured_pitch_rate", 0.2), ("roll_rate", "measured_roll_rate", 0.2)),
     ),
+    # the true state of the linear model, per corner the quarter car's "full" entries
+    "full": (
+        _corner_entries("full"),
+        (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
+         ("roll_rate", "roll_rate", 0.2)),
+    ),
     "privileged": (
         _corner_entries("privileged"),
         (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),

@@ -105,6 +105,25 @@ def test_the_full_cars_lqr_is_the_limit_of_a_vanishing_discount():
     np.testing.assert_allclose(warp @ lqr.b, 0.0, atol=1e-12)  # and by every damper
 
 
+def test_the_body_lqr_reads_the_true_state_of_either_mode_and_maps_two_ways():
+    """On "full" and on "privileged" (the same state, other entries around it) the LQR sets
+    the same currents; clipped-optimal sets only the least and the largest current."""
+    envs = {mode: gym.make("MRFullCar-v0", observation=mode, action_mode="physical")
+            for mode in ("full", "privileged")}  # fmt: skip
+    obs = {mode: env.reset(seed=3)[0] for mode, env in envs.items()}
+    laws = {mode: BodyLQR(env) for mode, env in envs.items()}
+    clipped = BodyLQR(envs["full"], mapping="clipped")
+    seen = set()
+    for _ in range(100):
+        actions = {mode: laws[mode].predict(obs[mode])[0] for mode in envs}
+        np.testing.assert_allclose(actions["full"], actions["privileged"], rtol=1e-12)
+        seen |= set(np.round(clipped.predict(obs["full"])[0].astype(float), 6).tolist())
+        obs = {mode: env.step(actions[mode])[0] for mode, env in envs.items()}
+    assert seen == {0.0, 0.8}
+    with pytest.raises(ValueError, match="mapping"):
+        BodyLQR(envs["full"], mapping="on-off")
+
+
 def test_the_body_lqr_needs_the_true_state():
     with pytest.raises(ValueError, match="privileged"):
         BodyLQR(gym.make("MRFullCar-v0"))
