@@ -19,6 +19,7 @@ from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
 from mr_suspension_env.engine import rig as _rig
 from mr_suspension_env.engine import rk4
+from mr_suspension_env.engine.body_records import BS, BW
 from mr_suspension_env.engine.observe import measure, quantities
 from mr_suspension_env.roads.kernel import road_at
 
@@ -184,7 +185,7 @@ def body_period(p, b, state, keys, grid, action, out, work, n):
     _body.begin(p, b, state, action, work, n)
     _body.load(p, b, state, work, n)
     w = work[n, 0]
-    t = state[n, _body.BS.time]
+    t = state[n, BS.time]
     _body.stage_inputs(p, b, state, grid, work, n, 0.0, t)
     body_prepare(p, b, work, n)
     _, z, r1, _, _, _, _ = rk4.offsets(p)
@@ -193,12 +194,12 @@ def body_period(p, b, state, keys, grid, action, out, work, n):
     for s in range(substeps):
         m = _body.refined(stiffness, p, b, work, n)
         for r in range(m):
-            body_evaluate(p, b, work, n, w, _body.BW.x0, z, r1, first)
+            body_evaluate(p, b, work, n, w, BW.x0, z, r1, first)
             if r == 0:  # metrics and reward terms sample at the nominal step rate
                 _body.sample(p, b, state, work, n)
             _body.rk4_step(body_evaluate, body_prepare, p, b, state, grid, work, n, s, r, m, t)
-    state[n, _body.BS.time] = t + p[P.period]
-    body_evaluate(p, b, work, n, w, _body.BW.x0, z, r1, first)
+    state[n, BS.time] = t + p[P.period]
+    body_evaluate(p, b, work, n, w, BW.x0, z, r1, first)
     sane = _body.store(p, b, state, work, n)
     _body.quantities(p, b, state, keys, work, out, n)
     _body.rewards(p, b, out, work, n, substeps)
@@ -211,12 +212,12 @@ def body_look_at(p, b, state, keys, grid, out, work, n):
     _body.load(p, b, state, work, n)
     w = work[n, 0]
     for c in range(_body.corners(b)):
-        w[_body.BW.command + c] = w[_body.BW.i0 + c]
-    w[_body.BW.clipped] = 0.0
-    _body.stage_inputs(p, b, state, grid, work, n, 0.0, state[n, _body.BS.time])
+        w[BW.command + c] = w[BW.i0 + c]
+    w[BW.clipped] = 0.0
+    _body.stage_inputs(p, b, state, grid, work, n, 0.0, state[n, BS.time])
     body_prepare(p, b, work, n)
     _, z, r1, _, _, _, _ = rk4.offsets(p)
-    body_evaluate(p, b, work, n, w, _body.BW.x0, z, r1, np.int64(0))
+    body_evaluate(p, b, work, n, w, BW.x0, z, r1, np.int64(0))
     _body.quantities(p, b, state, keys, work, out, n)
     _body.rewards(p, b, out, work, n, 0)
 

@@ -15,7 +15,7 @@ from mr_suspension_env.base.records import (
 )
 from mr_suspension_env.dampers.base import parameter_vector
 from mr_suspension_env.dampers.forms import compiled_form
-from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.engine.observe import Q_SIZE, QUANTITIES
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, we_filter, wk_filter
 from mr_suspension_env.roads import kernel as road_kernel

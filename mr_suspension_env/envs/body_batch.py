@@ -14,7 +14,7 @@ from numpy.random import Generator
 from mr_suspension_env.base.jit import compile_announced
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
-from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.engine.kernels import kernels
 from mr_suspension_env.engine.params import pack_body
 from mr_suspension_env.engine.period import BOUNDS

@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.envs.body_batch import BodyCarBatch
 from mr_suspension_env.envs.body_spec import body_spaces, make_body_config
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv

@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from mr_suspension_env.dampers import DamperModel, make_damper
-from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.engine.outputs import observation_table
 from mr_suspension_env.envs.spec import (
     ACTION_MODES,

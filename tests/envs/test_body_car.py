@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 import mr_suspension_env  # noqa: F401 - registers the environments
 from mr_suspension_env.base.records import S
-from mr_suspension_env.engine import body_period as bp
+from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.roads import BumpRoad
 from mr_suspension_env.vehicle.body import X
