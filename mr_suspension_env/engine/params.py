@@ -61,6 +61,20 @@ def _table(record, size: int, entries: list[dict[str, float]]) -> list[float]:
     return packed
 
 
+def _pack_control(p: np.ndarray, config, sos: np.ndarray) -> None:
+    """What every vehicle's vector holds alike: the control period and its RK4 steps, the
+    action's mode and current range, the sensors' noise and the Wk sections ``sos`` of the
+    running comfort metric."""
+    p[P.period] = config.control_period
+    p[P.substeps] = config.substeps
+    p[P.h] = config.control_period / config.substeps
+    p[P.physical] = config.action_mode == "physical"
+    p[P.current_lo], p[P.current_hi] = config.damper.current_range
+    pack_sensors(p, config.sensors)
+    p[P.sos_count] = sos.shape[0]
+    p[P.sos : P.sos + sos.size] = sos.ravel()
+
+
 def pack(config, sos: np.ndarray, layout) -> tuple[np.ndarray, int]:
     """(parameter vector, work row size) of an EnvConfig with the Wk sections ``sos`` and the
     output row ``layout`` (:class:`mr_suspension_env.engine.outputs.OutputLayout`)."""
@@ -82,15 +96,8 @@ def pack(config, sos: np.ndarray, layout) -> tuple[np.ndarray, int]:
     p = np.zeros(DAMPER + tail.size)
     p[DAMPER:] = tail
     car.pack(p, config.vehicle)
-    p[P.period] = config.control_period
-    p[P.substeps] = config.substeps
-    p[P.h] = config.control_period / config.substeps
-    p[P.physical] = config.action_mode == "physical"
-    p[P.current_lo], p[P.current_hi] = config.damper.current_range
+    _pack_control(p, config, sos)
     road_kernel.pack(p, config.road)
-    pack_sensors(p, config.sensors)
-    p[P.sos_count] = sos.shape[0]
-    p[P.sos : P.sos + sos.size] = sos.ravel()
     p[P.obs_table] = DAMPER + damper_params.size
     p[P.term_table] = p[P.obs_table] + len(obs)
     p[P.info_table] = p[P.term_table] + len(terms)
@@ -108,7 +115,7 @@ def pack_body(config) -> tuple[np.ndarray, np.ndarray, int]:
     (:class:`~mr_suspension_env.envs.body_spec.BodyCarConfig`): ``p`` the quarter car's vector
     with the damper, the period, the action, the Wk sections and the sensors' noise (its
     vehicle and table fields unused), ``b`` the vehicle block and the ride block
-    (:mod:`mr_suspension_env.engine.body_period`)."""
+    (:mod:`mr_suspension_env.engine.body_records`)."""
     damper_params, scratch = compiled_form(config.damper).pack(config.damper)
     p = np.zeros(DAMPER + damper_params.size)
     p[DAMPER:] = damper_params
@@ -116,16 +123,9 @@ def pack_body(config) -> tuple[np.ndarray, np.ndarray, int]:
     p[P.coil_time_constant] = axles.coil_time_constant
     p[P.coil_resistance] = axles.coil_resistance
     p[P.damper_force_scale] = 1.0
-    p[P.period] = config.control_period
-    p[P.substeps] = config.substeps
-    p[P.h] = config.control_period / config.substeps
-    p[P.physical] = config.action_mode == "physical"
-    p[P.current_lo], p[P.current_hi] = config.damper.current_range
-    pack_sensors(p, config.sensors)
     rate = config.substeps / config.control_period
-    wk, we = wk_filter(rate), we_filter(rate)
-    p[P.sos_count] = wk.shape[0]
-    p[P.sos : P.sos + wk.size] = wk.ravel()
+    we = we_filter(rate)
+    _pack_control(p, config, wk_filter(rate))
     width = _damper_work(p, config.damper.state_size, scratch)
     ride = bp.R0
     b = np.zeros(ride + bp.RIDE_SIZE)

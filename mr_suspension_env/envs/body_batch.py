@@ -35,8 +35,8 @@ from mr_suspension_env.vehicle.body import X_SIZE
 
 class BodyCarBatch:
     """N half or full cars of one configuration, stepped together by the compiled core: the
-    state (:data:`~mr_suspension_env.engine.body_period.BS`), each car's road grid, the output
-    rows (:data:`~mr_suspension_env.engine.body_period.BQ`)."""
+    state (:data:`~mr_suspension_env.engine.body_records.BS`), each car's road grid, the output
+    rows (:data:`~mr_suspension_env.engine.body_records.BQ`)."""
 
     def __init__(self, config: BodyCarConfig, n_cars: int) -> None:
         self.config, self.n = config, int(n_cars)
@@ -85,7 +85,7 @@ class BodyCarBatch:
             offsets = config.sensors.offset * generator.standard_normal(
                 (config.corners, bp.SENSOR_SIZE)
             )
-            gyro = config.gyro_offset * generator.standard_normal(2)
+            gyro = config.gyro_offset * generator.standard_normal(bp.GYRO_SIZE)
             self.keys[car] = key, 0
             for estimator in self.estimators or ():
                 estimator.reset(car)

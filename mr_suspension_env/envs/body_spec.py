@@ -8,7 +8,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 from gymnasium import spaces
 
 from mr_suspension_env.dampers import DamperModel, make_damper
@@ -17,9 +16,11 @@ from mr_suspension_env.engine.outputs import observation_table
 from mr_suspension_env.envs.spec import (
     ACTION_MODES,
     _number,
+    box_spaces,
     check_timing,
     check_weights,
     make_config,
+    named_road_params,
 )
 from mr_suspension_env.roads import FlatRoad, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
@@ -114,16 +115,11 @@ def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
             raise TypeError("the flat road takes no road_class or road_kwargs")
         return SidedTracks(None, None, speed=speed)
     if isinstance(road, str):
-        if road in ("iso8608", "iso8608_harmonic"):
-            params.setdefault("road_class", "C" if road_class is None else road_class)
-        elif road_class is not None:
-            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
+        params = named_road_params(road, road_class, speed, params)
         if tracks == "isotropic":
             if road != "iso8608":
                 raise ValueError("tracks='isotropic' takes the road 'iso8608'")
-            return ISO8608Tracks(speed=speed, **params)
-        if road in ("iso8608", "iso8608_harmonic", "bump", "pothole", "profile"):
-            params.setdefault("speed", speed)
+            return ISO8608Tracks(**params)
         road = make_road(road, **params)
     elif tracks == "isotropic":
         raise ValueError("tracks='isotropic' takes the road 'iso8608' by name (with road_class, "
@@ -209,28 +205,25 @@ def corner_config(config: BodyCarConfig, corner: int, observation: str = "sensor
 
 
 # ------------------------------------------------------------------ observations and info
-#: Observation entries per mode: per corner (name, quantity of engine.body_period.BQ, scale),
+#: Observation entries per mode: per corner (name, quantity of engine.body_records.BQ, scale),
 #: the quarter car's entries of the mode (its names, in its order, at its scales), then the
 #: body's.
 def _corner_entries(mode: str) -> tuple[tuple[str, str, float], ...]:
     return tuple((name, name, scale) for name, _, scale in observation_table(mode))
 
 
+_BODY_RATES = (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
+               ("roll_rate", "roll_rate", 0.2))  # fmt: skip
 OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
     "sensors": (
         _corner_entries("sensors"),
         (("pitch_rate", "measured_pitch_rate", 0.2), ("roll_rate", "measured_roll_rate", 0.2)),
     ),
     # the true state of the linear model, per corner the quarter car's "full" entries
-    "full": (
-        _corner_entries("full"),
-        (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
-         ("roll_rate", "roll_rate", 0.2)),
-    ),
+    "full": (_corner_entries("full"), _BODY_RATES),
     "privileged": (
         _corner_entries("privileged"),
-        (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_rate", 0.2),
-         ("roll_rate", "roll_rate", 0.2), ("heave_acceleration", "heave_acceleration", 5.0),
+        (*_BODY_RATES, ("heave_acceleration", "heave_acceleration", 5.0),
          ("pitch_acceleration", "pitch_acceleration", 5.0),
          ("roll_acceleration", "roll_acceleration", 5.0)),
     ),
@@ -261,13 +254,14 @@ def observation_names(
     config: BodyCarConfig, mode: str | None = None
 ) -> tuple[tuple[str, int, float], ...]:
     """The observation entries of ``config`` (or of ``mode``): (name, output column, scale),
-    the corners' entries corner by corner (``front_left_deflection``, ...), then the body's (a
+    the corners' entries corner by corner (``front_left_measured_deflection``, ...), then the
+    body's (a
     half car has no roll). The "kalman" entries of an estimate have no output column (-1)."""
     mode = config.observation if mode is None else mode
     if mode in ESTIMATED:
         corner_part = [(name, -1, scale) for name, scale in KALMAN_ENTRIES]
         sensors = observation_names(config, ESTIMATED[mode])
-        body_part = sensors[len(sensors) - (1 if config.kind == "half" else 2) :]
+        body_part = sensors[config.corners * SENSOR_ENTRIES :]  # the gyro's, after the corners
         entries = [(f"{corner}_{name}", column, scale) for corner in config.corner_names
                    for name, column, scale in corner_part]  # fmt: skip
         return (*entries, *body_part)
@@ -284,9 +278,4 @@ def observation_names(
 
 def body_spaces(config: BodyCarConfig) -> tuple[spaces.Box, spaces.Box]:
     """Observation and action space of one car (one coil current a corner)."""
-    size = len(observation_names(config))
-    observation = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
-    lo, hi = config.damper.current_range
-    if config.action_mode == "normalized":
-        lo, hi = -1.0, 1.0
-    return observation, spaces.Box(lo, hi, shape=(config.corners,), dtype=np.float32)
+    return box_spaces(len(observation_names(config)), config.corners, config)

@@ -159,6 +159,23 @@ def check_weights(reward_weights: Mapping[str, Any] | None, defaults: dict[str, 
     return weights
 
 
+def named_road_params(
+    road: str, road_class: str | None, speed: float, params: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The arguments of the road named ``road``: ``params`` with the ISO 8608 class (default
+    "C") and the speed where the road takes them; TypeError for a class given to a road that
+    has none."""
+    params = dict(params)
+    iso = road in ("iso8608", "iso8608_harmonic")
+    if iso:
+        params.setdefault("road_class", "C" if road_class is None else road_class)
+    elif road_class is not None:
+        raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
+    if iso or road in ("bump", "pothole", "profile"):
+        params.setdefault("speed", speed)
+    return params
+
+
 def _road(
     road: str | Road,
     road_class: str | None,
@@ -169,13 +186,7 @@ def _road(
     """The road of :func:`make_config`: a name gets the class and speed where they apply."""
     road_params = dict(road_kwargs or {})
     if isinstance(road, str):
-        iso = road in ("iso8608", "iso8608_harmonic")
-        if iso:
-            road_params.setdefault("road_class", "C" if road_class is None else road_class)
-        elif road_class is not None:
-            raise TypeError(f"road_class applies to the ISO 8608 roads only, not {road!r}")
-        if iso or road in ("bump", "pothole", "profile"):
-            road_params.setdefault("speed", speed)
+        road_params = named_road_params(road, road_class, speed, road_params)
         if road == "iso8608_harmonic":
             # one stored realisation per episode, as long as the drive (memory N x length)
             road_params.setdefault("length", max(100.0, speed * episode_length + 50.0))
@@ -234,14 +245,18 @@ def _warn_if_active(damper: DamperModel) -> None:
 
 def single_spaces(config: EnvConfig) -> tuple[spaces.Box, spaces.Box]:
     """Observation and action space of one car."""
-    size = len(observation_table(config.observation, config.preview))
-    observation = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
+    return box_spaces(len(observation_table(config.observation, config.preview)), 1, config)
+
+
+def box_spaces(observations: int, currents: int, config: Any) -> tuple[spaces.Box, spaces.Box]:
+    """The observation space of ``observations`` entries and the action space of ``currents``
+    coil currents in the configuration's action mode (a vehicle's configuration: its damper
+    and ``action_mode``)."""
+    observation = spaces.Box(-np.inf, np.inf, shape=(observations,), dtype=np.float64)
     lo, hi = config.damper.current_range
     if config.action_mode == "normalized":
-        action = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-    else:
-        action = spaces.Box(lo, hi, shape=(1,), dtype=np.float32)
-    return observation, action
+        lo, hi = -1.0, 1.0
+    return observation, spaces.Box(lo, hi, shape=(currents,), dtype=np.float32)
 
 
 __all__ = [
@@ -255,11 +270,13 @@ __all__ = [
     "OutputLayout",
     "OutputTables",
     "RewardTerm",
+    "box_spaces",
     "check_action",
     "check_timing",
     "check_weights",
     "core_mode",
     "make_config",
+    "named_road_params",
     "observation_table",
     "single_spaces",
 ]
