@@ -88,6 +88,16 @@ def env_config(env: Any) -> EnvConfig:
     return config
 
 
+def as_action(current: FloatArray, current_range: tuple[float, float], mode: str) -> np.ndarray:
+    """Coil currents [A], clipped to ``current_range``, as float32 actions of the action
+    ``mode`` ("normalized": -1 at the least current, +1 at the largest; "physical": A)."""
+    lo, hi = current_range
+    current = np.clip(current, lo, hi)
+    if mode == "normalized":
+        current = 2.0 * (current - lo) / (hi - lo) - 1.0
+    return current.astype(np.float32)
+
+
 class Readings(Mapping[str, FloatArray]):
     """Physical values [SI] of a batch of observations, by quantity name."""
 
@@ -165,12 +175,9 @@ class Controller:
             raise ValueError("observations must be finite")
         if episode_start is not None:
             self._restart(np.asarray(episode_start, dtype=bool).reshape(-1))
-        current = np.clip(self.current(Readings(obs, self.names, self.scales)), self.lo, self.hi)
-        if self.config.action_mode == "normalized":
-            action = 2.0 * (current - self.lo) / (self.hi - self.lo) - 1.0
-        else:
-            action = current
-        action = action.astype(np.float32).reshape(-1, 1)
+        current = self.current(Readings(obs, self.names, self.scales))
+        action = as_action(current, self.damper.current_range, self.config.action_mode)
+        action = action.reshape(-1, 1)
         return (action[0] if single else action), state
 
     def _restart(self, cars: np.ndarray) -> None:

@@ -26,16 +26,15 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from mr_suspension_env.controllers.base import Controller
+from mr_suspension_env.controllers.base import Controller, as_action
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body, full_car, half_car
 
-#: The quarter car's observation mode of each body car mode, with the same entries per corner.
-CORNER_MODES = {"sensors": "sensors", "kalman": "kalman", "privileged": "privileged",
-                "full": "full"}  # fmt: skip
+#: The body car's modes whose corners' entries are a quarter car's mode of the same name.
+CORNER_MODES = ("sensors", "kalman", "full", "privileged")
 
 
 def body_config(env: Any) -> BodyCarConfig:
@@ -54,11 +53,7 @@ def body_config(env: Any) -> BodyCarConfig:
 
 def _actions(config: BodyCarConfig, current: FloatArray) -> FloatArray:
     """Coil currents [A] (n, corners) as actions of the environment's action mode."""
-    lo, hi = config.damper.current_range
-    current = np.clip(current, lo, hi)
-    if config.action_mode == "normalized":
-        current = 2.0 * (current - lo) / (hi - lo) - 1.0
-    return current.astype(np.float32)
+    return as_action(current, config.damper.current_range, config.action_mode)
 
 
 def _batch(observation: Any, size: int, name: str) -> tuple[FloatArray, bool]:
@@ -81,12 +76,12 @@ class PerCorner:
     def __init__(self, env: Any, law: type[Controller], **params: Any) -> None:
         self.config = config = body_config(env)
         if config.observation not in CORNER_MODES:
-            raise ValueError(f"PerCorner reads the modes {sorted(CORNER_MODES)}; got "
+            raise ValueError(f"PerCorner reads the modes {list(CORNER_MODES)}; got "
                              f"{config.observation!r}")  # fmt: skip
         self.size = len(observation_names(config))
         self.law = law
-        mode = CORNER_MODES[config.observation]
-        self.laws = [law(corner_config(config, c, mode), **params) for c in range(config.corners)]
+        self.laws = [law(corner_config(config, c, config.observation), **params)
+                     for c in range(config.corners)]  # fmt: skip
 
     def reset(self) -> None:
         for law in self.laws:
