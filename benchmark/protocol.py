@@ -262,12 +262,15 @@ def controller_policies(
 
 
 #: The controllers of the half and full car by command-line name: (class, keyword arguments).
-#: They are the quarter car's laws on each corner (their tuned gains, not tuned again for these
-#: vehicles), on each corner's Kalman estimate, as the quarter car's.
+#: All read the whole body's Kalman estimate (``observation="kalman-body"``): the quarter
+#: car's laws on each corner (their tuned gains, not tuned again for these vehicles) and
+#: "lqr", the LQR of the whole body (:class:`~mr_suspension_env.controllers.BodyLQR`, its
+#: default weights).
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
-    name: CONTROLLERS[name]
-    for name in ("skyhook-on-off", "skyhook", "groundhook", "hybrid", "add", "sh-add")
-}
+    **{name: CONTROLLERS[name]
+       for name in ("skyhook-on-off", "skyhook", "groundhook", "hybrid", "add", "sh-add")},
+    "lqr": (controllers.BodyLQR, {}),
+}  # fmt: skip
 
 
 def body_controller_policies(names: Iterable[str], reference: bool = True) -> list[Policy]:
@@ -279,8 +282,11 @@ def body_controller_policies(names: Iterable[str], reference: bool = True) -> li
             raise ValueError(f"unknown controller {name!r} for the half and full car; choose "
                              f"from {list(BODY_CONTROLLERS)}")  # fmt: skip
         cls, kwargs = BODY_CONTROLLERS[name]
-        make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731
-        out.append(Policy(name, make, observation="kalman", parameters=dict(kwargs)))
+        if cls is controllers.BodyLQR:
+            make = lambda env, cls=cls, kw=kwargs: cls(env, **kw)  # noqa: E731
+        else:
+            make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731
+        out.append(Policy(name, make, observation="kalman-body", parameters=dict(kwargs)))
     if reference:
         out.append(Policy(f"{REFERENCE} [privileged]", controllers.BodyLQR,
                           observation="privileged", kind="reference"))  # fmt: skip

@@ -11,12 +11,13 @@
   quarter_car`: its static share of the body, its spring, tyre and motion ratio).
 * :class:`BodyLQR`: LQR on the whole linear body (``control.lqr``, one input a damper:
   :func:`mr_suspension_env.vehicle.half_car.linear_state_space`,
-  :func:`~mr_suspension_env.vehicle.full_car.linear_state_space`), on the true state
-  ("privileged"), each damper's force reached through the inverse damper model.
+  :func:`~mr_suspension_env.vehicle.full_car.linear_state_space`), on the whole body's
+  Kalman estimate ("kalman-body") or the true state ("privileged"), each damper's force
+  reached through the inverse damper model.
 
 The laws that need the body's velocity (skyhook, groundhook, hybrid, SH-ADD) read it from
-the "kalman" mode (a quarter car's filter on each corner) or the true state ("privileged");
-ADD runs on the sensors.
+an estimate, "kalman-body" (the filter of the whole body) or "kalman" (a quarter car's filter
+on each corner), or from the true state ("privileged"); ADD runs on the sensors.
 """
 
 from __future__ import annotations
@@ -33,8 +34,10 @@ from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, obser
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body, full_car, half_car
 
-#: The body car's modes whose corners' entries are a quarter car's mode of the same name.
-CORNER_MODES = ("sensors", "kalman", "full", "privileged")
+#: The body car's modes whose corners' entries are a quarter car's mode: the quarter car's
+#: mode of each.
+CORNER_MODES = {"sensors": "sensors", "kalman": "kalman", "kalman-body": "kalman",
+                "full": "full", "privileged": "privileged"}  # fmt: skip
 
 
 def body_config(env: Any) -> BodyCarConfig:
@@ -80,7 +83,8 @@ class PerCorner:
                              f"{config.observation!r}")  # fmt: skip
         self.size = len(observation_names(config))
         self.law = law
-        self.laws = [law(corner_config(config, c, config.observation), **params)
+        mode = CORNER_MODES[config.observation]
+        self.laws = [law(corner_config(config, c, mode), **params)
                      for c in range(config.corners)]  # fmt: skip
 
     def reset(self) -> None:
@@ -163,23 +167,26 @@ def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: fl
 
 
 class BodyLQR:
-    """LQR on the linear half or full car, on the true state (``observation="privileged"`` or
-    ``"full"``), each damper's desired force F* reached as the quarter car's LQR reaches it
-    (``mapping``): ``"continuous"`` (the default) through the inverse damper model where F*
-    resists the damper's motion, the least current elsewhere; ``"clipped"`` (clipped-optimal,
-    Dyke et al. 1996) the largest current where (F* - F) F > 0, F the damper's force now at
-    the measured motion and current, the least elsewhere. ``deflection``, ``tyre_load`` and
+    """LQR on the linear half or full car, on the whole body's Kalman estimate
+    (``observation="kalman-body"``) or the true state (``"privileged"``, ``"full"``), each
+    damper's desired force F* reached as the quarter car's LQR reaches it (``mapping``):
+    ``"continuous"`` (the default) through the inverse damper model where F* resists the
+    damper's motion, the least current elsewhere; ``"clipped"`` (clipped-optimal, Dyke et al.
+    1996) the largest current where (F* - F) F > 0, F the damper's force now at the measured
+    motion and current, the least elsewhere. ``deflection``, ``tyre_load`` and
     ``force`` weigh the cost's terms against comfort (the quarter car's tuned continuous
     weights by default; not tuned on these vehicles)."""
 
     MAPPINGS = ("continuous", "clipped")
+    #: the modes that hold the whole state: the body filter's estimate and the true state
+    MODES = ("kalman-body", "privileged", "full")
 
     def __init__(self, env: Any, deflection: float = 0.03, tyre_load: float = 0.3,
                  force: float = 0.3, mapping: str = "continuous") -> None:  # fmt: skip
         self.config = config = body_config(env)
-        if config.observation not in ("privileged", "full"):
-            raise ValueError(f"BodyLQR reads the true state: observation='privileged' or "
-                             f"'full'; got {config.observation!r}")  # fmt: skip
+        if config.observation not in self.MODES:
+            raise ValueError(f"BodyLQR reads the whole state, estimated or true: observation "
+                             f"one of {list(self.MODES)}; got {config.observation!r}")  # fmt: skip
         if mapping not in self.MAPPINGS:
             raise ValueError(f"mapping must be one of {self.MAPPINGS}; got {mapping!r}")
         self.mapping = mapping

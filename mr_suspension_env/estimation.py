@@ -25,7 +25,9 @@ states:
 
 :class:`KalmanEstimator` runs filterpy's ``KalmanFilter`` for one car (the wrapper
 :class:`~mr_suspension_env.wrappers.KalmanObservation` uses it). :class:`BatchEstimator`,
-which the environments use, runs the same filter for any number of cars at once: the gains
+which the environments use, runs the same filter for any number of cars at once
+(:func:`quarter_car_estimator`; the half and full car's filter of the whole body,
+:mod:`mr_suspension_env.body_estimation`, is the same class on a larger model): the gains
 of a linear filter do not depend on the readings, so the cars share one table of filterpy's
 gains indexed by each car's updates since its reset (:class:`GainSchedule`); the two agree at
 every step (tested).
@@ -97,12 +99,15 @@ def reference_damping(damper) -> float:
 
 
 class KalmanModel(NamedTuple):
-    f: FloatArray  # state transition over one control period (8, 8)
-    b: FloatArray  # damper force input (8, 1)
-    h: FloatArray  # measurement (3, 8): body, wheel acceleration [m/s^2], height [m]
-    d: FloatArray  # feed-through of the force (3, 1)
-    q: FloatArray  # discrete process noise (8, 8)
-    r: FloatArray  # measurement noise (3, 3)
+    """A filter's discrete model, n states, m damper forces, k readings (the quarter car's:
+    8, 1, 3; a body's: :func:`mr_suspension_env.body_estimation.body_model`)."""
+
+    f: FloatArray  # state transition over one control period (n, n)
+    b: FloatArray  # damper force input (n, m)
+    h: FloatArray  # measurement (k, n): here body, wheel acceleration [m/s^2], height [m]
+    d: FloatArray  # feed-through of the forces (k, m)
+    q: FloatArray  # discrete process noise (n, n)
+    r: FloatArray  # measurement noise (k, k)
     p0: FloatArray  # covariance at a reset (the car at rest, the offsets unknown)
 
 
@@ -166,10 +171,11 @@ class _ForceInput:
         self.damping = reference_damping(config.damper)
 
     def __call__(self, x: FloatArray, current: FloatArray) -> FloatArray:
+        """The input (N, 1) at estimates ``x`` (N, 8) and currents (N,) [A]."""
         d = np.ascontiguousarray(self.ratio * x[:, X.suspension_deflection])
         v = np.ascontiguousarray(self.ratio * (x[:, X.body_velocity] - x[:, X.wheel_velocity]))
         i = np.clip(np.asarray(current, dtype=float).reshape(-1, 1), self.lo, self.hi)
-        return self.force(d, v, np.ascontiguousarray(i), None)[:, 0] - self.damping * v
+        return self.force(d, v, np.ascontiguousarray(i), None) - self.damping * v[:, None]
 
 
 class KalmanEstimator:
@@ -196,25 +202,26 @@ class KalmanEstimator:
         """The estimate (8,) after one control period: predict with the force held over it
         (:func:`_held_force`), then correct with ``reading``."""
         kf = self.kf
-        kf.predict(u=_held_force(self.model, self.force, kf.x.T, self._current, current)[:, None])
-        now = self.force(kf.x.T, current)[0]
-        kf.update(np.asarray(reading, dtype=float).reshape(3, 1) - self.model.d * now)
+        kf.predict(u=held_force(self.model, self.force, kf.x.T, self._current, current).T)
+        now = self.force(kf.x.T, current)
+        kf.update(np.asarray(reading, dtype=float).reshape(3, 1) - self.model.d @ now.T)
         self._current = float(current)
         return kf.x[:, 0].copy()
 
 
-def _held_force(model, force, x, before, after) -> FloatArray:
-    """The force input over a period: the mean of the force at its start (the estimate, the
-    current then) and at its end (the state that force predicts, the current now), a
-    trapezoid rather than the start value held, which lags the damper by half a period."""
+def held_force(model, force, x, before, after) -> FloatArray:
+    """The force input (N, m) over a period: the mean of the force at its start (the
+    estimate, the currents then) and at its end (the state that force predicts, the currents
+    now), a trapezoid rather than the start value held, which lags the damper by half a
+    period. ``force(x, currents)`` is the input at estimates x (N, n)."""
     start = force(x, before)
-    end = force(x @ model.f.T + start[:, None] * model.b[:, 0], after)
+    end = force(x @ model.f.T + start @ model.b.T, after)
     return 0.5 * (start + end)
 
 
 def steady_state_gain(model: KalmanModel) -> tuple[FloatArray, FloatArray]:
-    """The Kalman gain (8, 3) the filter converges to (its discrete Riccati equation) and the
-    innovation covariance S (3, 3) there."""
+    """The Kalman gain (n, k) the filter converges to (its discrete Riccati equation) and the
+    innovation covariance S (k, k) there."""
     from scipy import linalg
 
     prior = linalg.solve_discrete_are(model.f.T, model.h.T, model.q, model.r)
@@ -246,15 +253,16 @@ class GainSchedule:
             # pencil's eigenvalues near the unit circle); the table then runs filterpy's
             # iteration until its gain stops changing, the same fixed point reached directly
             self.steady = self.steady_covariance = None
-        self._kf = KalmanFilter(dim_x=len(STATES), dim_z=3)
+        (readings, states), self.model = model.h.shape, model
+        self._kf = KalmanFilter(dim_x=states, dim_z=readings)
         self._kf.F, self._kf.H, self._kf.Q, self._kf.R = model.f, model.h, model.q, model.r
         self._kf.P = model.p0.copy()
-        self.gains = np.zeros((0, len(STATES), 3))
-        self.covariances = np.zeros((0, 3, 3))  # innovation covariance S at each update
+        self.gains = np.zeros((0, states, readings))
+        self.covariances = np.zeros((0, readings, readings))  # innovation covariance S
         self.complete = False
 
     def _grow(self) -> None:
-        kf, zero = self._kf, np.zeros((3, 1))
+        kf, zero = self._kf, np.zeros((self._kf.dim_z, 1))
         gains, covariances = [], []
         for _ in range(self.BLOCK):
             previous = kf.K.copy() if len(self.gains) or gains else None
@@ -278,7 +286,7 @@ class GainSchedule:
         self.covariances = np.concatenate([self.covariances, covariances])
 
     def __call__(self, updates: np.ndarray) -> tuple[FloatArray, FloatArray]:
-        """The gains (N, 8, 3) and innovation covariances (N, 3, 3) of cars at their
+        """The gains (N, n, k) and innovation covariances (N, k, k) of cars at their
         ``updates``-th update since a reset (0 for the first)."""
         while not self.complete and len(self.gains) <= updates.max():
             self._grow()
@@ -287,19 +295,21 @@ class GainSchedule:
 
 
 class BatchEstimator:
-    """filterpy's filter for N cars at once (arrays (N, ...)): the same model, force input and
-    gains (:class:`GainSchedule`), so each car's estimate equals a :class:`KalmanEstimator`
+    """filterpy's filter for N cars at once (arrays (N, ...)) on a discrete ``model`` with
+    its ``force`` input (``force(x, currents)`` (N, m) at estimates x (N, n)): one gain table
+    (:class:`GainSchedule`) for all. With the quarter car's model and input
+    (:func:`quarter_car_estimator`) each car's estimate equals a :class:`KalmanEstimator`
     reset with it (tested)."""
 
-    def __init__(self, config, n: int, force_noise: float = FORCE_NOISE) -> None:
-        self.model = discrete_model(config, force_noise)
-        self.schedule = GainSchedule(self.model)
-        self.force = _ForceInput(config)
-        self.x = np.zeros((n, len(STATES)))
-        self.innovation = np.zeros((n, 3))  # of the last update
-        self.innovation_covariance = np.zeros((n, 3, 3))  # S of the last update
+    def __init__(self, model: KalmanModel, force, n: int) -> None:
+        self.model, self.force = model, force
+        self.schedule = GainSchedule(model)
+        (readings, states), inputs = model.h.shape, model.b.shape[1]
+        self.x = np.zeros((n, states))
+        self.innovation = np.zeros((n, readings))  # of the last update
+        self.innovation_covariance = np.zeros((n, readings, readings))  # S of the last update
         self._updates = np.zeros(n, dtype=np.int64)  # since each car's reset
-        self._current = np.zeros(n)
+        self._current = np.zeros((n, inputs))
 
     def reset(self, cars: np.ndarray | slice = slice(None)) -> None:
         self.x[cars] = 0.0
@@ -307,17 +317,24 @@ class BatchEstimator:
         self._updates[cars] = 0
 
     def update(self, readings: FloatArray, current: FloatArray) -> FloatArray:
+        """The estimates (N, n) after one control period: ``readings`` (N, k) and the
+        measured currents [A] (N,) or (N, m)."""
         m = self.model
-        held = _held_force(m, self.force, self.x, self._current, current)
-        self.x = self.x @ m.f.T + held[:, None] * m.b[:, 0]
+        held = held_force(m, self.force, self.x, self._current, current)
+        self.x = self.x @ m.f.T + held @ m.b.T
         now = self.force(self.x, current)
-        innovation = readings - now[:, None] * m.d[:, 0] - self.x @ m.h.T
+        innovation = readings - now @ m.d.T - self.x @ m.h.T
         gain, self.innovation_covariance = self.schedule(self._updates)
         self.innovation = innovation
         self.x = self.x + np.einsum("nij,nj->ni", gain, innovation)
-        self._current = np.asarray(current, dtype=float).copy()
+        self._current = np.asarray(current, dtype=float).reshape(self._current.shape).copy()
         self._updates += 1
         return self.x
+
+
+def quarter_car_estimator(config, n: int, force_noise: float = FORCE_NOISE) -> BatchEstimator:
+    """The quarter car's filter (:func:`discrete_model`) for N cars of ``config``."""
+    return BatchEstimator(discrete_model(config, force_noise), _ForceInput(config), n)
 
 
 @functools.cache

@@ -12,10 +12,10 @@ import mr_suspension_env  # noqa: F401
 from mr_suspension_env.dampers import LinearDamper
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.estimation import (
-    BatchEstimator,
     GainSchedule,
     KalmanEstimator,
     discrete_model,
+    quarter_car_estimator,
     reference_damping,
 )
 
@@ -100,7 +100,7 @@ def test_the_batched_filter_equals_filterpys_at_every_step() -> None:
     """Two cars in one batch, the second reset 300 updates after the first, each against its
     own filterpy filter reset at the same time."""
     config = make_config()
-    batch = BatchEstimator(config, 2)
+    batch = quarter_car_estimator(config, 2)
     singles = [KalmanEstimator(config), KalmanEstimator(config)]
     rng = np.random.default_rng(0)
     for k in range(1200):

@@ -39,7 +39,7 @@ from mr_suspension_env.engine.period import BOUNDS
 from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.preview import RoadPreview
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
-from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
+from mr_suspension_env.estimation import kalman_observation, quarter_car_estimator, readings
 from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics, WkStates
 from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
 from mr_suspension_env.roads import kernel as road_kernel
@@ -125,7 +125,7 @@ class QuarterCarBatch:
         self._stage_grids: dict[int, FloatArray] = {}
         self.estimator = self.wk = None
         if config.observation in ESTIMATED_OBSERVATIONS:
-            self.estimator = BatchEstimator(config, self.n)
+            self.estimator = quarter_car_estimator(config, self.n)
         if config.observation == "kalman-wk":
             self.wk = WkStates(config.control_period, self.n)
         self.preview = None

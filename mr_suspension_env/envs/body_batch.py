@@ -12,6 +12,7 @@ import numpy as np
 from numpy.random import Generator
 
 from mr_suspension_env.base.jit import compile_announced
+from mr_suspension_env.body_estimation import body_estimator, body_kalman_observation, body_readings
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import body_records as bp
@@ -25,10 +26,11 @@ from mr_suspension_env.envs.body_spec import (
     FLAGS,
     SENSOR_ENTRIES,
     BodyCarConfig,
+    body_rates,
     corner_config,
     observation_names,
 )
-from mr_suspension_env.estimation import BatchEstimator, kalman_observation, readings
+from mr_suspension_env.estimation import kalman_observation, quarter_car_estimator, readings
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
 from mr_suspension_env.vehicle.body import X_SIZE
 
@@ -51,11 +53,16 @@ class BodyCarBatch:
         core = observation_names(config, ESTIMATED.get(config.observation))
         self._columns = np.array([column for _, column, _ in core])
         self._scales = np.array([scale for _, _, scale in core])
-        #: the per-corner Kalman filters of the "kalman" mode (None otherwise)
-        self.estimators = None
-        if config.observation in ESTIMATED:
-            self.estimators = [BatchEstimator(corner_config(config, c), self.n)
+        #: the scales of the body's estimated rates ("kalman-body")
+        self._rate_scales = np.array([scale for _, _, scale in body_rates(config)])
+        #: the per-corner Kalman filters of the "kalman" mode (else empty), the body's of
+        #: "kalman-body" (else None)
+        self.estimators, self.estimator = [], None
+        if config.observation == "kalman":
+            self.estimators = [quarter_car_estimator(corner_config(config, c), self.n)
                                for c in range(config.corners)]  # fmt: skip
+        elif config.observation == "kalman-body":
+            self.estimator = body_estimator(config, self.n)
         self._fixed_grid = None if config.road.is_random else self._road_grid()
         self.kernels = kernels(form_name(config.damper))
         self._announce = True
@@ -87,8 +94,9 @@ class BodyCarBatch:
             )
             gyro = config.gyro_offset * generator.standard_normal(bp.GYRO_SIZE)
             self.keys[car] = key, 0
-            for estimator in self.estimators or ():
-                estimator.reset(car)
+            for estimator in (*self.estimators, self.estimator):
+                if estimator is not None:
+                    estimator.reset(car)
             self.state[car, bias : bias + bp.SENSOR_SIZE * config.corners] = offsets.ravel()
             self.state[car, bp.BS.gyro_bias : bp.BS.gyro_bias + bp.GYRO_SIZE] = gyro
 
@@ -103,16 +111,21 @@ class BodyCarBatch:
 
     def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
         core = self.out[cars][:, self._columns] / self._scales
-        if self.estimators is None:
+        if self.config.observation not in ESTIMATED:
             return core
         corners, gyro = self._split(core)
+        if self.estimator is not None:  # the body's filter
+            x = self.estimator.x[cars]
+            parts = body_kalman_observation(self.estimator.force, x, corners)
+            rates = x[:, self.estimator.force.at.rates] / self._rate_scales
+            return np.hstack([*parts, rates, gyro])
         parts = [kalman_observation(estimator.x[cars], sensors)
                  for estimator, sensors in zip(self.estimators, corners, strict=True)]  # fmt: skip
         return np.hstack([*parts, gyro])
 
     def _split(self, core: FloatArray) -> tuple[list[FloatArray], FloatArray]:
-        """A "sensors" observation (the core's, of the "kalman" mode) as each corner's, in the
-        quarter car's layout, and the gyro's readings after them."""
+        """A "sensors" observation (the core's, of an estimated mode) as each corner's, in the
+        quarter car's layout, and the gyro's readings after them (scaled)."""
         width, corners = SENSOR_ENTRIES, self.config.corners
         parts = [core[:, c * width : (c + 1) * width] for c in range(corners)]
         return parts, core[:, corners * width :]
@@ -131,10 +144,14 @@ class BodyCarBatch:
             status = kernel(*args)
         if status:
             self._fail(status, actions)
-        if self.estimators is not None:
-            corners, _ = self._split(self.out[:, self._columns] / self._scales)
-            for estimator, sensors in zip(self.estimators, corners, strict=True):
-                estimator.update(*readings(sensors))
+        if self.config.observation in ESTIMATED:
+            corners, gyro = self._split(self.out[:, self._columns] / self._scales)
+            if self.estimator is not None:
+                gyro_scales = self._scales[self.config.corners * SENSOR_ENTRIES :]
+                self.estimator.update(*body_readings(corners, gyro * gyro_scales))
+            else:
+                for estimator, sensors in zip(self.estimators, corners, strict=True):
+                    estimator.update(*readings(sensors))
         return self.out
 
     def _fail(self, status: int, actions: FloatArray) -> None:

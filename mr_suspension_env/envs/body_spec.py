@@ -22,6 +22,7 @@ from mr_suspension_env.envs.spec import (
     make_config,
     named_road_params,
 )
+from mr_suspension_env.estimation import DESIGN_ROAD_CLASS
 from mr_suspension_env.roads import FlatRoad, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
 from mr_suspension_env.sensors import SensorSpec, make_sensors
@@ -195,8 +196,7 @@ def corner_config(config: BodyCarConfig, corner: int, observation: str = "sensor
     designed for."""
     axle = corner if config.kind == "half" else corner // 2
     road = config.road
-    roads = [getattr(road, side, None) for side in ("road", "left", "right")]
-    road_class = next((r.road_class for r in (road, *roads) if hasattr(r, "road_class")), "C")
+    road_class = road.iso_road.road_class if road.iso_road is not None else DESIGN_ROAD_CLASS
     return make_config(damper=config.damper, vehicle=config.axles.quarter_car(axle),
                        road="iso8608", road_class=road_class, speed=road.speed,
                        control_period=config.control_period, substeps=config.substeps,
@@ -217,7 +217,8 @@ _BODY_RATES = (("heave_velocity", "heave_velocity", 0.5), ("pitch_rate", "pitch_
 OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
     "sensors": (
         _corner_entries("sensors"),
-        (("pitch_rate", "measured_pitch_rate", 0.2), ("roll_rate", "measured_roll_rate", 0.2)),
+        (("measured_pitch_rate", "measured_pitch_rate", 0.2),
+         ("measured_roll_rate", "measured_roll_rate", 0.2)),
     ),
     # the true state of the linear model, per corner the quarter car's "full" entries
     "full": (_corner_entries("full"), _BODY_RATES),
@@ -230,12 +231,17 @@ OBSERVATIONS: dict[str, tuple[tuple, tuple]] = {
 }  # fmt: skip
 #: A corner's entries of the "sensors" mode.
 SENSOR_ENTRIES = len(OBSERVATIONS["sensors"][0])
-#: Modes the core does not compute, from the one it does: "kalman", a quarter car's Kalman
-#: filter on each corner (decentralised: :class:`~mr_suspension_env.estimation.BatchEstimator`
-#: designed for the corner's quarter car, on that corner's three sensors), each corner's
-#: entries those of the quarter car's "kalman" mode, then the gyro's readings. The filter of
-#: the whole linear body (which would use the gyro and the coupling) is not built yet.
-ESTIMATED = {"kalman": "sensors"}
+#: Modes the core does not compute, from the one it does (the sensors' readings), each
+#: corner's entries those of the quarter car's "kalman" mode:
+#:
+#: * "kalman": a quarter car's Kalman filter on each corner (decentralised:
+#:   :func:`~mr_suspension_env.estimation.quarter_car_estimator` designed for the corner's
+#:   quarter car, on that corner's three sensors), then the gyro's readings;
+#: * "kalman-body": the filter of the whole linear body on every sensor and the gyro
+#:   (:mod:`mr_suspension_env.body_estimation`), then its estimates of the body's rates
+#:   (``heave_velocity``, ``pitch_rate``, ``roll_rate``, the names of the "full" mode) and
+#:   the gyro's readings.
+ESTIMATED = {"kalman": "sensors", "kalman-body": "sensors"}
 #: The quarter car's "kalman" entries, each corner's in the body car's "kalman" mode.
 KALMAN_ENTRIES = tuple((name, scale) for name, _, scale in observation_table("kalman"))
 
@@ -262,6 +268,9 @@ def observation_names(
         corner_part = [(name, -1, scale) for name, scale in KALMAN_ENTRIES]
         sensors = observation_names(config, ESTIMATED[mode])
         body_part = sensors[config.corners * SENSOR_ENTRIES :]  # the gyro's, after the corners
+        if mode == "kalman-body":
+            body_part = (*((name, -1, scale) for name, _, scale in body_rates(config)),
+                         *body_part)  # fmt: skip
         entries = [(f"{corner}_{name}", column, scale) for corner in config.corner_names
                    for name, column, scale in corner_part]  # fmt: skip
         return (*entries, *body_part)
@@ -270,10 +279,16 @@ def observation_names(
     for c, corner in enumerate(config.corner_names):
         entries += [(f"{corner}_{name}", getattr(bp.BQ, q) + c, s) for name, q, s in per_corner]
     for name, q, s in per_body:
-        if config.kind == "half" and name.startswith("roll"):
+        if config.kind == "half" and "roll_" in name:
             continue
         entries.append((name, getattr(bp.BQ, q), s))
     return tuple(entries)
+
+
+def body_rates(config: BodyCarConfig) -> tuple[tuple[str, str, float], ...]:
+    """The body's rates of ``config`` as observation entries (name, quantity, scale): heave
+    and pitch, and roll on the full car."""
+    return _BODY_RATES[: 2 if config.kind == "half" else 3]
 
 
 def body_spaces(config: BodyCarConfig) -> tuple[spaces.Box, spaces.Box]:

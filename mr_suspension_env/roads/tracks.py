@@ -39,7 +39,7 @@ import numpy as np
 
 from mr_suspension_env.base.jit import jit
 from mr_suspension_env.roads.base import FloatArray, Road, SpatialRoad, _positive
-from mr_suspension_env.roads.iso8608 import ISO8608Road, filter_nodes
+from mr_suspension_env.roads.iso8608 import ISO8608Base, ISO8608Road, filter_nodes
 from mr_suspension_env.roads.spline import hermite
 
 #: Grid spacing [m] of tracks sampled from roads that have none of their own (4 samples per
@@ -74,6 +74,12 @@ class TrackRoad(ABC):
     @property
     def is_random(self) -> bool:
         return type(self).reset is not TrackRoad.reset
+
+    @property
+    def iso_road(self) -> ISO8608Base | None:
+        """The ISO 8608 road under a track (its class and speed are what a car's Kalman
+        filter is designed for), None if there is none."""
+        return None
 
 
 def _sampled(road: SpatialRoad, count: int, dx: float) -> FloatArray:
@@ -121,6 +127,10 @@ class SameTracks(TrackRoad):
     def is_random(self) -> bool:
         return type(self.road).reset is not Road.reset
 
+    @property
+    def iso_road(self) -> ISO8608Base | None:
+        return self.road if isinstance(self.road, ISO8608Base) else None
+
     def grid(self, length: float, track_width: float) -> FloatArray:
         track = _sampled(self.road, self.nodes(length), self.dx)
         return np.stack([track, track])
@@ -157,6 +167,10 @@ class SidedTracks(TrackRoad):
     def is_random(self) -> bool:
         return any(type(r).reset is not Road.reset for r in (self.left, self.right)
                    if r is not None)  # fmt: skip
+
+    @property
+    def iso_road(self) -> ISO8608Base | None:
+        return next((r for r in (self.left, self.right) if isinstance(r, ISO8608Base)), None)
 
     def grid(self, length: float, track_width: float) -> FloatArray:
         count = self.nodes(length)
@@ -206,6 +220,10 @@ class ISO8608Tracks(TrackRoad):
     def reset(self, rng: np.random.Generator) -> None:
         # the realisation is drawn when the grid's length is known, from a seed drawn now
         self._seed = int(rng.integers(0, 2**63))
+
+    @property
+    def iso_road(self) -> ISO8608Base:
+        return self.single
 
     def psd(self, n) -> FloatArray:
         """Each track's displacement PSD [m^3] (:meth:`ISO8608Road.psd`)."""
