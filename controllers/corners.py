@@ -23,7 +23,7 @@ on each corner), or from the true state ("privileged"); ADD runs on the sensors.
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from mr_suspension_env.controllers.base import Controller, as_action
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
-from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, WkStates, wk_state_space
 from mr_suspension_env.vehicle import body, full_car, half_car
 
 #: The body car's modes whose corners' entries are a quarter car's mode: the quarter car's
@@ -132,33 +132,61 @@ class Design(NamedTuple):
 DISCOUNT = 1e-6
 
 
-def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: float,
-           discount: float = DISCOUNT) -> Design:  # fmt: skip
-    """The LQR of the linear body with the damper forces as inputs: the cost weighs the seat's
-    vertical acceleration, the pitch and roll accelerations times ISO 2631-1's seat factors
-    (unweighted in frequency), each corner's deflection and dynamic tyre load and damper force,
-    on the state of ``linear_state_space``, discounted by ``discount`` [1/s]
-    (:data:`DISCOUNT`)."""
-    import control
-
+def comfort_signals(config: BodyCarConfig) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The comfort signals s = Cs x + Ds F of the linear body (``linear_state_space``'s state
+    x, the damper forces F): the seat's vertical acceleration, then the pitch and roll
+    accelerations times ISO 2631-1's seat factors [m/s^2]; and S (k, k) that makes them
+    from the body's accelerations (heave, pitch, roll), s = S q''."""
     vehicle, n = config.vehicle, config.corners
     model = half_car if config.kind == "half" else full_car
-    a, b, c, d = model.linear_state_space(vehicle)
+    _, _, c, d = model.linear_state_space(vehicle)
     k = c.shape[0] - 3 * n  # the body's coordinates
-    b_f, d_f = b[:, :n], d[:, :n]
-    levers = body.pack(vehicle)[body.BODY.seat : body.BODY.seat + k]
+    seat = body.pack(vehicle)[body.BODY.seat : body.BODY.seat + k]
     factors = np.array([1.0, SEAT_ROTATION_FACTORS["pitch"], SEAT_ROTATION_FACTORS["roll"]])[:k]
-    static = np.array(config.axles.static_tyre_load).repeat(n // 2)
+    signals = np.vstack([seat, np.diag(factors)[1:]])
+    return signals @ c[:k], signals @ d[:k, :n], signals
+
+
+#: The weighting of each comfort signal in the shaped cost: Wk on the seat's vertical
+#: acceleration, We on pitch and roll (ISO 2631-1).
+WEIGHTINGS = ("Wk", "We", "We")
+
+
+def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: float,
+           shaped: bool = True, discount: float = DISCOUNT) -> Design:  # fmt: skip
+    """The LQR of the linear body with the damper forces as inputs: the cost weighs the comfort
+    signals (:func:`comfort_signals`; with ``shaped``, each through its ISO 2631-1 weighting,
+    :data:`WEIGHTINGS`, whose states then augment the state), each corner's deflection and
+    dynamic tyre load and damper force, on the state of ``linear_state_space``, discounted by
+    ``discount`` [1/s] (:data:`DISCOUNT`). The weightings leave out their 100 Hz band limit
+    (above the control rate's Nyquist frequency), as the quarter car's shaped LQR does."""
+    import control
+    from scipy.linalg import block_diag
+
+    n = config.corners
+    model = half_car if config.kind == "half" else full_car
+    a, b, c, d = model.linear_state_space(config.vehicle)
+    k = c.shape[0] - 3 * n
+    b_f = b[:, :n]
+    cs, ds, _ = comfort_signals(config)
+    if shaped:  # w_j' = A_j w_j + B_j s_j, weighted s_j = C_j w_j + D_j s_j
+        stages = [wk_state_space(WEIGHTINGS[j]) for j in range(k)]
+        a_w = block_diag(*(stage[0] for stage in stages))
+        b_w = block_diag(*(stage[1] for stage in stages))
+        c_w = block_diag(*(stage[2] for stage in stages))
+        d_w = block_diag(*(stage[3] for stage in stages))
+        a = np.block([[a, np.zeros((a.shape[0], a_w.shape[0]))], [b_w @ cs, a_w]])
+        b_f = np.vstack([b_f, b_w @ ds])
+        cs, ds = np.hstack([d_w @ cs, c_w]), d_w @ ds
+    pad = np.zeros((n, a.shape[0] - c.shape[1]))
+    static = np.array(config.axles.static_tyre_load).repeat(n // 2)[:, None]
     # performance outputs z = Cz x + Dz F, each over its reference
-    rows_c = [levers @ c[:k], *(factors[1:, None] * c[1:k])]
-    rows_d = [levers @ d_f[:k], *(factors[1:, None] * d_f[1:k])]
-    cz = np.vstack([np.vstack(rows_c) / REFERENCES["comfort"],
-                    c[k : k + n] / REFERENCES["deflection"],
-                    c[k + 2 * n :] / (REFERENCES["tyre_load"] * static[:, None])])  # fmt: skip
-    dz = np.vstack([np.vstack(rows_d) / REFERENCES["comfort"], np.zeros((n, n)),
-                    d_f[k + 2 * n :] / (REFERENCES["tyre_load"] * static[:, None])])  # fmt: skip
-    comfort_rows = cz.shape[0] - 2 * n
-    weights = np.diag([1.0] * comfort_rows + [deflection] * n + [tyre_load] * n)
+    tyre = REFERENCES["tyre_load"] * static
+    cz = np.vstack([cs / REFERENCES["comfort"],
+                    np.hstack([c[k : k + n], pad]) / REFERENCES["deflection"],
+                    np.hstack([c[k + 2 * n :], pad]) / tyre])  # fmt: skip
+    dz = np.vstack([ds / REFERENCES["comfort"], np.zeros((n, n)), d[k + 2 * n :, :n] / tyre])
+    weights = np.diag([1.0] * k + [deflection] * n + [tyre_load] * n)
     q = cz.T @ weights @ cz
     cross = cz.T @ weights @ dz
     r = dz.T @ weights @ dz + force / REFERENCES["force"] ** 2 * np.eye(n)
@@ -173,20 +201,43 @@ class BodyLQR:
     ``"continuous"`` (the default) through the inverse damper model where F* resists the
     damper's motion, the least current elsewhere; ``"clipped"`` (clipped-optimal, Dyke et al.
     1996) the largest current where (F* - F) F > 0, F the damper's force now at the measured
-    motion and current, the least elsewhere. ``deflection``, ``tyre_load`` and
-    ``force`` weigh the cost's terms against comfort (the quarter car's tuned continuous
-    weights by default; not tuned on these vehicles)."""
+    motion and current, the least elsewhere. ``deflection``, ``tyre_load`` and ``force`` weigh
+    the cost's terms against comfort (left out, the weights tuned on the full car for the
+    cost, :attr:`TUNED`; the half car takes them too). ``shaped`` (the default) weighs the
+    comfort signals through ISO 2631-1 Wk and We (:func:`design`); the controller runs the
+    weightings on board, on the comfort signals made from the corners' body accelerations
+    (measured on "kalman-body", true on "privileged"; "full" has none: ``shaped=False``
+    there), one set of filter states per car, reset by :meth:`reset` and ``episode_start``."""
 
     MAPPINGS = ("continuous", "clipped")
     #: the modes that hold the whole state: the body filter's estimate and the true state
     MODES = ("kalman-body", "privileged", "full")
+    #: the corners' body accelerations the shaped cost's weightings run on, per mode
+    ACCELERATIONS: ClassVar[dict[str, str]] = {"kalman-body": "measured_body_acceleration",
+                                               "privileged": "body_acceleration"}  # fmt: skip
 
-    def __init__(self, env: Any, deflection: float = 0.03, tyre_load: float = 0.3,
-                 force: float = 0.3, mapping: str = "continuous") -> None:  # fmt: skip
+    #: Weights found by experiments/tune_body_lqr.py on the full car (continuous mapping),
+    #: shaped and unshaped: results/tuning-body-lqr.md.
+    TUNED: ClassVar[dict[bool, dict[str, float]]] = {
+        True: {"deflection": 0.1, "tyre_load": 0.1, "force": 0.1},
+        False: {"deflection": 0.0, "tyre_load": 0.1, "force": 0.1},
+    }
+
+    def __init__(self, env: Any, deflection: float | None = None, tyre_load: float | None = None,
+                 force: float | None = None, mapping: str = "continuous",
+                 shaped: bool = True) -> None:  # fmt: skip
         self.config = config = body_config(env)
+        tuned = self.TUNED[bool(shaped)]
+        deflection = tuned["deflection"] if deflection is None else deflection
+        tyre_load = tuned["tyre_load"] if tyre_load is None else tyre_load
+        force = tuned["force"] if force is None else force
         if config.observation not in self.MODES:
             raise ValueError(f"BodyLQR reads the whole state, estimated or true: observation "
                              f"one of {list(self.MODES)}; got {config.observation!r}")  # fmt: skip
+        if shaped and config.observation not in self.ACCELERATIONS:
+            raise ValueError(f"the shaped BodyLQR weighs accelerations the observation "
+                             f"{config.observation!r} lacks: use one of "
+                             f"{list(self.ACCELERATIONS)}, or shaped=False")  # fmt: skip
         if mapping not in self.MAPPINGS:
             raise ValueError(f"mapping must be one of {self.MAPPINGS}; got {mapping!r}")
         self.mapping = mapping
@@ -196,7 +247,8 @@ class BodyLQR:
         if not (math.isfinite(force) and force > 0):
             raise ValueError(f"force weight must be finite and > 0; got {force}")
         self.weights = {"deflection": deflection, "tyre_load": tyre_load, "force": force}
-        self.gain = design(config, **self.weights).gain
+        self.shaped = bool(shaped)
+        self.gain = design(config, shaped=self.shaped, **self.weights).gain
         names = [name for name, _, _ in observation_names(config)]
         self.size, n = len(names), config.corners
         self.scales = np.array([scale for _, _, scale in observation_names(config)])
@@ -205,7 +257,8 @@ class BodyLQR:
         def cols(entry: str) -> list[int]:
             return [names.index(f"{c}_{entry}") for c in corner]
 
-        rates = ["heave_velocity", "pitch_rate", "roll_rate"][: self.gain.shape[1] - 3 * n]
+        k = 2 if config.kind == "half" else 3  # the body's coordinates
+        rates = ["heave_velocity", "pitch_rate", "roll_rate"][:k]
         # the state of linear_state_space: deflections, body rates, tyre deflections, wheels
         rate_columns = [names.index(r) for r in rates]
         self.state_columns = np.array(
@@ -220,15 +273,45 @@ class BodyLQR:
         self.wheel_velocity = np.array(cols("wheel_velocity"))
         self.current_columns = np.array(cols("current"))
         self.ratio = np.array(config.axles.motion_ratio).repeat(n // 2)
+        if self.shaped:
+            # the comfort signals from the corners' body accelerations: the body's
+            # accelerations by least squares (the full car's four corners hold three), then S
+            _, _, signals = comfort_signals(config)
+            a_lin = (half_car if config.kind == "half" else full_car).linear_state_space(
+                config.vehicle)[0]  # fmt: skip
+            levers = a_lin[:n, n : n + k]  # d_i' = levers_i @ body rates - v_u,i
+            self.to_signals = signals @ np.linalg.pinv(levers)
+            self.acceleration_columns = np.array(cols(self.ACCELERATIONS[config.observation]))
+        self._weighted: list[WkStates] | None = None
 
     def reset(self) -> None:
-        """Stateless."""
+        """Forget the weighting filters' states (a new episode for every car)."""
+        self._weighted = None
+
+    def state(self, values: FloatArray, episode_start: Any = None) -> FloatArray:
+        """The design's state (cars, n) from observations in physical units: the linear
+        body's and, shaped, the weighting filters' states, advanced by one period with the
+        comfort signals read now (the measured or true corner accelerations)."""
+        x = values[:, self.state_columns]
+        if not self.shaped:
+            return x
+        cars = values.shape[0]
+        if self._weighted is None or self._weighted[0].x.shape[0] != cars:
+            period = self.config.control_period
+            self._weighted = [WkStates(period, cars, WEIGHTINGS[j])
+                              for j in range(self.to_signals.shape[0])]  # fmt: skip
+        elif episode_start is not None:
+            for states in self._weighted:
+                states.reset(np.asarray(episode_start, dtype=bool).reshape(-1))
+        signals = values[:, self.acceleration_columns] @ self.to_signals.T
+        return np.hstack([x, *(states.update(signals[:, j])
+                               for j, states in enumerate(self._weighted))])  # fmt: skip
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
         obs, single = _batch(observation, self.size, "BodyLQR")
         values = obs * self.scales
-        wanted = -(values[:, self.state_columns] @ self.gain.T)  # (cars, corners) [N]
+        wanted = -(self.state(values, episode_start) @ self.gain.T)  # (cars, corners) [N]
         n = self.config.corners
         d = values[:, self.state_columns[:n]] * self.ratio
         v = (values[:, self.body_velocity] - values[:, self.wheel_velocity]) * self.ratio
@@ -250,4 +333,4 @@ class BodyLQR:
         return (action[0] if single else action), state
 
     def parameters(self) -> dict[str, Any]:
-        return {**self.weights, "mapping": self.mapping}
+        return {**self.weights, "mapping": self.mapping, "shaped": self.shaped}

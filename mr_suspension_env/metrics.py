@@ -343,22 +343,31 @@ def _accumulate(sos, sections, data, acc, defl, tyre_load, static_load, bump, po
 
 
 # ------------------------------------------------------------------ on board
-def wk_state_space() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """State space (A, B, C, D) of ISO 2631-1 Wk's high pass and weighting stages, without the
-    100 Hz band limit (it lies above the control rate's Nyquist frequency): scipy's
-    controllable canonical form of :func:`wk_analog`."""
+#: The weightings by name: their ISO 2631-1 parameters.
+WEIGHTINGS = {"Wk": WK, "We": WE}
+
+
+def wk_state_space(weighting: str = "Wk") -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """State space (A, B, C, D) of ISO 2631-1 Wk's (or ``weighting="We"``: We's) high pass
+    and weighting stages, without the 100 Hz band limit (it lies above the control rate's
+    Nyquist frequency): scipy's controllable canonical form of the analogue weighting."""
     from scipy import signal
 
-    return signal.tf2ss(*wk_analog(low_pass=False))
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"unknown weighting {weighting!r}; choose one of {list(WEIGHTINGS)}")
+    num, den = np.array([1.0]), np.array([1.0])
+    for b, a in _sections(WEIGHTINGS[weighting], low_pass=False):
+        num, den = np.polymul(num, b), np.polymul(den, a)
+    return signal.tf2ss(num, den)
 
 
 @functools.cache
-def _wk_discrete(period: float) -> tuple[FloatArray, FloatArray]:
+def _wk_discrete(period: float, weighting: str = "Wk") -> tuple[FloatArray, FloatArray]:
     """(A, b) of :func:`wk_state_space` over ``period`` [s], zero-order hold: computed once per
     period (the shaped LQR makes new states at every reset), read-only as they are shared."""
     from scipy import signal
 
-    a, b, _, _ = wk_state_space()
+    a, b, _, _ = wk_state_space(weighting)
     size = a.shape[0]
     ad, bd, *_ = signal.cont2discrete(
         (a, b, np.eye(size), np.zeros((size, 1))), period, method="zoh"
@@ -370,19 +379,20 @@ def _wk_discrete(period: float) -> tuple[FloatArray, FloatArray]:
 
 
 class WkStates:
-    """The states of :func:`wk_state_space` run on the measured body acceleration of N cars,
-    discretised exactly over the control period with the reading held (zero-order hold):
-    a weighting a car can compute on board. The shaped LQR controller feeds back these states
-    and the "kalman-wk" observation carries them (both after the reading of the same step)."""
+    """The states of :func:`wk_state_space` (Wk, or We with ``weighting="We"``) run on a
+    measured acceleration of N cars, discretised exactly over the control period with the
+    reading held (zero-order hold): a weighting a car can compute on board. The shaped LQR
+    controllers feed back these states and the "kalman-wk" observation carries them (both
+    after the reading of the same step)."""
 
-    def __init__(self, period: float, n: int) -> None:
-        self.a, self.b = _wk_discrete(period)
+    def __init__(self, period: float, n: int, weighting: str = "Wk") -> None:
+        self.a, self.b = _wk_discrete(period, weighting)
         self.x = np.zeros((n, self.a.shape[0]))
 
     def reset(self, cars: np.ndarray | slice = slice(None)) -> None:
         self.x[cars] = 0.0
 
     def update(self, acceleration: FloatArray) -> FloatArray:
-        """Advance by one period with the body accelerations [m/s^2] (N,) just read."""
+        """Advance by one period with the accelerations (N,) just read [m/s^2, rad/s^2]."""
         self.x = self.x @ self.a.T + np.asarray(acceleration, dtype=float)[:, None] * self.b
         return self.x

@@ -210,6 +210,7 @@ def test_train_refuses_bad_input_before_training(tmp_path, capsys):
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow  # about 30 s, most of it rl_zoo3's start-up in a subprocess
 def test_rl_zoo3_trains_with_our_hyperparameter_file(tmp_path):
     pytest.importorskip("rl_zoo3")
     command = [
