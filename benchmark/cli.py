@@ -261,7 +261,6 @@ def _quarter_car_policies(args: argparse.Namespace, scenarios: list) -> tuple[li
 _QUARTER_ONLY = {
     "agents_from": "mr-suspension sweep trains on the quarter car",
     "robustness": "the model-mismatch cases are the quarter car's",
-    "preview": "the road-preview sensor is the quarter car's",
 }
 
 
@@ -276,15 +275,16 @@ def _body_car_policies(
     if args.vehicle != "suv":
         raise ValueError("the half and full car are the SUV's (HalfCarParams, FullCarParams): "
                          "leave out --vehicle")  # fmt: skip
-    env_kwargs = {"damper": args.damper}
+    env_kwargs = {"damper": args.damper, "preview": args.preview}
     for scenario in scenarios:
         make_body_config(car, **env_kwargs, **scenario.env_kwargs())
-    every = list(BODY_CONTROLLERS)
+    every = [c for c in BODY_CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
     chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
     policies = passive_policies(args.currents or list(PASSIVE_CURRENTS), car)
-    policies += body_controller_policies(chosen, reference=not args.no_reference)
+    policies += body_controller_policies(chosen, reference=not args.no_reference,
+                                         preview=args.preview)  # fmt: skip
     taken: dict[str, Path | None] = {policy.name: None for policy in policies}
-    match = {"damper": args.damper, "vehicle": "suv", "preview": False, "car": car}
+    match = {"damper": args.damper, "vehicle": "suv", "preview": args.preview, "car": car}
     policies += agent_policies(args.agent, match, taken, allow_mismatch=args.allow_mismatch)
     if not args.no_shipped:
         policies += agent_policies(shipped_agents(), match, taken, shipped=True)

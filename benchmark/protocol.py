@@ -263,26 +263,33 @@ def controller_policies(
 
 #: The controllers of the half and full car by command-line name: (class, keyword arguments).
 #: All read the whole body's Kalman estimate (``observation="kalman-body"``): the quarter
-#: car's laws on each corner (their tuned gains, not tuned again for these vehicles) and
-#: "lqr", the LQR of the whole body (:class:`~mr_suspension_env.controllers.BodyLQR`, its
-#: default weights).
+#: car's laws on each corner (their tuned gains, not tuned again for these vehicles), "lqr",
+#: the LQR of the whole body (:class:`~mr_suspension_env.controllers.BodyLQR`, its tuned
+#: weights), "mpc" and "mpc-preview", its MPC (:class:`~mr_suspension_env.controllers.
+#: BodyMPC`, the LQR's weights, 0.1 s), without and with the road ahead of every wheel.
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     **{name: CONTROLLERS[name]
        for name in ("skyhook-on-off", "skyhook", "groundhook", "hybrid", "add", "sh-add")},
     "lqr": (controllers.BodyLQR, {}),
+    "mpc": (controllers.BodyMPC, {}),
+    "mpc-preview": (controllers.BodyMPC, {"preview": True}),
 }  # fmt: skip
 
 
-def body_controller_policies(names: Iterable[str], reference: bool = True) -> list[Policy]:
-    """The named controllers of the half and full car (:data:`BODY_CONTROLLERS`) and
-    (``reference``) the LQR of the whole body on the true state, ``lqr [privileged]``."""
+def body_controller_policies(names: Iterable[str], reference: bool = True,
+                             preview: bool = False) -> list[Policy]:  # fmt: skip
+    """The named controllers of the half and full car (:data:`BODY_CONTROLLERS`; those of
+    :data:`PREVIEW_CONTROLLERS` need ``preview``) and (``reference``) the LQR of the whole
+    body on the true state, ``lqr [privileged]``."""
     out = []
     for name in names:
         if name not in BODY_CONTROLLERS:
             raise ValueError(f"unknown controller {name!r} for the half and full car; choose "
                              f"from {list(BODY_CONTROLLERS)}")  # fmt: skip
+        if name in PREVIEW_CONTROLLERS and not preview:
+            raise ValueError(f"{name} reads the road-preview sensor: run compare --preview")
         cls, kwargs = BODY_CONTROLLERS[name]
-        if cls is controllers.BodyLQR:
+        if issubclass(cls, controllers.BodyLQR):
             make = lambda env, cls=cls, kw=kwargs: cls(env, **kw)  # noqa: E731
         else:
             make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731

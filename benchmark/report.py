@@ -181,7 +181,8 @@ def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
     configuration of the run."""
     if settings.get("car", "quarter") != "quarter":
         config = make_body_config(settings["car"], damper=settings.get("damper", "anfis"),
-                                  observation=policy.observation or "sensors")  # fmt: skip
+                                  observation=policy.observation or "sensors",
+                                  preview=settings.get("preview", False))  # fmt: skip
     else:
         env = {key: settings[key] for key in ("damper", "vehicle", "preview") if key in settings}
         config = make_config(observation=policy.observation, **env)

@@ -10,10 +10,12 @@ Every controller works on one observation or a batch (a vector environment's), a
 which quantities it needs (:attr:`Controller.needs`); built for an observation mode that
 lacks them, it raises and names the modes that have them. On the half and full car
 (``MRHalfCar-v0``, ``MRFullCar-v0``): :class:`PerCorner` runs a quarter-car law on each
-corner, :class:`BodyLQR` the LQR of the whole linear body.
+corner, :class:`BodyLQR` the LQR of the whole linear body, :class:`BodyMPC` its MPC (with
+road preview at every wheel).
 """
 
 from mr_suspension_env.controllers.base import Controller, Readings, env_config
+from mr_suspension_env.controllers.body_mpc import BodyMPC
 from mr_suspension_env.controllers.corners import BodyLQR, PerCorner
 from mr_suspension_env.controllers.lqr import LQR
 from mr_suspension_env.controllers.mpc import MPC
@@ -33,6 +35,7 @@ __all__ = [
     "MPC",
     "SHADD",
     "BodyLQR",
+    "BodyMPC",
     "Constant",
     "Controller",
     "Groundhook",

@@ -248,10 +248,13 @@ class BodyLQR:
             raise ValueError(f"force weight must be finite and > 0; got {force}")
         self.weights = {"deflection": deflection, "tyre_load": tyre_load, "force": force}
         self.shaped = bool(shaped)
-        self.gain = design(config, shaped=self.shaped, **self.weights).gain
-        names = [name for name, _, _ in observation_names(config)]
+        self.design = design(config, shaped=self.shaped, **self.weights)
+        self.gain = self.design.gain
+        self._entries = observation_names(config)
+        names = [name for name, _, _ in self._entries]
         self.size, n = len(names), config.corners
-        self.scales = np.array([scale for _, _, scale in observation_names(config)])
+        self.scales = np.array([scale for _, _, scale in self._entries])
+        self.lo, self.hi = config.damper.current_range
         corner = config.corner_names
 
         def cols(entry: str) -> list[int]:
@@ -307,16 +310,26 @@ class BodyLQR:
         return np.hstack([x, *(states.update(signals[:, j])
                                for j, states in enumerate(self._weighted))])  # fmt: skip
 
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
-        obs, single = _batch(observation, self.size, "BodyLQR")
-        values = obs * self.scales
-        wanted = -(self.state(values, episode_start) @ self.gain.T)  # (cars, corners) [N]
+    def damper_motion(self, values: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Each damper's displacement [m] and velocity [m/s] (cars, corners) from observations
+        in physical units."""
         n = self.config.corners
         d = values[:, self.state_columns[:n]] * self.ratio
         v = (values[:, self.body_velocity] - values[:, self.wheel_velocity]) * self.ratio
-        damper = self.config.damper
-        lo, hi = damper.current_range
+        return d, v
+
+    def desired_force(self, values: FloatArray, episode_start: Any = None) -> FloatArray:
+        """F* = -K x [N, damper axis] (cars, corners) from observations in physical units
+        (advances the weighting filters' states)."""
+        return -(self.state(values, episode_start) @ self.gain.T)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        obs, single = _batch(observation, self.size, type(self).__name__)
+        values = obs * self.scales
+        wanted = self.desired_force(values, episode_start)
+        d, v = self.damper_motion(values)
+        damper, lo, hi = self.config.damper, self.lo, self.hi
         if self.mapping == "clipped":
             measured = np.clip(values[:, self.current_columns], lo, hi).reshape(-1, 1)
             now = compiled_force(damper)(np.ascontiguousarray(d.ravel()),

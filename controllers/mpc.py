@@ -81,24 +81,24 @@ class MPC(LQR):
                 "MPC(preview=True) reads the road-preview sensor: make the environment with "
                 "preview=True (or a PreviewSpec)"
             )
-        import osqp  # the control extra's; missing, fail here rather than in the first period
-
-        self._osqp = osqp
         self.qp = _condensed(self.design, self.vehicle, dt, self.steps)
-        if self.preview:  # readings -> mean road velocity of each period (linear in them)
-            spec = self.config.preview
-            edges = np.minimum(dt * np.arange(self.steps + 1), spec.horizon)
-            at_edges = np.stack([np.interp(edges, spec.times, row) for row in np.eye(spec.points)])
-            self._road_weights = np.diff(at_edges.T, axis=0) / dt  # (H, points)
-        self._solver: Any = None
-        self._solver_cars = 0
-        #: Wall time [s] spent in OSQP and the number of its calls (one a period, or one a plan
-        #: with ``band="predicted"``), so far.
-        self.solve_seconds, self.solves = 0.0, 0
+        self.solver = BoxQP(self.qp.hessian)
+        if self.preview:
+            self._road_weights = period_velocities(self.config.preview, dt, self.steps)
+
+    @property
+    def solve_seconds(self) -> float:
+        """Wall time [s] spent in OSQP so far."""
+        return self.solver.solve_seconds
+
+    @property
+    def solves(self) -> int:
+        """OSQP's calls so far: one a period, or one a plan with ``band="predicted"``."""
+        return self.solver.solves
 
     def reset(self) -> None:
         super().reset()
-        self._solver = None
+        self.solver.reset()
 
     def plan(
         self,
@@ -120,30 +120,7 @@ class MPC(LQR):
         q = state @ self.qp.linear.T  # kN-scaled, per car
         if road is not None:
             q += road @ self.qp.road_linear.T
-        q = q.ravel()
-        lo, hi = (lower / 1e3).ravel(), (upper / 1e3).ravel()
-        if self._solver is None or self._solver_cars != cars:
-            hessian = sparse.kron(sparse.identity(cars), sparse.csc_matrix(self.qp.hessian))
-            solver = self._osqp.OSQP()
-            solver.setup(
-                sparse.triu(hessian, format="csc"), q,
-                sparse.identity(cars * self.steps, format="csc"),
-                lo, hi, eps_abs=TOLERANCE, eps_rel=TOLERANCE, verbose=False,
-            )  # fmt: skip
-            self._solver, self._solver_cars = solver, cars
-        else:
-            self._solver.update(q=q, l=lo, u=hi)
-        start = time.perf_counter()
-        result = self._solver.solve(raise_error=False)  # the status is checked below
-        self.solve_seconds += time.perf_counter() - start
-        self.solves += 1
-        status = self._osqp.SolverStatus
-        done = (status.OSQP_SOLVED, status.OSQP_SOLVED_INACCURATE, status.OSQP_MAX_ITER_REACHED,
-                status.OSQP_TIME_LIMIT_REACHED)  # fmt: skip
-        if result.info.status_val not in done:  # the box is never empty: a solver failure
-            raise RuntimeError(f"OSQP could not solve the MPC problem: {result.info.status}")
-        # an iterate stopped early may stray from the box by the solver's tolerance
-        return 1e3 * np.clip(result.x, lo, hi).reshape(cars, self.steps)
+        return 1e3 * self.solver.solve(q, lower / 1e3, upper / 1e3)
 
     def desired_force(self, x: Readings) -> FloatArray:
         """The first planned force [N, damper axis] of each car."""
@@ -163,11 +140,8 @@ class MPC(LQR):
         return planned[:, 0]
 
     def bands(self, d: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The least and largest force [N] (each the shape of d) the damper gives at the
-        displacements d [m] and velocities v [m/s] (the compiled force, sliding state)."""
-        ends = np.ascontiguousarray(np.broadcast_to([self.lo, self.hi], (d.size, 2)))
-        band = compiled_force(self.damper)(d.ravel(), v.ravel(), ends, None)
-        return band.min(axis=1).reshape(d.shape), band.max(axis=1).reshape(d.shape)
+        """The damper's force band at d [m] and v [m/s] (:func:`force_bands`)."""
+        return force_bands(self.damper, d, v)
 
     def road_ahead(self, x: Readings) -> FloatArray:
         """(cars, H): the mean road velocity [m/s] of each period of the horizon, from the
@@ -179,6 +153,69 @@ class MPC(LQR):
     def parameters(self) -> dict[str, Any]:
         return {"horizon": self.horizon, **self.weights, "shaped": self.shaped,
                 "preview": self.preview, "band": self.band}  # fmt: skip
+
+
+def force_bands(damper, d: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The least and largest force [N] (each the shape of d) ``damper`` gives at the
+    displacements d [m] and velocities v [m/s] (the compiled force, sliding state)."""
+    ends = np.ascontiguousarray(np.broadcast_to(damper.current_range, (d.size, 2)))
+    flat = (np.ascontiguousarray(np.ravel(x)) for x in (d, v))
+    band = compiled_force(damper)(*flat, ends, None)
+    return band.min(axis=1).reshape(np.shape(d)), band.max(axis=1).reshape(np.shape(d))
+
+
+def period_velocities(spec, dt: float, steps: int) -> FloatArray:
+    """(H, points): the linear map from a wheel's preview readings (``spec``'s points) to the
+    mean road velocity [m/s] of each of the horizon's H periods of ``dt``: the readings
+    interpolated linearly in time, zero beyond the sensor's horizon."""
+    edges = np.minimum(dt * np.arange(steps + 1), spec.horizon)
+    at_edges = np.stack([np.interp(edges, spec.times, row) for row in np.eye(spec.points)])
+    return np.diff(at_edges.T, axis=0) / dt
+
+
+class BoxQP:
+    """The horizon's QP of a batch of cars as one OSQP problem: for each car the least
+    u' H u / 2 + q' u over lo <= u <= hi, the cars' problems one block-diagonal problem, set up
+    for a batch size once and then updated and warm-started from the previous solution.
+    OSQP comes with the ``control`` extra."""
+
+    def __init__(self, hessian: FloatArray) -> None:
+        import osqp  # missing, fail here rather than in the first period
+
+        self._osqp, self.hessian = osqp, hessian
+        self._solver: Any = None
+        self._cars = 0
+        #: wall time [s] spent in OSQP and the number of its calls, so far
+        self.solve_seconds, self.solves = 0.0, 0
+
+    def reset(self) -> None:
+        self._solver = None
+
+    def solve(self, q: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+        """The minimisers (cars, v) for each car's linear term q and box [lo, hi] (cars, v)."""
+        cars = q.shape[0]
+        q, lo, hi = q.ravel(), lo.ravel(), hi.ravel()
+        if self._solver is None or self._cars != cars:
+            hessian = sparse.kron(sparse.identity(cars), sparse.csc_matrix(self.hessian))
+            solver = self._osqp.OSQP()
+            solver.setup(
+                sparse.triu(hessian, format="csc"), q, sparse.identity(q.size, format="csc"),
+                lo, hi, eps_abs=TOLERANCE, eps_rel=TOLERANCE, verbose=False,
+            )  # fmt: skip
+            self._solver, self._cars = solver, cars
+        else:
+            self._solver.update(q=q, l=lo, u=hi)
+        start = time.perf_counter()
+        result = self._solver.solve(raise_error=False)  # the status is checked below
+        self.solve_seconds += time.perf_counter() - start
+        self.solves += 1
+        status = self._osqp.SolverStatus
+        done = (status.OSQP_SOLVED, status.OSQP_SOLVED_INACCURATE, status.OSQP_MAX_ITER_REACHED,
+                status.OSQP_TIME_LIMIT_REACHED)  # fmt: skip
+        if result.info.status_val not in done:  # the box is never empty: a solver failure
+            raise RuntimeError(f"OSQP could not solve the MPC problem: {result.info.status}")
+        # an iterate stopped early may stray from the box by the solver's tolerance
+        return np.clip(result.x, lo, hi).reshape(cars, -1)
 
 
 class Condensed(NamedTuple):
@@ -203,39 +240,49 @@ class Condensed(NamedTuple):
 
 
 def _condensed(design, vehicle, dt: float, steps: int) -> Condensed:
-    """The QP of the horizon (:class:`Condensed`) from the ZOH discretisation of the LQR's
-    plant with the road velocity as a second input, its cost summed period by period (Q dt,
-    N dt, R dt) and the discrete LQR's cost-to-go at the horizon's end."""
+    """The quarter car's QP of the horizon: :func:`condense` of the LQR's plant with the
+    road velocity under the wheel as the disturbance."""
+    road = np.zeros((design.a.shape[0], 1))  # the road velocity enters the car's states only
+    road[:4, 0] = linear_state_space(vehicle, 0.0)[1][:, 1]
+    return condense(design, road, dt, steps)
+
+
+def condense(design, road: FloatArray, dt: float, steps: int) -> Condensed:
+    """The QP of the horizon (:class:`Condensed`) of an LQR design (its plant x' = A x + B F
+    with m damper forces F [N], its cost Q, N, R) with the road velocities w [m/s] entering
+    by ``road`` (n, r): the ZOH discretisation of both inputs, the cost summed period by
+    period (Q dt, N dt, R dt) and the discrete LQR's cost-to-go at the horizon's end. The
+    horizon's forces are stacked period by period, m a period, as are its road velocities."""
     import control
 
-    size = design.a.shape[0]
-    road = np.zeros((size, 1))  # the road velocity enters the car's states only
-    road[:4, 0] = linear_state_space(vehicle, 0.0)[1][:, 1]
-    inputs = np.hstack([design.b, road])
-    system = control.c2d(control.ss(design.a, inputs, np.eye(size), 0.0), dt)
+    size, m = design.b.shape
+    system = control.c2d(control.ss(design.a, np.hstack([design.b, road]), np.eye(size), 0.0), dt)
     a = np.asarray(system.A)
-    b, e = np.asarray(system.B)[:, :1] * 1e3, np.asarray(system.B)[:, 1:]  # per kN, per m/s
+    b, e = np.asarray(system.B)[:, :m] * 1e3, np.asarray(system.B)[:, m:]  # per kN, per m/s
     q, n, r = design.q * dt, design.n * dt * 1e3, design.r * dt * 1e6
     _, terminal, _ = control.dlqr(a, b, q, r, n)
     # x_k = A^k x_0 + sum_j A^(k-1-j) (B u_j + E w_j) for k = 0 ... steps
     powers = [np.linalg.matrix_power(a, k) for k in range(steps + 1)]
     free = np.vstack(powers)  # (steps + 1) n x n
 
-    def driven(column: FloatArray) -> FloatArray:
-        out = np.zeros(((steps + 1) * size, steps))
+    def driven(matrix: FloatArray) -> FloatArray:
+        width = matrix.shape[1]
+        out = np.zeros(((steps + 1) * size, steps * width))
         for k in range(1, steps + 1):
             for j in range(k):
-                out[k * size : (k + 1) * size, j] = (powers[k - 1 - j] @ column)[:, 0]
+                out[k * size : (k + 1) * size, j * width : (j + 1) * width] = (
+                    powers[k - 1 - j] @ matrix
+                )
         return out
 
     forced, by_road = driven(b), driven(e)
     weight = np.kron(np.eye(steps + 1), q)
     weight[-size:, -size:] = terminal
-    cross = np.zeros(((steps + 1) * size, steps))
+    cross = np.zeros(((steps + 1) * size, steps * m))
     for k in range(steps):
-        cross[k * size : (k + 1) * size, k] = n[:, 0]
+        cross[k * size : (k + 1) * size, k * m : (k + 1) * m] = n
     hessian = 2 * (forced.T @ weight @ forced + forced.T @ cross + cross.T @ forced
-                   + float(r[0, 0]) * np.eye(steps))  # fmt: skip
+                   + np.kron(np.eye(steps), r))  # fmt: skip
     linear = 2 * (forced.T @ weight @ free + cross.T @ free)
     road_linear = 2 * (forced.T @ weight @ by_road + cross.T @ by_road)
     return Condensed(hessian, linear, road_linear, free, forced, by_road)

@@ -69,6 +69,11 @@ def test_tracks_start_level_and_reseed_reproducibly() -> None:
     road.reset(np.random.default_rng(3))
     np.testing.assert_array_equal(road.grid(100.0, 1.5), first)
     assert first.shape == (2, 2, road.nodes(100.0))
+    # a grid reaching further ahead holds the same realisation, extended periodically
+    longer = road.grid(100.0, 1.5, ahead=600.0)
+    np.testing.assert_array_equal(longer[..., : first.shape[2]], first)
+    period = 1 << (road.nodes(100.0) - 1).bit_length()
+    np.testing.assert_array_equal(longer[..., period : period + 10], longer[..., :10])
 
 
 def test_same_tracks_of_the_filter_road_are_its_nodes_and_profile() -> None:

@@ -17,6 +17,7 @@ from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.outputs import PREVIEW_SCALE
 from mr_suspension_env.engine.params import pack_body
 from mr_suspension_env.engine.period import BOUNDS
 from mr_suspension_env.envs.body_spec import (
@@ -28,8 +29,10 @@ from mr_suspension_env.envs.body_spec import (
     BodyCarConfig,
     body_rates,
     corner_config,
+    mode_entries,
     observation_names,
 )
+from mr_suspension_env.envs.preview import TrackPreview
 from mr_suspension_env.estimation import kalman_observation, quarter_car_estimator, readings
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, comfort_label
 from mr_suspension_env.vehicle.body import X_SIZE
@@ -46,11 +49,12 @@ class BodyCarBatch:
         corners, states = config.corners, config.damper.state_size
         self.state = np.zeros((self.n, bp.BS_SIZE + corners * states))
         self.keys = np.zeros((self.n, bp.BK_SIZE), dtype=np.uint64)
-        self.grid = np.zeros((self.n, 2, 2, config.road.nodes(config.ride_length)))
+        reach = config.ride_length + config.preview_reach
+        self.grid = np.zeros((self.n, 2, 2, config.road.nodes(reach)))
         self.out = np.zeros((self.n, bp.BQ_SIZE))
         self.work = np.zeros((self.n, 1 + corners, width))
         self.observation_names = tuple(name for name, _, _ in observation_names(config))
-        core = observation_names(config, ESTIMATED.get(config.observation))
+        core = mode_entries(config, ESTIMATED.get(config.observation, config.observation))
         self._columns = np.array([column for _, column, _ in core])
         self._scales = np.array([scale for _, _, scale in core])
         #: the scales of the body's estimated rates ("kalman-body")
@@ -63,13 +67,15 @@ class BodyCarBatch:
                                for c in range(config.corners)]  # fmt: skip
         elif config.observation == "kalman-body":
             self.estimator = body_estimator(config, self.n)
+        #: the road-preview sensor (None without one)
+        self.preview = None if config.preview is None else TrackPreview(config, self.n)
         self._fixed_grid = None if config.road.is_random else self._road_grid()
         self.kernels = kernels(form_name(config.damper))
         self._announce = True
 
     def _road_grid(self) -> FloatArray:
         config = self.config
-        return config.road.grid(config.ride_length, config.track_width)
+        return config.road.grid(config.ride_length, config.track_width, config.preview_reach)
 
     def reset(self, index: int | Sequence[int], rng: Generator | Sequence[Generator]) -> None:
         """Cars ``index`` at rest at static equilibrium, coils off, t = 0, each on a new road
@@ -94,9 +100,9 @@ class BodyCarBatch:
             )
             gyro = config.gyro_offset * generator.standard_normal(bp.GYRO_SIZE)
             self.keys[car] = key, 0
-            for estimator in (*self.estimators, self.estimator):
-                if estimator is not None:
-                    estimator.reset(car)
+            for per_car in (*self.estimators, self.estimator, self.preview):
+                if per_car is not None:
+                    per_car.reset(car)
             self.state[car, bias : bias + bp.SENSOR_SIZE * config.corners] = offsets.ravel()
             self.state[car, bp.BS.gyro_bias : bp.BS.gyro_bias + bp.GYRO_SIZE] = gyro
 
@@ -110,6 +116,16 @@ class BodyCarBatch:
         return observations[0] if np.ndim(index) == 0 else observations
 
     def observations(self, cars: np.ndarray | slice = slice(None)) -> FloatArray:
+        """The observations of ``cars`` at their present state; with the road-preview sensor,
+        its readings after them (read now: call once per step)."""
+        observed = self._mode_observations(cars)
+        if self.preview is None:
+            return observed
+        times = self.state[cars, bp.BS.time]
+        ahead = self.preview.read(self.grid, times, self.keys[cars, bp.BK_SENSOR], cars)
+        return np.hstack([observed, ahead / PREVIEW_SCALE])
+
+    def _mode_observations(self, cars: np.ndarray | slice) -> FloatArray:
         core = self.out[cars][:, self._columns] / self._scales
         if self.config.observation not in ESTIMATED:
             return core

@@ -44,12 +44,18 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     ``observation="sensors"`` (default): per corner the body accelerometer over the corner
     (5 m/s^2), the hub accelerometer (50 m/s^2), the height sensor (0.05 m) and its rate over
     the step (0.5 m/s), the coil current (0.8 A); then the gyro's pitch rate (0.2 rad/s) and,
-    on the full car, roll rate. Noise and offsets as the quarter car's sensors
+    on the full car, roll rate (``measured_pitch_rate``, ``measured_roll_rate``). Noise and
+    offsets as the quarter car's sensors
     (:mod:`mr_suspension_env.sensors`), the gyro's :data:`GYRO_NOISE`, :data:`GYRO_OFFSET`;
     ``sensor_noise=False`` reads exactly.
 
+    ``observation="kalman-body"``: the Kalman filter of the whole linear body on every sensor
+    and the gyro (:mod:`mr_suspension_env.body_estimation`): per corner the quarter car's
+    "kalman" entries (estimated deflection, body velocity over the corner, tyre deflection,
+    wheel velocity; the two accelerometers' readings, the current), then the estimated heave
+    velocity, pitch and roll rates, then the gyro's readings.
     ``observation="kalman"``: per corner a quarter car's Kalman filter on the corner's three
-    sensors (the quarter car's "kalman" entries), then the gyro's rates.
+    sensors (the same entries), then the gyro's readings.
     ``observation="full"``: the state of the linear model (per corner the quarter car's "full"
     entries: deflection, body velocity over the corner, tyre deflection, wheel velocity, current;
     then heave velocity, pitch and roll rates).
@@ -60,6 +66,11 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     (0.8 A): the quarter car's "privileged" entries; then heave velocity (0.5 m/s), pitch and
     roll rates (0.2 rad/s), heave (5 m/s^2), pitch and roll (5 rad/s^2) accelerations (no roll
     on the half car). True values, for reference controllers.
+
+    With ``preview`` (True, a :class:`~mr_suspension_env.sensors.PreviewSpec` or a dict of its
+    fields) the road-preview sensor's readings follow, corner by corner: the road elevation
+    ahead of each wheel at the spec's times (``<corner>_road_ahead_<j>``, 0.05 m), with white
+    noise (:class:`~mr_suspension_env.envs.preview.TrackPreview`).
 
     ## Rewards
     Named terms (``info["reward_terms"]``, weights by ``reward_weights``), each -weight x its
@@ -83,7 +94,7 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     ``road_kwargs``, ``tracks`` (:data:`TRACKS`: "isotropic", the full car's default on an ISO
     road, "identical", "left", "right"), ``vehicle`` (a HalfCarParams or FullCarParams),
     ``episode_length``, ``control_period``, ``substeps``, ``reward_weights``, ``observation``,
-    ``action_mode``, ``sensor_noise``. Unknown keywords raise TypeError.
+    ``action_mode``, ``sensor_noise``, ``preview``. Unknown keywords raise TypeError.
 
     ## Info
     Every step, per corner (arrays over the corners): ``suspension_deflection`` [m], the body's

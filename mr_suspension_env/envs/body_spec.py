@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from mr_suspension_env.dampers import DamperModel, make_damper
 from mr_suspension_env.engine import body_records as bp
-from mr_suspension_env.engine.outputs import observation_table
+from mr_suspension_env.engine.outputs import PREVIEW_SCALE, observation_table
 from mr_suspension_env.envs.spec import (
     ACTION_MODES,
     _number,
@@ -25,7 +25,7 @@ from mr_suspension_env.envs.spec import (
 from mr_suspension_env.estimation import DESIGN_ROAD_CLASS
 from mr_suspension_env.roads import FlatRoad, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
-from mr_suspension_env.sensors import SensorSpec, make_sensors
+from mr_suspension_env.sensors import PreviewSpec, SensorSpec, make_preview, make_sensors
 from mr_suspension_env.vehicle.full_car import CORNERS, FullCarParams
 from mr_suspension_env.vehicle.half_car import AXLES, HalfCarParams
 
@@ -65,6 +65,8 @@ class BodyCarConfig:
     sensors: SensorSpec
     gyro_noise: float
     gyro_offset: float
+    #: the road-preview sensor of every wheel (None: none)
+    preview: PreviewSpec | None = None
 
     @property
     def axles(self) -> HalfCarParams:
@@ -91,6 +93,11 @@ class BodyCarConfig:
     def ride_length(self) -> float:
         """The road [m] an episode's front wheels cover, with a margin (:data:`ROAD_MARGIN`)."""
         return self.road.speed * (self.episode_length + 2 * self.control_period) + ROAD_MARGIN
+
+    @property
+    def preview_reach(self) -> float:
+        """How far [m] the preview sensor reads ahead of the front wheels (0 without one)."""
+        return 0.0 if self.preview is None else self.road.speed * self.preview.horizon
 
 
 def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
@@ -151,6 +158,7 @@ def make_body_config(
     observation: str = "sensors",
     action_mode: str = "normalized",
     sensor_noise: bool | SensorSpec | Mapping[str, Any] = True,
+    preview: bool | PreviewSpec | Mapping[str, Any] | None = None,
 ) -> BodyCarConfig:
     """Resolve and check a half (``kind="half"``) or full car's (``"full"``) arguments."""
     if kind not in KINDS:
@@ -185,6 +193,7 @@ def make_body_config(
         sensors=sensors,
         gyro_noise=0.0 if exact else GYRO_NOISE,
         gyro_offset=0.0 if exact else GYRO_OFFSET,
+        preview=make_preview(preview),
     )
 
 
@@ -256,17 +265,26 @@ FLAGS = frozenset({"out_of_domain", "action_clipped"})
 BODY_FIGURES = ("vibration_total_value", "pitch_weighted_rms", "roll_weighted_rms")
 
 
-def observation_names(
-    config: BodyCarConfig, mode: str | None = None
-) -> tuple[tuple[str, int, float], ...]:
-    """The observation entries of ``config`` (or of ``mode``): (name, output column, scale),
-    the corners' entries corner by corner (``front_left_measured_deflection``, ...), then the
-    body's (a
-    half car has no roll). The "kalman" entries of an estimate have no output column (-1)."""
-    mode = config.observation if mode is None else mode
+def observation_names(config: BodyCarConfig) -> tuple[tuple[str, int, float], ...]:
+    """The observation entries of ``config``: (name, output column, scale), the corners'
+    entries corner by corner (``front_left_measured_deflection``, ...), then the body's (a
+    half car has no roll), then with the preview sensor its readings ahead of each wheel
+    (``front_left_road_ahead_0``, ... at the times of ``PreviewSpec.times``, corner by
+    corner). Entries the core does not compute (estimates, preview) have no column (-1)."""
+    entries = mode_entries(config, config.observation)
+    if config.preview is None:
+        return entries
+    ahead = [(f"{corner}_road_ahead_{j}", -1, PREVIEW_SCALE) for corner in config.corner_names
+             for j in range(config.preview.points)]  # fmt: skip
+    return (*entries, *ahead)
+
+
+def mode_entries(config: BodyCarConfig, mode: str) -> tuple[tuple[str, int, float], ...]:
+    """The entries of the observation ``mode`` (:func:`observation_names` without the
+    preview)."""
     if mode in ESTIMATED:
         corner_part = [(name, -1, scale) for name, scale in KALMAN_ENTRIES]
-        sensors = observation_names(config, ESTIMATED[mode])
+        sensors = mode_entries(config, ESTIMATED[mode])
         body_part = sensors[config.corners * SENSOR_ENTRIES :]  # the gyro's, after the corners
         if mode == "kalman-body":
             body_part = (*((name, -1, scale) for name, _, scale in body_rates(config)),

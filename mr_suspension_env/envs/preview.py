@@ -23,6 +23,9 @@ from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs.spec import EnvConfig
 from mr_suspension_env.roads import interpolate_periodic
 from mr_suspension_env.roads.iso8608 import filter_nodes
+from mr_suspension_env.roads.spline import hermite
+from mr_suspension_env.roads.tracks import ELEVATION, SLOPE
+from mr_suspension_env.vehicle import body
 
 #: The first pair number of the preview's noise in a car's sensor stream: far beyond the pairs
 #: of the other sensors' readings (one a period).
@@ -80,5 +83,50 @@ class RoadPreview:
             + count[:, None] * np.uint64(spec.points)
             + np.arange(spec.points, dtype=np.uint64)
         )
+        self._readings[cars] += np.uint64(1)
+        return elevation + spec.noise * normal_pairs(keys[:, None], pairs)[0]
+
+
+class TrackPreview:
+    """The road-preview sensor of N half or full cars: the elevation [m] ahead of every wheel
+    at the spec's times, from the car's road grid (the road its wheels meet), each reading
+    with white noise from the car's sensor stream, as :class:`RoadPreview`'s.
+
+    A rear wheel's road is the front wheel's a wheelbase later: a car knows it from its front
+    sensor's earlier readings. The sensor gives it as a reading of its own, with noise drawn
+    afresh (a car remembering its front readings would repeat their noise)."""
+
+    def __init__(self, config: Any, n_cars: int) -> None:
+        self.spec, self.speed, self.dx = config.preview, config.road.speed, config.road.dx
+        block = body.pack(config.vehicle)
+        corners = [body.corner(c) for c in range(config.corners)]
+        self.tracks = np.array([int(block[k + body.CORNER.track]) for k in corners])
+        self.behind = np.array([block[k + body.CORNER.behind] for k in corners])
+        self._readings = np.zeros(n_cars, dtype=np.uint64)
+
+    def reset(self, cars: np.ndarray) -> None:
+        self._readings[cars] = 0
+
+    def read(
+        self, grid: FloatArray, times: FloatArray, keys: FloatArray, cars: np.ndarray | slice
+    ) -> FloatArray:
+        """(k, corners * points): the readings of ``cars`` (their rows of the batch's road
+        ``grid`` and sensor ``keys``) at their times ``times`` (k,) [s], corner by corner."""
+        spec = self.spec
+        ahead = np.asarray(times, dtype=float)[:, None, None] + spec.times
+        x = self.speed * ahead - self.behind[:, None]  # (k, corners, points) [m]
+        u = np.maximum(x, 0.0) / self.dx
+        k = np.minimum(np.floor(u).astype(np.int64), grid.shape[3] - 2)
+        rows = grid[cars][:, self.tracks]  # (k, corners, 2, nodes)
+        node = np.take_along_axis(rows, k[:, :, None, :], axis=3)
+        after = np.take_along_axis(rows, k[:, :, None, :] + 1, axis=3)
+        elevation, _ = hermite.py_func(u - k, node[:, :, ELEVATION], after[:, :, ELEVATION],
+                                       node[:, :, SLOPE], after[:, :, SLOPE], self.dx)  # fmt: skip
+        elevation = np.where(x < 0.0, 0.0, elevation).reshape(len(elevation), -1)  # level before
+        if spec.noise == 0.0:
+            return elevation
+        count = self._readings[cars]
+        width = np.uint64(elevation.shape[1])
+        pairs = NOISE_STREAM + count[:, None] * width + np.arange(width, dtype=np.uint64)
         self._readings[cars] += np.uint64(1)
         return elevation + spec.noise * normal_pairs(keys[:, None], pairs)[0]

@@ -67,9 +67,11 @@ class TrackRoad(ABC):
         return math.ceil(length / self.dx) + 2
 
     @abstractmethod
-    def grid(self, length: float, track_width: float) -> FloatArray:
-        """(2, 2, nodes(length)) array: each track's elevation [m] and slope at x = k dx, for a
-        car whose tracks lie ``track_width`` [m] apart."""
+    def grid(self, length: float, track_width: float, ahead: float = 0.0) -> FloatArray:
+        """(2, 2, nodes(length + ahead)) array: each track's elevation [m] and slope at
+        x = k dx, for a car whose tracks lie ``track_width`` [m] apart. The realisation is
+        the one of a ride of ``length`` [m]; ``ahead`` [m] extends the grid past it (what a
+        preview sensor reads at the ride's end) without changing it."""
 
     @property
     def is_random(self) -> bool:
@@ -131,8 +133,8 @@ class SameTracks(TrackRoad):
     def iso_road(self) -> ISO8608Base | None:
         return self.road if isinstance(self.road, ISO8608Base) else None
 
-    def grid(self, length: float, track_width: float) -> FloatArray:
-        track = _sampled(self.road, self.nodes(length), self.dx)
+    def grid(self, length: float, track_width: float, ahead: float = 0.0) -> FloatArray:
+        track = _sampled(self.road, self.nodes(length + ahead), self.dx)
         return np.stack([track, track])
 
 
@@ -172,8 +174,8 @@ class SidedTracks(TrackRoad):
     def iso_road(self) -> ISO8608Base | None:
         return next((r for r in (self.left, self.right) if isinstance(r, ISO8608Base)), None)
 
-    def grid(self, length: float, track_width: float) -> FloatArray:
-        count = self.nodes(length)
+    def grid(self, length: float, track_width: float, ahead: float = 0.0) -> FloatArray:
+        count = self.nodes(length + ahead)
         level = np.zeros((2, count))
         return np.stack([level if road is None else _sampled(road, count, self.dx)
                          for road in (self.left, self.right)])  # fmt: skip
@@ -229,12 +231,13 @@ class ISO8608Tracks(TrackRoad):
         """Each track's displacement PSD [m^3] (:meth:`ISO8608Road.psd`)."""
         return self.single.psd(n)
 
-    def grid(self, length: float, track_width: float) -> FloatArray:
+    def grid(self, length: float, track_width: float, ahead: float = 0.0) -> FloatArray:
         if self._seed is None:
             raise RuntimeError("call reset(rng) before reading an ISO 8608 road")
         _positive("track_width [m]", track_width)
-        count = self.nodes(length)
-        size = 1 << max(count - 1, 1).bit_length()
+        # the period: past the ride's nodes (the grid ahead of it repeats the realisation)
+        size = 1 << max(self.nodes(length) - 1, 1).bit_length()
+        count = self.nodes(length + ahead)
         rng = np.random.default_rng(self._seed)
         dn = 1.0 / (size * self.dx)
         n = np.arange(size // 2 + 1) * dn
@@ -243,7 +246,8 @@ class ISO8608Tracks(TrackRoad):
         gamma = isotropic_coherence(n, track_width)
         common = _harmonic(np.sqrt(power * (1 + gamma) / 2), rng, n, size, self.dx)
         difference = _harmonic(np.sqrt(power * (1 - gamma) / 2), rng, n, size, self.dx)
-        tracks = np.stack([common + difference, common - difference])[:, :, :count]
+        tracks = np.stack([common + difference, common - difference])
+        tracks = tracks[:, :, np.arange(count) % size]
         tracks[:, ELEVATION] -= tracks[:, ELEVATION, :1]  # start level
         return tracks
 

@@ -52,6 +52,16 @@ def test_a_ride_is_paired_and_equals_single_environments():
     assert not np.allclose(metrics["add"]["weighted_rms"], metrics["0.0 A"]["weighted_rms"])
 
 
+def test_a_tiny_full_car_compare_with_preview_runs_the_preview_mpc(tmp_path):
+    run = ["compare", "--no-progress", "--scenarios", "full:C@20", "--seeds", "2",
+           "--episode-length", "0.3", "--currents", "0,0.8", "--controllers", "mpc,mpc-preview",
+           "--no-reference", "--preview", "--out", str(tmp_path)]  # fmt: skip
+    assert main(run) == 0
+    result = json.loads((tmp_path / "results.json").read_text())
+    assert [p["name"] for p in result["policies"]] == ["0.0 A", "0.8 A", "mpc", "mpc-preview"]
+    assert result["settings"]["preview"] is True
+
+
 def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
     run = ["compare", "--no-progress", "--scenarios", "half:C@20", "--seeds", "2",
            "--episode-length", "0.5", "--currents", "0,0.8", "--controllers", "add",
@@ -72,7 +82,8 @@ def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):
     (["--scenarios", "full:C@20", "--robustness"], "quarter car only"),
     (["--scenarios", "full:C@20", "--agents-from", "x"], "quarter car only"),
     (["--scenarios", "full:C@20", "--vehicle", "compact"], "SUV"),
-    (["--scenarios", "full:C@20", "--controllers", "mpc"], "unknown controller"),
+    (["--scenarios", "full:C@20", "--controllers", "lqr-clipped"], "unknown controller"),
+    (["--scenarios", "full:C@20", "--controllers", "mpc-preview"], "--preview"),
 ])  # fmt: skip
 def test_body_compare_refuses_what_it_cannot_run(args, words, capsys):
     assert main(["compare", "--no-progress", *args]) == 2

@@ -272,3 +272,42 @@ def test_the_ride_refuses_to_outrun_its_road():
     with pytest.raises(RuntimeError, match="outran its road"):
         for _ in range(200):  # 2 s on a grid of 0.05 s and a 5 m margin: the batch unchecked
             env.batch.step(np.zeros((1, 2)))
+
+
+@pytest.mark.parametrize("car", ["MRHalfCar-v0", "MRFullCar-v0"])
+def test_the_preview_reads_the_road_each_wheel_meets_later(car):
+    """Noiseless, a wheel's reading j periods ahead is the road under it j periods later (the
+    road from the wheel's height less its tyre deflection), on a bump at 10 m/s; the rear
+    wheels' readings are their own road, a wheelbase behind the front's."""
+    env = gym.make(car, observation="privileged", road="bump", speed=10.0,
+                   preview={"noise": 0.0, "points": 11, "horizon": 0.2}).unwrapped  # fmt: skip
+    corners = env.config.corners
+    names = env.observation_names
+    assert names[-1] == f"{env.config.corner_names[-1]}_road_ahead_10"
+    assert env.observation_space.shape == (len(names),)
+    env.reset(seed=0)
+    readings, roads = [], []
+    for _ in range(150):
+        obs = env.step(np.zeros(corners, dtype=np.float32))[0]
+        readings.append(obs[-corners * 11 :].reshape(corners, 11) * 0.05)  # PREVIEW_SCALE
+        wheels = env.batch.x[0, 3 : 3 + corners]  # vehicle.body.X: heave, pitch, roll, wheels
+        tyre = env.batch.out[0, bp.BQ.tyre_deflection : bp.BQ.tyre_deflection + corners]
+        roads.append(wheels - tyre)
+    readings, roads = np.array(readings), np.array(roads)
+    for j in range(11):  # 0.02 s apart: two periods
+        np.testing.assert_allclose(readings[:100, :, j], roads[2 * j : 100 + 2 * j], atol=1e-12)
+    assert np.abs(roads).max(axis=0).min() > 0.04  # every wheel met the bump
+
+
+def test_a_car_with_the_preview_sensor_rides_the_road_of_one_without():
+    """The preview sensor reads further ahead than the ride: the road grid reaches further,
+    the realisation is the same (the pairing of runs with and without --preview)."""
+    rides = []
+    for preview in (None, {"horizon": 2.0}):
+        env = gym.make("MRFullCar-v0", episode_length=1.0, preview=preview).unwrapped
+        env.reset(seed=7)
+        done = False
+        while not done:
+            *_, done, info = env.step(np.zeros(4, dtype=np.float32))
+        rides.append(info["episode_metrics"]["weighted_rms"])
+    assert rides[0] == rides[1]
