@@ -263,13 +263,18 @@ def controller_policies(
 
 #: The controllers of the half and full car by command-line name: (class, keyword arguments).
 #: All read the whole body's Kalman estimate (``observation="kalman-body"``): the quarter
-#: car's laws on each corner (their tuned gains, not tuned again for these vehicles), "lqr",
+#: car's laws on each corner (``PerCorner``) with gains tuned on the full car
+#: (``experiments/tune_controllers.py --car full``, seeds 0-15: results/tuning-full.md), "lqr",
 #: the LQR of the whole body (:class:`~mr_suspension_env.controllers.BodyLQR`, its tuned
 #: weights), "mpc" and "mpc-preview", its MPC (:class:`~mr_suspension_env.controllers.
 #: BodyMPC`, the LQR's weights, 0.1 s), without and with the road ahead of every wheel.
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
-    **{name: CONTROLLERS[name]
-       for name in ("skyhook-on-off", "skyhook", "groundhook", "hybrid", "add", "sh-add")},
+    "skyhook-on-off": (controllers.SkyhookOnOff, {"on_current": 0.1}),
+    "skyhook": (controllers.Skyhook, {"c_sky": 3000.0}),
+    "groundhook": (controllers.Groundhook, {"c_gnd": 500.0}),
+    "hybrid": (controllers.HybridSkyGround, {"c": 3000.0, "alpha": 0.9}),
+    "add": (controllers.ADD, {"on_current": 0.3}),
+    "sh-add": (controllers.SHADD, {"alpha": 2 * math.pi, "on_current": 0.3}),
     "lqr": (controllers.BodyLQR, {}),
     "mpc": (controllers.BodyMPC, {}),
     "mpc-preview": (controllers.BodyMPC, {"preview": True}),

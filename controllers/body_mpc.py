@@ -26,7 +26,6 @@ import numpy as np
 from mr_suspension_env.controllers.corners import DISCOUNT, BodyLQR
 from mr_suspension_env.controllers.mpc import BoxQP, condense, force_bands, period_velocities
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.vehicle import full_car, half_car
 
 
 class BodyMPC(BodyLQR):
@@ -48,9 +47,8 @@ class BodyMPC(BodyLQR):
         if self.preview and config.preview is None:
             raise ValueError("BodyMPC(preview=True) reads the road-preview sensor: make the "
                              "environment with preview=True (or a PreviewSpec)")  # fmt: skip
-        model = half_car if config.kind == "half" else full_car
         road = np.zeros((self.design.a.shape[0], n))  # the road velocities move the car only
-        linear = model.linear_state_space(config.vehicle)[1]
+        linear = config.linear_state_space()[1]
         road[: linear.shape[0]] = linear[:, n:]
         # the plant as the LQR designs on it, discounted (corners.DISCOUNT: the full car's road
         # warp is a mode at 0 that no damper moves, whose cost-to-go is otherwise ill-posed)

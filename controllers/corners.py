@@ -31,8 +31,8 @@ from mr_suspension_env.controllers.base import Controller, as_action
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
-from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, WkStates, wk_state_space
-from mr_suspension_env.vehicle import body, full_car, half_car
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, WeightingStates, weighting_state_space
+from mr_suspension_env.vehicle import body
 
 #: The body car's modes whose corners' entries are a quarter car's mode: the quarter car's
 #: mode of each.
@@ -137,11 +137,9 @@ def comfort_signals(config: BodyCarConfig) -> tuple[FloatArray, FloatArray, Floa
     x, the damper forces F): the seat's vertical acceleration, then the pitch and roll
     accelerations times ISO 2631-1's seat factors [m/s^2]; and S (k, k) that makes them
     from the body's accelerations (heave, pitch, roll), s = S q''."""
-    vehicle, n = config.vehicle, config.corners
-    model = half_car if config.kind == "half" else full_car
-    _, _, c, d = model.linear_state_space(vehicle)
-    k = c.shape[0] - 3 * n  # the body's coordinates
-    seat = body.pack(vehicle)[body.BODY.seat : body.BODY.seat + k]
+    n, k = config.corners, config.coordinates
+    _, _, c, d = config.linear_state_space()
+    seat = body.pack(config.vehicle)[body.BODY.seat : body.BODY.seat + k]
     factors = np.array([1.0, SEAT_ROTATION_FACTORS["pitch"], SEAT_ROTATION_FACTORS["roll"]])[:k]
     signals = np.vstack([seat, np.diag(factors)[1:]])
     return signals @ c[:k], signals @ d[:k, :n], signals
@@ -163,14 +161,12 @@ def design(config: BodyCarConfig, deflection: float, tyre_load: float, force: fl
     import control
     from scipy.linalg import block_diag
 
-    n = config.corners
-    model = half_car if config.kind == "half" else full_car
-    a, b, c, d = model.linear_state_space(config.vehicle)
-    k = c.shape[0] - 3 * n
+    n, k = config.corners, config.coordinates
+    a, b, c, d = config.linear_state_space()
     b_f = b[:, :n]
     cs, ds, _ = comfort_signals(config)
     if shaped:  # w_j' = A_j w_j + B_j s_j, weighted s_j = C_j w_j + D_j s_j
-        stages = [wk_state_space(WEIGHTINGS[j]) for j in range(k)]
+        stages = [weighting_state_space(WEIGHTINGS[j]) for j in range(k)]
         a_w = block_diag(*(stage[0] for stage in stages))
         b_w = block_diag(*(stage[1] for stage in stages))
         c_w = block_diag(*(stage[2] for stage in stages))
@@ -207,7 +203,11 @@ class BodyLQR:
     comfort signals through ISO 2631-1 Wk and We (:func:`design`); the controller runs the
     weightings on board, on the comfort signals made from the corners' body accelerations
     (measured on "kalman-body", true on "privileged"; "full" has none: ``shaped=False``
-    there), one set of filter states per car, reset by :meth:`reset` and ``episode_start``."""
+    there), one set of filter states per car, reset by :meth:`reset` and ``episode_start``.
+    The measured accelerations carry the sensors' offsets: the weightings' outputs reject a
+    constant one, their states do not, so an offset of 0.05 m/s^2 (the default sensors')
+    leaves a steady error of the order of 10 N in the desired forces, as in the quarter car's
+    shaped LQR."""
 
     MAPPINGS = ("continuous", "clipped")
     #: the modes that hold the whole state: the body filter's estimate and the true state
@@ -232,11 +232,12 @@ class BodyLQR:
         tyre_load = tuned["tyre_load"] if tyre_load is None else tyre_load
         force = tuned["force"] if force is None else force
         if config.observation not in self.MODES:
-            raise ValueError(f"BodyLQR reads the whole state, estimated or true: observation "
-                             f"one of {list(self.MODES)}; got {config.observation!r}")  # fmt: skip
+            raise ValueError(f"{type(self).__name__} reads the whole state, estimated or true: "
+                             f"observation one of {list(self.MODES)}; got "
+                             f"{config.observation!r}")  # fmt: skip
         if shaped and config.observation not in self.ACCELERATIONS:
-            raise ValueError(f"the shaped BodyLQR weighs accelerations the observation "
-                             f"{config.observation!r} lacks: use one of "
+            raise ValueError(f"the shaped {type(self).__name__} weighs accelerations the "
+                             f"observation {config.observation!r} lacks: use one of "
                              f"{list(self.ACCELERATIONS)}, or shaped=False")  # fmt: skip
         if mapping not in self.MAPPINGS:
             raise ValueError(f"mapping must be one of {self.MAPPINGS}; got {mapping!r}")
@@ -260,8 +261,7 @@ class BodyLQR:
         def cols(entry: str) -> list[int]:
             return [names.index(f"{c}_{entry}") for c in corner]
 
-        k = 2 if config.kind == "half" else 3  # the body's coordinates
-        rates = ["heave_velocity", "pitch_rate", "roll_rate"][:k]
+        rates = ["heave_velocity", "pitch_rate", "roll_rate"][: config.coordinates]
         # the state of linear_state_space: deflections, body rates, tyre deflections, wheels
         rate_columns = [names.index(r) for r in rates]
         self.state_columns = np.array(
@@ -280,12 +280,9 @@ class BodyLQR:
             # the comfort signals from the corners' body accelerations: the body's
             # accelerations by least squares (the full car's four corners hold three), then S
             _, _, signals = comfort_signals(config)
-            a_lin = (half_car if config.kind == "half" else full_car).linear_state_space(
-                config.vehicle)[0]  # fmt: skip
-            levers = a_lin[:n, n : n + k]  # d_i' = levers_i @ body rates - v_u,i
-            self.to_signals = signals @ np.linalg.pinv(levers)
+            self.to_signals = signals @ np.linalg.pinv(config.levers)
             self.acceleration_columns = np.array(cols(self.ACCELERATIONS[config.observation]))
-        self._weighted: list[WkStates] | None = None
+        self._weighted: list[WeightingStates] | None = None
 
     def reset(self) -> None:
         """Forget the weighting filters' states (a new episode for every car)."""
@@ -301,7 +298,7 @@ class BodyLQR:
         cars = values.shape[0]
         if self._weighted is None or self._weighted[0].x.shape[0] != cars:
             period = self.config.control_period
-            self._weighted = [WkStates(period, cars, WEIGHTINGS[j])
+            self._weighted = [WeightingStates(period, cars, WEIGHTINGS[j])
                               for j in range(self.to_signals.shape[0])]  # fmt: skip
         elif episode_start is not None:
             for states in self._weighted:

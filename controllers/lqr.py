@@ -13,7 +13,7 @@ states of Wk's weighting stages (high pass, acceleration-velocity transition, up
 the 100 Hz band limit lies above the control rate's Nyquist frequency and is left out).
 The body acceleration depends on F directly (a_s = C x + D F), so the cost has the cross term
 N; :func:`design` hands Q, R and N to ``control.lqr``. The controller runs the Wk stages
-on the measured body acceleration itself (:class:`mr_suspension_env.metrics.WkStates`:
+on the measured body acceleration itself (:class:`mr_suspension_env.metrics.WeightingStates`:
 exactly discretised, zero-order hold at the control period), one filter state per car.
 
 The desired force F* = -K x reaches the damper in one of two ways:
@@ -35,7 +35,7 @@ import numpy as np
 from mr_suspension_env.controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force
-from mr_suspension_env.metrics import WkStates, wk_state_space
+from mr_suspension_env.metrics import WeightingStates, weighting_state_space
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 
 STATE = ("suspension_deflection", "body_velocity", "tyre_deflection", "wheel_velocity")
@@ -66,7 +66,7 @@ def design(
     a_u, b_u = a, b[:, :1]
     c_acc, d_acc = c[:1], d[:1, :1]
     if shaped:
-        aw, bw, cw, dw = wk_state_space()
+        aw, bw, cw, dw = weighting_state_space()
         nw = aw.shape[0]
         a_u = np.block([[a, np.zeros((4, nw))], [bw @ c_acc, aw]])
         b_u = np.vstack([b[:, :1], bw @ d_acc])
@@ -127,7 +127,7 @@ class LQR(Controller):
         super().__init__(env)
         self.design = design(self.vehicle, shaped=self.shaped, **self.weights)
         self.gain = self.design.gain[0]
-        self._wk: WkStates | None = None
+        self._wk: WeightingStates | None = None
 
     @property
     def needs(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -148,7 +148,7 @@ class LQR(Controller):
         if self.shaped:
             accel = x["body_acceleration"]
             if self._wk is None or self._wk.x.shape[0] != accel.shape[0]:
-                self._wk = WkStates(self.config.control_period, accel.shape[0])
+                self._wk = WeightingStates(self.config.control_period, accel.shape[0])
             state = np.hstack([state, self._wk.update(accel)])
         return state
 

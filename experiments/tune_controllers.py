@@ -11,11 +11,18 @@ on the same roads (paired means of the per-road ratios <= 1). Where no setting m
 the one with the smallest worse of the two ratios is taken and the table says so. The chosen
 settings are the controllers' defaults in ``controllers/``.
 
-    python experiments/tune_controllers.py      # about 10 min; writes results/tuning.md
+With ``--car full`` the quarter-car laws run on each corner of the full car
+(``PerCorner``; its default road, isotropic class C tracks at 20 m/s; the seat's a_w, the
+corners' RMS deflection and tyre load): the chosen settings are the half and full car's in
+the benchmark (``BODY_CONTROLLERS``). The body LQR has its own, ``tune_body_lqr.py``.
+
+    python experiments/tune_controllers.py              # about 10 min; writes results/tuning.md
+    python experiments/tune_controllers.py --car full   # about 5 min; results/tuning-full.md
 """
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import math
 from pathlib import Path
@@ -52,16 +59,34 @@ GRIDS = {
 }
 
 
+#: The laws of the full car's run (--car full): the per-corner ones.
+PER_CORNER = ("SkyhookOnOff", "Skyhook", "Groundhook", "HybridSkyGround", "ADD", "SHADD")
+
+
 def main() -> None:
-    soft = rollout(lambda env: c.Constant(env, 0.0), SEEDS, **ENV)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--car", choices=("quarter", "full"), default="quarter")
+    full = parser.parse_args().car == "full"
+    env_kwargs = {**ENV, "car": "full"} if full else ENV
+    grids = {name: GRIDS[name] for name in PER_CORNER} if full else GRIDS
+    out = "tuning-full" if full else "tuning"
+
+    def build(cls, **setting):
+        if full:
+            return lambda env: c.PerCorner(env, cls, **setting)
+        return lambda env: cls(env, **setting)
+
+    soft = rollout(build(c.Constant, current=0.0), SEEDS, **env_kwargs)
+    where = ("the full car (each law on every corner), its default road: isotropic "
+             if full else "default vehicle, ")  # fmt: skip
     lines = [
-        "# Tuned gains of the classical controllers",
+        "# Tuned gains of the classical controllers" + (" on the full car" if full else ""),
         "",
-        "`python experiments/tune_controllers.py`: ANFIS damper, default vehicle, ISO 8608 "
-        "class C at 20 m/s, 20 s, road seeds 0-15 (tuning range), true state. Ratios are "
-        "paired means over the 16 roads against a constant 0 A (a_w: Wk-weighted RMS body "
-        "acceleration, d: RMS deflection, tyre: RMS dynamic tyre load). Objective: least a_w "
-        "with d and tyre no worse than at 0 A.",
+        f"`python experiments/tune_controllers.py{' --car full' if full else ''}`: ANFIS "
+        f"damper, {where}ISO 8608 class C at 20 m/s, 20 s, road seeds 0-15 (tuning range), "
+        "true state. Ratios are paired means over the 16 roads against a constant 0 A (a_w: "
+        "Wk-weighted RMS body acceleration, d: RMS deflection, tyre: RMS dynamic tyre load). "
+        "Objective: least a_w with d and tyre no worse than at 0 A.",
         "",
         f"0 A on these roads: a_w {soft['weighted_rms'].mean():.3f} m/s^2, d "
         f"{1e3 * soft['deflection_rms'].mean():.2f} mm, tyre "
@@ -70,11 +95,11 @@ def main() -> None:
         "| controller | chosen setting | a_w | d | tyre | meets the constraint | settings tried |",
         "|---|---|---|---|---|---|---|",
     ]
-    for name, (cls, grid) in GRIDS.items():
+    for name, (cls, grid) in grids.items():
         results = []
         for values in itertools.product(*grid.values()):
             setting = dict(zip(grid, values, strict=True))
-            run = rollout(lambda env, cls=cls, setting=setting: cls(env, **setting), SEEDS, **ENV)
+            run = rollout(build(cls, **setting), SEEDS, **env_kwargs)
             ratio = {
                 key: float(np.mean(run[key] / soft[key]))
                 for key in ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
@@ -101,9 +126,9 @@ def main() -> None:
             f"| {len(results)} |"
         )
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "tuning.md").write_text("\n".join(lines) + "\n")
+    (RESULTS / f"{out}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    print(f"wrote {RESULTS / 'tuning.md'}")
+    print(f"wrote {RESULTS / f'{out}.md'}")
 
 
 if __name__ == "__main__":

@@ -53,7 +53,6 @@ from mr_suspension_env.estimation import (
     reference_damping,
     road_velocity_intensity,
 )
-from mr_suspension_env.vehicle import full_car, half_car
 
 #: A corner's readings, in order (the quarter car's :data:`~mr_suspension_env.estimation.READINGS`).
 CORNER_READINGS = 3
@@ -77,25 +76,16 @@ class Layout:
         self.size = self.force_error.stop
 
 
-def linear_model(config) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The body's linear model (A, B, C, D) with the reference damper on every corner."""
-    model = half_car if config.kind == "half" else full_car
-    damping = (reference_damping(config.damper),) * config.corners
-    return model.linear_state_space(config.vehicle, damping)
-
-
 def body_model(config, force_noise: float = FORCE_NOISE) -> KalmanModel:
     """The filter's discrete model for a half or full car configuration
     (:class:`~mr_suspension_env.envs.body_spec.BodyCarConfig`)."""
     from filterpy.common import van_loan_discretization
     from scipy import signal
 
-    a_lin, b_lin, *_ = linear_model(config)
-    n = config.corners
-    at = Layout(n, a_lin.shape[0] - 3 * n)
+    a_lin, b_lin, *_ = config.linear_state_space(reference_damping(config.damper))
+    n, levers = config.corners, config.levers
+    at = Layout(n, config.coordinates)
     k, size, spec = at.coordinates, at.size, config.sensors
-    # the corners' levers: d_i' = levers_i @ body rates - v_u,i is row i of the kinematics
-    levers = a_lin[at.deflection, at.rates]
     forces, roads = b_lin[:, :n], b_lin[:, n:]
     a = np.zeros((size, size))
     a[: at.linear, : at.linear] = a_lin
@@ -138,10 +128,8 @@ class BodyForceInput:
     motion of its corner and its measured current, less the reference damping."""
 
     def __init__(self, config) -> None:
-        a_lin, *_ = linear_model(config)
         n = config.corners
-        self.at = Layout(n, a_lin.shape[0] - 3 * n)
-        self.levers = a_lin[self.at.deflection, self.at.rates]
+        self.at, self.levers = Layout(n, config.coordinates), config.levers
         self.ratio = np.repeat(config.axles.motion_ratio, n // 2)
         self.lo, self.hi = config.damper.current_range
         self.force = CompiledForce(config.damper)

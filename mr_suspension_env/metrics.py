@@ -86,8 +86,13 @@ def _wk_sections(low_pass: bool = True) -> list[tuple[list[float], list[float]]]
 def wk_analog(low_pass: bool = True) -> tuple[FloatArray, FloatArray]:
     """Numerator and denominator (in s) of the analogue Wk weighting; ``low_pass=False``
     leaves out the 100 Hz band limit (for a controller running far below it)."""
+    return _analog(WK, low_pass)
+
+
+def _analog(weighting: dict[str, float], low_pass: bool) -> tuple[FloatArray, FloatArray]:
+    """Numerator and denominator (in s) of an analogue ISO 2631-1 weighting."""
     num, den = np.array([1.0]), np.array([1.0])
-    for b, a in _wk_sections(low_pass):
+    for b, a in _sections(weighting, low_pass):
         num, den = np.polymul(num, b), np.polymul(den, a)
     return num, den
 
@@ -347,7 +352,9 @@ def _accumulate(sos, sections, data, acc, defl, tyre_load, static_load, bump, po
 WEIGHTINGS = {"Wk": WK, "We": WE}
 
 
-def wk_state_space(weighting: str = "Wk") -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def weighting_state_space(
+    weighting: str = "Wk",
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """State space (A, B, C, D) of ISO 2631-1 Wk's (or ``weighting="We"``: We's) high pass
     and weighting stages, without the 100 Hz band limit (it lies above the control rate's
     Nyquist frequency): scipy's controllable canonical form of the analogue weighting."""
@@ -355,19 +362,17 @@ def wk_state_space(weighting: str = "Wk") -> tuple[FloatArray, FloatArray, Float
 
     if weighting not in WEIGHTINGS:
         raise ValueError(f"unknown weighting {weighting!r}; choose one of {list(WEIGHTINGS)}")
-    num, den = np.array([1.0]), np.array([1.0])
-    for b, a in _sections(WEIGHTINGS[weighting], low_pass=False):
-        num, den = np.polymul(num, b), np.polymul(den, a)
-    return signal.tf2ss(num, den)
+    return signal.tf2ss(*_analog(WEIGHTINGS[weighting], low_pass=False))
 
 
 @functools.cache
-def _wk_discrete(period: float, weighting: str = "Wk") -> tuple[FloatArray, FloatArray]:
-    """(A, b) of :func:`wk_state_space` over ``period`` [s], zero-order hold: computed once per
-    period (the shaped LQR makes new states at every reset), read-only as they are shared."""
+def _weighting_discrete(period: float, weighting: str = "Wk") -> tuple[FloatArray, FloatArray]:
+    """(A, b) of :func:`weighting_state_space` over ``period`` [s], zero-order hold: computed
+    once per period (the shaped LQR makes new states at every reset), read-only as they are
+    shared."""
     from scipy import signal
 
-    a, b, _, _ = wk_state_space(weighting)
+    a, b, _, _ = weighting_state_space(weighting)
     size = a.shape[0]
     ad, bd, *_ = signal.cont2discrete(
         (a, b, np.eye(size), np.zeros((size, 1))), period, method="zoh"
@@ -378,15 +383,15 @@ def _wk_discrete(period: float, weighting: str = "Wk") -> tuple[FloatArray, Floa
     return ad, bd
 
 
-class WkStates:
-    """The states of :func:`wk_state_space` (Wk, or We with ``weighting="We"``) run on a
+class WeightingStates:
+    """The states of :func:`weighting_state_space` (Wk, or We with ``weighting="We"``) run on a
     measured acceleration of N cars, discretised exactly over the control period with the
     reading held (zero-order hold): a weighting a car can compute on board. The shaped LQR
     controllers feed back these states and the "kalman-wk" observation carries them (both
     after the reading of the same step)."""
 
     def __init__(self, period: float, n: int, weighting: str = "Wk") -> None:
-        self.a, self.b = _wk_discrete(period, weighting)
+        self.a, self.b = _weighting_discrete(period, weighting)
         self.x = np.zeros((n, self.a.shape[0]))
 
     def reset(self, cars: np.ndarray | slice = slice(None)) -> None:

@@ -173,7 +173,7 @@ def test_the_kalman_wk_observation_carries_wk_of_the_measured_acceleration() -> 
     import control
 
     from mr_suspension_env.envs.spec import observation_table
-    from mr_suspension_env.metrics import wk_analog, wk_state_space
+    from mr_suspension_env.metrics import weighting_state_space, wk_analog
 
     make = dict(num_envs=2, vectorization_mode="vector_entry_point", episode_length=3.0)
     wk_env = gym.make_vec("MRQuarterCar-v0", observation="kalman-wk", **make)
@@ -188,7 +188,7 @@ def test_the_kalman_wk_observation_carries_wk_of_the_measured_acceleration() -> 
         np.testing.assert_array_equal(with_wk[:, :7], plain)
         observed.append(with_wk * scales)
     observed = np.array(observed)  # (steps, cars, 13)
-    _, _, c, d = wk_state_space()
+    _, _, c, d = weighting_state_space()
     assert np.all(d == 0.0)  # Wk has no feed-through without its low pass
     weighted = observed[..., 7:] @ c[0]
     reference = control.c2d(control.tf(*wk_analog(low_pass=False)), 0.01, method="zoh")

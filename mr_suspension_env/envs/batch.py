@@ -40,7 +40,7 @@ from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.preview import RoadPreview
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
 from mr_suspension_env.estimation import kalman_observation, quarter_car_estimator, readings
-from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics, WkStates
+from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics, WeightingStates
 from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
 from mr_suspension_env.roads import kernel as road_kernel
 
@@ -127,7 +127,7 @@ class QuarterCarBatch:
         if config.observation in ESTIMATED_OBSERVATIONS:
             self.estimator = quarter_car_estimator(config, self.n)
         if config.observation == "kalman-wk":
-            self.wk = WkStates(config.control_period, self.n)
+            self.wk = WeightingStates(config.control_period, self.n)
         self.preview = None
         if config.preview is not None:
             self.preview = RoadPreview(config, self.n, self.filter_road, self.roads)

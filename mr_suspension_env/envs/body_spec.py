@@ -8,9 +8,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from gymnasium import spaces
 
 from mr_suspension_env.dampers import DamperModel, make_damper
+from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.engine.outputs import PREVIEW_SCALE, observation_table
 from mr_suspension_env.envs.spec import (
@@ -26,6 +28,7 @@ from mr_suspension_env.estimation import DESIGN_ROAD_CLASS
 from mr_suspension_env.roads import FlatRoad, SpatialRoad, make_road
 from mr_suspension_env.roads.tracks import ISO8608Tracks, SameTracks, SidedTracks, TrackRoad
 from mr_suspension_env.sensors import PreviewSpec, SensorSpec, make_preview, make_sensors
+from mr_suspension_env.vehicle import body, full_car, half_car
 from mr_suspension_env.vehicle.full_car import CORNERS, FullCarParams
 from mr_suspension_env.vehicle.half_car import AXLES, HalfCarParams
 
@@ -79,6 +82,26 @@ class BodyCarConfig:
     @property
     def corners(self) -> int:
         return len(self.corner_names)
+
+    @property
+    def coordinates(self) -> int:
+        """The body's degrees of freedom: heave and pitch, and roll on the full car."""
+        return 2 if self.kind == "half" else 3
+
+    @property
+    def levers(self) -> FloatArray:
+        """(corners, coordinates): how far each corner moves per unit of the body's heave,
+        pitch (and roll): (1, -x_i, y_i)."""
+        block = body.pack(self.vehicle)
+        return np.array([block[body.corner(c) + body.CORNER.lever :][: self.coordinates]
+                         for c in range(self.corners)])  # fmt: skip
+
+    def linear_state_space(self, damping: float = 0.0) -> tuple[FloatArray, ...]:
+        """The vehicle's linear model (A, B, C, D) with a linear damper of ``damping``
+        [N s/m, damper axis] on every corner (:func:`~mr_suspension_env.vehicle.half_car.
+        linear_state_space`, :func:`~mr_suspension_env.vehicle.full_car.linear_state_space`)."""
+        model = half_car if self.kind == "half" else full_car
+        return model.linear_state_space(self.vehicle, (damping,) * self.corners)
 
     @property
     def max_steps(self) -> int:

@@ -116,12 +116,15 @@ class TrackPreview:
         ahead = np.asarray(times, dtype=float)[:, None, None] + spec.times
         x = self.speed * ahead - self.behind[:, None]  # (k, corners, points) [m]
         u = np.maximum(x, 0.0) / self.dx
-        k = np.minimum(np.floor(u).astype(np.int64), grid.shape[3] - 2)
-        rows = grid[cars][:, self.tracks]  # (k, corners, 2, nodes)
-        node = np.take_along_axis(rows, k[:, :, None, :], axis=3)
-        after = np.take_along_axis(rows, k[:, :, None, :] + 1, axis=3)
-        elevation, _ = hermite.py_func(u - k, node[:, :, ELEVATION], after[:, :, ELEVATION],
-                                       node[:, :, SLOPE], after[:, :, SLOPE], self.dx)  # fmt: skip
+        k = np.floor(u).astype(np.int64)
+        outside = k + 1 >= grid.shape[3]  # past the grid: NaN, as the core's track_at
+        k[outside] = 0
+        car = np.arange(grid.shape[0])[cars][:, None, None]
+        track = self.tracks[:, None]
+        z0, z1 = grid[car, track, ELEVATION, k], grid[car, track, ELEVATION, k + 1]
+        s0, s1 = grid[car, track, SLOPE, k], grid[car, track, SLOPE, k + 1]
+        elevation, _ = hermite.py_func(u - k, z0, z1, s0, s1, self.dx)
+        elevation[outside] = np.nan
         elevation = np.where(x < 0.0, 0.0, elevation).reshape(len(elevation), -1)  # level before
         if spec.noise == 0.0:
             return elevation

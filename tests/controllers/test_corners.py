@@ -145,7 +145,7 @@ def test_the_shaped_cost_weighs_the_seat_by_wk_and_the_rotations_by_we(kind):
     import control
 
     from mr_suspension_env.controllers.corners import REFERENCES, comfort_signals
-    from mr_suspension_env.metrics import wk_state_space
+    from mr_suspension_env.metrics import weighting_state_space
 
     config = make_body_config(kind)
     shaped = design(config, deflection=0.03, tyre_load=0.3, force=0.3, shaped=True)
@@ -160,7 +160,7 @@ def test_the_shaped_cost_weighs_the_seat_by_wk_and_the_rotations_by_we(kind):
     q, cross, at = np.zeros_like(shaped.q), np.zeros_like(shaped.n), lin
     q[:lin, :lin], cross[:lin] = q_rest, n_rest
     for j, weighting in enumerate(("Wk", "We", "We")[:k]):
-        a_w, b_w, c_w, d_w = wk_state_space(weighting)
+        a_w, b_w, c_w, d_w = weighting_state_space(weighting)
         signal = control.ss(plain.a, plain.b, cs[j : j + 1], ds[j : j + 1])
         expected = control.series(signal, control.ss(a_w, b_w, c_w, d_w))
         c_out = np.zeros((1, shaped.a.shape[0]))
