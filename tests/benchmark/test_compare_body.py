@@ -52,14 +52,24 @@ def test_a_ride_is_paired_and_equals_single_environments():
     assert not np.allclose(metrics["add"]["weighted_rms"], metrics["0.0 A"]["weighted_rms"])
 
 
-def test_a_tiny_full_car_compare_with_preview_runs_the_preview_mpc(tmp_path):
-    run = ["compare", "--no-progress", "--scenarios", "full:C@20", "--seeds", "2",
-           "--episode-length", "0.3", "--currents", "0,0.8", "--controllers", "mpc,mpc-preview",
-           "--no-reference", "--preview", "--out", str(tmp_path)]  # fmt: skip
-    assert main(run) == 0
-    result = json.loads((tmp_path / "results.json").read_text())
-    assert [p["name"] for p in result["policies"]] == ["0.0 A", "0.8 A", "mpc", "mpc-preview"]
-    assert result["settings"]["preview"] is True
+def test_a_full_car_compare_with_preview_rides_the_roads_of_one_without(tmp_path):
+    """--preview adds the preview MPC and changes nothing else: the passive and the MPC
+    without preview ride the same roads, to the last bit, with and without the sensor."""
+    runs = {}
+    for preview in ([], ["--preview"]):
+        out = tmp_path / ("preview" if preview else "plain")
+        controllers = "mpc,mpc-preview" if preview else "mpc"
+        assert main(["compare", "--no-progress", "--scenarios", "full:C@20", "--seeds", "2",
+                     "--episode-length", "0.3", "--currents", "0,0.8", "--controllers",
+                     controllers, "--no-reference", *preview, "--out", str(out)]) == 0  # fmt: skip
+        runs[bool(preview)] = json.loads((out / "results.json").read_text())
+    names = [p["name"] for p in runs[True]["policies"]]
+    assert names == ["0.0 A", "0.8 A", "mpc", "mpc-preview"]
+    assert runs[True]["settings"]["preview"] and not runs[False]["settings"]["preview"]
+    plain, seen = runs[False]["per_seed"]["full:C@20"], runs[True]["per_seed"]["full:C@20"]
+    for name in ("0.0 A", "0.8 A", "mpc"):
+        assert plain[name] == seen[name], name
+    assert seen["mpc-preview"]["weighted_rms"] != seen["mpc"]["weighted_rms"]
 
 
 def test_a_tiny_half_car_compare_writes_its_tables(tmp_path, capsys):

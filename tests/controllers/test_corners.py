@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -192,3 +194,21 @@ def test_the_shaped_lqrs_comfort_signals_are_the_cores_seat_and_rotations():
         expected = [info["seat_acceleration"], 0.40 * info["pitch_acceleration"],
                     0.63 * info["roll_acceleration"]]  # fmt: skip
         np.testing.assert_allclose(signals, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_an_episode_start_restarts_the_weightings_of_that_car_only():
+    """The shaped LQR's weighting states: a car flagged by ``episode_start`` starts again from
+    rest (as a new controller's), the others keep theirs."""
+    env = gym.make_vec("MRFullCar-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       observation="privileged")  # fmt: skip
+    lqr = BodyLQR(env)
+    obs, _ = env.reset(seed=5)
+    for _ in range(30):
+        obs, *_ = env.step(lqr.predict(obs)[0])
+    values = obs * lqr.scales
+    fresh = BodyLQR(env).state(values)
+    continued = copy.deepcopy(lqr).state(values)
+    restarted = lqr.state(values, episode_start=np.array([True, False]))
+    np.testing.assert_array_equal(restarted[0], fresh[0])
+    np.testing.assert_array_equal(restarted[1], continued[1])
+    assert not np.array_equal(restarted[1], fresh[1])

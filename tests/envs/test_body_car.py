@@ -173,9 +173,11 @@ def test_the_reward_terms_sum_to_the_vibration_total_value_squared_at_their_weig
     assert -total / env.config.max_steps == pytest.approx(m["vibration_total_value"] ** 2, rel=1e-9)
 
 
-@pytest.mark.parametrize("observation", ["sensors", "kalman", "kalman-body"])
-def test_the_vector_env_equals_single_envs_seeded_in_turn(observation):
-    kwargs = {"episode_length": 0.3, "observation": observation}
+@pytest.mark.parametrize("observation, preview", [
+    ("sensors", None), ("kalman", None), ("kalman-body", None), ("sensors", True),
+])  # fmt: skip
+def test_the_vector_env_equals_single_envs_seeded_in_turn(observation, preview):
+    kwargs = {"episode_length": 0.3, "observation": observation, "preview": preview}
     # bitwise, but the Kalman filters' matrix products round by the batch's size (1e-16)
     tolerance = (
         {"rtol": 0, "atol": 0} if observation == "sensors" else {"rtol": 1e-12, "atol": 1e-15}
