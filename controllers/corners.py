@@ -31,8 +31,9 @@ from mr_suspension_env.controllers.base import Controller, as_action
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
-from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, WeightingStates, weighting_state_space
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body
+from mr_suspension_env.weighting import WeightingStates, weighting_state_space
 
 #: The body car's modes whose corners' entries are a quarter car's mode: the quarter car's
 #: mode of each.

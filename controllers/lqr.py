@@ -13,7 +13,7 @@ states of Wk's weighting stages (high pass, acceleration-velocity transition, up
 the 100 Hz band limit lies above the control rate's Nyquist frequency and is left out).
 The body acceleration depends on F directly (a_s = C x + D F), so the cost has the cross term
 N; :func:`design` hands Q, R and N to ``control.lqr``. The controller runs the Wk stages
-on the measured body acceleration itself (:class:`mr_suspension_env.metrics.WeightingStates`:
+on the measured body acceleration itself (:class:`mr_suspension_env.weighting.WeightingStates`:
 exactly discretised, zero-order hold at the control period), one filter state per car.
 
 The desired force F* = -K x reaches the damper in one of two ways:
@@ -35,8 +35,8 @@ import numpy as np
 from mr_suspension_env.controllers.base import Controller, Readings
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force
-from mr_suspension_env.metrics import WeightingStates, weighting_state_space
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
+from mr_suspension_env.weighting import WeightingStates, weighting_state_space
 
 STATE = ("suspension_deflection", "body_velocity", "tyre_deflection", "wheel_velocity")
 #: The references of the cost's terms: comfort [m/s^2], deflection [m], tyre load [N_0], F [N].

@@ -355,7 +355,7 @@ def kalman_observation(
     """The "kalman" observations (N, 7) (outputs.ESTIMATED_OBSERVATIONS) from estimates ``x``
     (N, 8, or N, 4: the states the mode shows) and "sensors" observations (N, 5): each entry
     of the mode's table from the readings or the estimate of that name; with the Wk states
-    ``wk`` (N, 6) of :class:`~mr_suspension_env.metrics.WeightingStates`, the "kalman-wk"
+    ``wk`` (N, 6) of :class:`~mr_suspension_env.weighting.WeightingStates`, the "kalman-wk"
     observations (N, 13)."""
     mode = "kalman" if wk is None else "kalman-wk"
     raw = sensors * _scales("sensors")

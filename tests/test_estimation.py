@@ -173,7 +173,8 @@ def test_the_kalman_wk_observation_carries_wk_of_the_measured_acceleration() -> 
     import control
 
     from mr_suspension_env.envs.spec import observation_table
-    from mr_suspension_env.metrics import weighting_state_space, wk_analog
+    from mr_suspension_env.metrics import wk_analog
+    from mr_suspension_env.weighting import weighting_state_space
 
     make = dict(num_envs=2, vectorization_mode="vector_entry_point", episode_length=3.0)
     wk_env = gym.make_vec("MRQuarterCar-v0", observation="kalman-wk", **make)

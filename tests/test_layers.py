@@ -26,6 +26,7 @@ LAYERS = (
         "mr_suspension_env.dampers",
         "mr_suspension_env.roads",
         "mr_suspension_env.metrics",
+        "mr_suspension_env.weighting",
         "mr_suspension_env.sensors",
     ),
     ("mr_suspension_env.engine",),

@@ -61,7 +61,7 @@ ESTIMATED_OBSERVATIONS: dict[str, tuple[tuple[tuple[str, str, float], ...], str]
     ),
 }
 #: "kalman-wk": the "kalman" entries, then the six states of the Wk weighting run on the
-#: measured body acceleration (mr_suspension_env.metrics.WeightingStates, in scipy's controllable
+#: measured body acceleration (mr_suspension_env.weighting.WeightingStates, in scipy's controllable
 #: canonical form; state j has the unit of m/s^2 times s^j). The comfort reward weighs the
 #: body acceleration by Wk, so the reward depends on the filter's memory; this mode gives an
 #: agent what the shaped LQR controller feeds back. Scales: powers of ten near each state's

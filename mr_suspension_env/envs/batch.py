@@ -40,9 +40,10 @@ from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.preview import RoadPreview
 from mr_suspension_env.envs.spec import ESTIMATED_OBSERVATIONS, EnvConfig, OutputLayout
 from mr_suspension_env.estimation import kalman_observation, quarter_car_estimator, readings
-from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics, WeightingStates
+from mr_suspension_env.metrics import METRIC_SIZE, EpisodeMetrics
 from mr_suspension_env.roads import HarmonicISO8608Road, Road, interpolate_periodic
 from mr_suspension_env.roads import kernel as road_kernel
+from mr_suspension_env.weighting import WeightingStates
 
 
 class RoadBatch:

@@ -65,7 +65,7 @@ class MRQuarterCarEnv(gym.Env):
     (50 m/s^2) accelerations and the current (0.8 A). ``observation="privileged"`` has the same
     layout with the true values. ``observation="kalman-wk"`` (13 entries): the seven of
     "kalman", then the six states of the Wk weighting run on the measured body acceleration
-    (:class:`mr_suspension_env.metrics.WeightingStates`; zero at a reset), which the comfort
+    (:class:`mr_suspension_env.weighting.WeightingStates`; zero at a reset), which the comfort
     reward's weighting remembers.
 
     ## Rewards

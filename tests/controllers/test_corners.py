@@ -147,7 +147,7 @@ def test_the_shaped_cost_weighs_the_seat_by_wk_and_the_rotations_by_we(kind):
     import control
 
     from mr_suspension_env.controllers.corners import REFERENCES, comfort_signals
-    from mr_suspension_env.metrics import weighting_state_space
+    from mr_suspension_env.weighting import weighting_state_space
 
     config = make_body_config(kind)
     shaped = design(config, deflection=0.03, tyre_load=0.3, force=0.3, shaped=True)
