@@ -78,15 +78,37 @@ class PerCorner:
     actions (n, corners)."""
 
     def __init__(self, env: Any, law: type[Controller], **params: Any) -> None:
+        if not (isinstance(law, type) and issubclass(law, Controller)):
+            raise TypeError(f"PerCorner runs a quarter-car law on each corner (Constant, "
+                            f"SkyhookOnOff, Skyhook, Groundhook, HybridSkyGround, ADD, SHADD); "
+                            f"got {law!r} (the whole body's: BodyLQR, BodyMPC)")  # fmt: skip
         self.config = config = body_config(env)
         if config.observation not in CORNER_MODES:
             raise ValueError(f"PerCorner reads the modes {list(CORNER_MODES)}; got "
                              f"{config.observation!r}")  # fmt: skip
         self.size = len(observation_names(config))
         self.law = law
-        mode = CORNER_MODES[config.observation]
-        self.laws = [law(corner_config(config, c, mode), **params)
-                     for c in range(config.corners)]  # fmt: skip
+        try:
+            self.laws = self._laws(config, config.observation, params)
+        except ValueError as error:  # the quarter car's message names the quarter car's modes
+            fits = [mode for mode in CORNER_MODES if self._fits(config, mode, params)]
+            if not fits:  # not the mode: the parameters
+                raise
+            what = str(error).split("; the observation modes")[0]
+            raise ValueError(f"{what}; the half and full car's modes it runs on: "
+                             f"{fits}") from None  # fmt: skip
+
+    def _laws(self, config: BodyCarConfig, mode: str, params: dict[str, Any]) -> list:
+        quarter = CORNER_MODES[mode]
+        return [self.law(corner_config(config, c, quarter), **params)
+                for c in range(config.corners)]  # fmt: skip
+
+    def _fits(self, config: BodyCarConfig, mode: str, params: dict[str, Any]) -> bool:
+        try:
+            self.law(corner_config(config, 0, CORNER_MODES[mode]), **params)
+        except ValueError:
+            return False
+        return True
 
     def reset(self) -> None:
         for law in self.laws:

@@ -54,6 +54,10 @@ def test_per_corner_batches_and_action_modes():
         PerCorner(single, Constant).predict(np.zeros(3))
     with pytest.raises(TypeError, match="half or full car"):
         PerCorner(gym.make("MRQuarterCar-v0"), Constant)
+    with pytest.raises(TypeError, match="quarter-car law"):
+        PerCorner(single, BodyLQR)
+    with pytest.raises(ValueError, match=r"half and full car's modes it runs on: \['kalman'"):
+        PerCorner(single, Skyhook)  # "sensors" has no body velocity
 
 
 @pytest.mark.parametrize("shaped", [False, True])
