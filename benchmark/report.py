@@ -37,6 +37,7 @@ from mr_suspension_env.envs.spec import make_config
 #: The columns of the terminal summary (the Markdown file has every metric).
 SUMMARY = (
     "weighted_rms",
+    "vibration_total_value",  # the half and full car's
     "deflection_rms",
     "dynamic_tyre_load_rms",
     "deflection_max",

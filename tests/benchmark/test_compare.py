@@ -15,6 +15,7 @@ from scipy import stats
 
 import mr_suspension_env
 from mr_suspension_env.benchmark.protocol import (
+    BODY_METRICS,
     BUMP_METRICS,
     EVALUATION_SEEDS_FROM,
     METRICS,
@@ -228,9 +229,10 @@ def test_compare_refuses_tuning_seeds(capsys):
 
 
 def test_the_tables_show_episode_figures() -> None:
-    """Every metric a table shows is an episode figure of the metrics, or one of the bump's."""
+    """Every metric a table shows is an episode figure of the metrics, or one of the bump's,
+    or one of the half and full car's."""
     assert set(METRICS) <= set(FIGURES)
-    assert set(SUMMARY) <= set(METRICS) | set(BUMP_METRICS)
+    assert set(SUMMARY) <= set(METRICS) | set(BUMP_METRICS) | set(BODY_METRICS)
 
 
 @pytest.mark.parametrize(

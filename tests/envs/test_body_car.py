@@ -154,7 +154,7 @@ def test_isotropic_tracks_roll_the_full_car_and_its_metrics_combine_iso_2631():
                        + (0.63 * m["roll_weighted_rms"]) ** 2)  # fmt: skip
     assert m["vibration_total_value"] == pytest.approx(expected, rel=1e-12)
     assert m["duration"] == pytest.approx(5.0)
-    assert len(m["deflection_rms_corners"]) == 4
+    assert m["deflection_rms_corners"].shape == (4,)
     assert m["deflection_rms"] == pytest.approx(np.sqrt(np.mean(np.square(
         m["deflection_rms_corners"]))), rel=1e-12)  # fmt: skip
 
@@ -190,7 +190,9 @@ def test_the_vector_env_equals_single_envs_seeded_in_turn(observation, preview):
     np.testing.assert_allclose(obs, np.array(first), **tolerance)
     actions = np.random.default_rng(0).uniform(-1, 1, (40, 3, 4)).astype(np.float32)
     for k in range(40):  # past the autoreset at step 30
-        obs, reward, _, truncated, _ = vec.step(actions[k])
+        obs, reward, _, truncated, info = vec.step(actions[k])
+        if k == 29:  # the episodes end: their metrics as arrays over the cars
+            assert info["episode_metrics"]["deflection_rms_corners"].shape == (3, 4)
         for i, env in enumerate(singles):
             if k == 30:  # the vector env's next-step autoreset
                 o, r = env.reset()[0], 0.0
