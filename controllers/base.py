@@ -79,11 +79,14 @@ def env_config(env: Any) -> EnvConfig:
     the EnvConfig itself."""
     if isinstance(env, EnvConfig):
         return env
-    config = getattr(getattr(env, "unwrapped", env), "config", None)
+    inner = getattr(env, "unwrapped", env)
+    config = getattr(inner, "config", None)
     if not isinstance(config, EnvConfig):
+        body = " (on the half and full car: PerCorner(env, law), BodyLQR, BodyMPC)"
         raise TypeError(
             "a controller is built for an MR quarter-car environment (gym.make or "
-            f"gym.make_vec of 'MRQuarterCar-v0', or an EnvConfig); got {type(env).__name__}"
+            f"gym.make_vec of 'MRQuarterCar-v0', or an EnvConfig); got "
+            f"{type(inner).__name__}{body if hasattr(config, 'corners') else ''}"
         )
     return config
 

@@ -179,6 +179,8 @@ def test_a_controller_refuses_an_observation_mode_without_its_quantities() -> No
         c.ADD(make_env()).predict(np.full(7, np.nan))
     with pytest.raises(TypeError, match="MR quarter-car environment"):
         c.ADD(gym.make("CartPole-v1"))
+    with pytest.raises(TypeError, match=r"on the half and full car: PerCorner\(env, law\)"):
+        c.Skyhook(gym.make("MRFullCar-v0"))
     with pytest.raises(ValueError, match=r"current must lie in \[0.0, 0.8\] A"):
         c.Constant(make_env(), 1.0)
 
