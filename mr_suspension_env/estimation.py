@@ -253,7 +253,7 @@ class GainSchedule:
             # pencil's eigenvalues near the unit circle); the table then runs filterpy's
             # iteration until its gain stops changing, the same fixed point reached directly
             self.steady = self.steady_covariance = None
-        (readings, states), self.model = model.h.shape, model
+        readings, states = model.h.shape
         self._kf = KalmanFilter(dim_x=states, dim_z=readings)
         self._kf.F, self._kf.H, self._kf.Q, self._kf.R = model.f, model.h, model.q, model.r
         self._kf.P = model.p0.copy()

@@ -78,10 +78,6 @@ def _sections(
     return parts
 
 
-def _wk_sections(low_pass: bool = True) -> list[tuple[list[float], list[float]]]:
-    return _sections(WK, low_pass)
-
-
 def wk_analog(low_pass: bool = True) -> tuple[FloatArray, FloatArray]:
     """Numerator and denominator (in s) of the analogue Wk weighting; ``low_pass=False``
     leaves out the 100 Hz band limit (for a controller running far below it)."""
@@ -122,7 +118,7 @@ def wk_filter(sample_rate: float) -> FloatArray:
     longer than the rest of the environment's start-up)."""
     if not sample_rate > 2 * WK["f6"] * 4:
         raise ValueError(f"sample_rate must exceed {8 * WK['f6']:.1f} Hz for Wk; got {sample_rate}")
-    return np.array([_bilinear(b, a, 2.0 * sample_rate) for b, a in _wk_sections()])
+    return np.array([_bilinear(b, a, 2.0 * sample_rate) for b, a in _sections(WK)])
 
 
 def we_filter(sample_rate: float) -> FloatArray:
