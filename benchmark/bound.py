@@ -8,10 +8,10 @@ period) that minimises, with the whole road known,
 * ``deflection``: the RMS deflection with a_w and the tyre load no worse than at 0 A.
 
 The figures are the episode metrics over the whole episode, as ``compare`` scores them. The
-rides and their gradients come from the engine (:mod:`mr_suspension_env.engine.adjoint`: the
-environment's own period run forward, then its discrete adjoint), the Wk filter and its
-transpose from scipy; L-BFGS-B (scipy) optimises within the current range. The constraints
-enter as a quadratic penalty on their relative excess, in rounds of rising weight
+rides and their gradients come from the engine (:mod:`mr_suspension_env.controllers.
+commanded`: the environment's own period run forward, then its discrete adjoint), the Wk
+filter and its transpose from scipy; L-BFGS-B (scipy) optimises within the current range. The
+constraints enter as a quadratic penalty on their relative excess, in rounds of rising weight
 (:data:`PENALTIES`), each starting from the last; the roads of a scenario are optimised
 together (the objective is the sum of their separate problems). It is a local optimum: a
 lower bound on what the damper allows, not a proof of the least a_w.
@@ -30,17 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium.utils import seeding
 
-from mr_suspension_env.base.jit import compile_announced
-from mr_suspension_env.base.records import P
-from mr_suspension_env.dampers.forms import form_name
-from mr_suspension_env.engine.adjoint import JACOBIAN, backward
-from mr_suspension_env.engine.kernels import kernels
-from mr_suspension_env.engine.outputs import OutputLayout
-from mr_suspension_env.engine.params import pack
-from mr_suspension_env.engine.period import coil_current
-from mr_suspension_env.engine.rk4 import END, MIDDLE, START, stage_offset
+from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
 from mr_suspension_env.envs.spec import EnvConfig
-from mr_suspension_env.metrics import weighted_acceleration, wk_filter
+from mr_suspension_env.metrics import weighted_acceleration
 
 #: The problems: the figure each minimises; the other two are held at 0 A's.
 GOALS = {"comfort": "weighted_rms", "deflection": "deflection_rms"}
@@ -60,15 +52,9 @@ class Ride:
     def __init__(self, config: EnvConfig, seeds: Sequence[int]) -> None:
         self.check(config)
         self.config, self.seeds = config, [int(s) for s in seeds]
-        h = config.control_period / config.substeps  # the metrics' sample interval, as the env's
-        self.p, work = pack(config, wk_filter(1.0 / h), OutputLayout(config))
-        self._work = np.zeros((len(self.seeds), work))
-        self.kernel = kernels(form_name(config.damper)).ride
-        offsets = stage_offsets(self.p)
-        self.road_z, self.road_v = road_stages(config, offsets, self.seeds)
-        # the coil lag is linear in the command and the period's first current
-        self.lag = np.array([[_affine(self.p, t) for t in row] for row in offsets])
-        self.carried = np.array(_affine(self.p, config.control_period))
+        self.ride = CommandedRide(config)
+        self.road_z, self.road_v = road_stages(config, self.ride.offsets, self.seeds)
+        self._start = np.zeros((len(self.seeds), len(START_STATE)))  # at rest, as after a reset
 
     @staticmethod
     def check(config: EnvConfig) -> None:
@@ -88,24 +74,17 @@ class Ride:
     def run(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The samples (roads, 3, steps: a_s, deflection, tyre load) and the stage derivatives
         of ``commands`` (roads, periods) [A]."""
-        commands = np.ascontiguousarray(commands, dtype=float)
-        if commands.shape != self.shape:
-            raise ValueError(f"commands must have shape {self.shape}; got {commands.shape}")
-        steps = self.road_z.shape[1]
-        samples = np.empty((commands.shape[0], 3, steps))
-        jac = np.empty((commands.shape[0], steps, 4, JACOBIAN))
-        compile_announced(
-            self.kernel, self.p, commands, self.road_z, self.road_v, samples, jac, self._work
-        )
-        return samples, jac
+        if np.shape(commands) != self.shape:
+            raise ValueError(f"commands must have shape {self.shape}; got {np.shape(commands)}")
+        return self.ride.run(commands, self._start, self.road_z, self.road_v)
 
     def figures(self, commands: np.ndarray) -> np.ndarray:
         """(roads, 3): :data:`FIGURES` of each road under ``commands``."""
         return self._figures(self.run(commands)[0])[0]
 
     def _figures(self, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        weighted = weighted_acceleration(samples[:, 0], self.p[P.h])
-        static = self.p[P.static_load]
+        weighted = weighted_acceleration(samples[:, 0], self.ride.h)
+        static = self.ride.static_load
         figures = np.stack(
             [
                 np.sqrt(np.mean(weighted**2, axis=1)),
@@ -124,40 +103,23 @@ class Ride:
         samples, jac = self.run(commands)
         figures, weighted = self._figures(samples)
         value, d_figures = objective(figures)
-        count, static = samples.shape[2], self.p[P.static_load]
+        count, static = samples.shape[2], self.ride.static_load
         # d figure / d sample; the transpose of the causal Wk filter is the filter run backwards
-        d_aw = weighted_acceleration(weighted[:, ::-1], self.p[P.h])[:, ::-1] / figures[:, :1]
+        d_aw = weighted_acceleration(weighted[:, ::-1], self.ride.h)[:, ::-1] / figures[:, :1]
         d_deflection = samples[:, 1] / figures[:, 1:2]
         d_load = (samples[:, 2] - static) / (figures[:, 2:3] * static**2)
         weights = np.stack([d_aw, d_deflection, d_load], axis=1) / count
         weights *= d_figures[:, :, None]
-        grad = np.empty(commands.shape)
-        backward(jac, np.ascontiguousarray(weights), self.p[P.h], self.lag, self.carried, grad)
-        return value, grad
-
-
-def _affine(p: np.ndarray, offset: float) -> tuple[float, float]:
-    """(a, b) with coil_current(cmd, i0, offset) = a cmd + b i0."""
-    return coil_current.py_func(p, 1.0, 0.0, offset), coil_current.py_func(p, 0.0, 1.0, offset)
-
-
-def stage_offsets(p: np.ndarray) -> np.ndarray:
-    """(substeps, 3): the times [s] from a period's start of the start, middle and end of each
-    nominal RK4 step, on the engine's grid for the parameter vector ``p``."""
-    return np.array(
-        [
-            [stage_offset.py_func(p, s, 0, 1, stage) for stage in (START, MIDDLE, END)]
-            for s in range(int(p[P.substeps]))
-        ]
-    )
+        return value, self.ride.gradient(jac, weights)
 
 
 def road_stages(
     config: EnvConfig, offsets: np.ndarray, seeds: Sequence[int]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Elevation [m] and velocity [m/s] of each seed's road at the stage times ``offsets``
-    (:func:`stage_offsets`) of every period, shape (seeds, steps, 3): the road a car of the
-    environment reset with that seed drives (its generator draws the road first)."""
+    (:func:`~mr_suspension_env.controllers.commanded.stage_offsets`) of every period, shape
+    (seeds, steps, 3): the road a car of the environment reset with that seed drives (its
+    generator draws the road first)."""
     t = (np.arange(config.max_steps)[:, None, None] * config.control_period + offsets).ravel()
     z, v = [], []
     road = config.road

@@ -16,7 +16,9 @@ with respect to each sample it returns the derivatives with respect to each peri
 through the RK4 stages, the samples and the coil current carried from period to period.
 
 Dampers without internal states only (the period's refinement of stiff damper states is not
-followed); a car's state starts at rest, coil off, as after a reset.
+followed). A car starts from a given state and coil current: at rest, coil off, as after a
+reset, for the clairvoyant bound; where the car is now, for a receding-horizon plan
+(:mod:`mr_suspension_env.controllers.nmpc`).
 """
 
 from __future__ import annotations
@@ -79,16 +81,16 @@ def _along(x0, x1, x2, x3, c, ds, a_s, du, a_u):
 
 
 @jit(inline="always")  # takes the damper's functions: see base.jit
-def forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n):
-    """Car n driven by commands[n] [A], one per period, on the road road_z[n], road_v[n]
-    (elevation [m], velocity [m/s] at the start, middle and end of every nominal step, shape
-    (steps, 3)). Writes samples[n, 0:3, q] (a_s, deflection, tyre load at the start of step q)
-    and jac[n, q] (:data:`JACOBIAN`)."""
+def forward(prepare, force, p, commands, start, road_z, road_v, samples, jac, work, n):
+    """Car n driven by commands[n] [A], one per period, from start[n] (z_s [m], v_s [m/s], z_u
+    [m], v_u [m/s], the coil current [A]) on the road road_z[n], road_v[n] (elevation [m],
+    velocity [m/s] at the start, middle and end of every nominal step, shape (steps, 3)).
+    Writes samples[n, 0:3, q] (a_s, deflection, tyre load at the start of step q) and jac[n, q]
+    (:data:`JACOBIAN`)."""
     row = work[n]
     substeps, h = int(p[P.substeps]), p[P.h]
     rates = np.zeros((4, 4))  # per stage: v_s, a_s, v_u, a_u
-    x0 = x1 = x2 = x3 = 0.0
-    i0 = 0.0
+    x0, x1, x2, x3, i0 = start[n, 0], start[n, 1], start[n, 2], start[n, 3], start[n, 4]
     for k in range(commands.shape[1]):
         cmd = commands[n, k]
         for s in range(substeps):

@@ -159,9 +159,10 @@ def inverse(p, f, d, v, states, known, currents, finer, out, work):
 
 
 @numba.njit(parallel=True, **_OPTIONS)
-def ride(p, commands, road_z, road_v, samples, jac, work):
+def ride(p, commands, start, road_z, road_v, samples, jac, work):
     for n in numba.prange(commands.shape[0]):
-        _adjoint.forward(prepare, force, p, commands, road_z, road_v, samples, jac, work, n)
+        _adjoint.forward(prepare, force, p, commands, start, road_z, road_v, samples, jac, work,
+                         n)  # fmt: skip
 
 
 # ------------------------------------------------------------------ the half and full car
