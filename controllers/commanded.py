@@ -36,9 +36,11 @@ START_STATE = ("z_s", "v_s", "z_u", "v_u", "current")
 
 class CommandedRide:
     """Rides of the quarter car of ``config`` (an EnvConfig) under known commands, and their
-    gradients. Dampers without internal states only: the adjoint does not follow them."""
+    gradients, the cars in parallel (``parallel``: for long rides) or on one thread (for the
+    short rides of a plan, called often). Dampers without internal states only: the adjoint
+    does not follow them."""
 
-    def __init__(self, config) -> None:
+    def __init__(self, config, parallel: bool = True) -> None:
         if config.damper.state_size:
             raise ValueError(
                 f"a ride under known commands needs a damper without internal states (the ANFIS "
@@ -50,7 +52,8 @@ class CommandedRide:
         self.h = config.control_period / config.substeps
         self.p, self._work_size = pack(config, wk_filter(1.0 / self.h), OutputLayout(config))
         self._work = np.zeros((0, self._work_size))
-        self.kernel = kernels(form_name(config.damper)).ride
+        compiled = kernels(form_name(config.damper))
+        self.kernel = compiled.ride if parallel else compiled.ride_serial
         self.substeps = int(self.p[P.substeps])
         self.static_load = float(self.p[P.static_load])
         self.offsets = stage_offsets(self.p)
@@ -62,7 +65,7 @@ class CommandedRide:
         """(periods * substeps, 3): the times [s] from the ride's start of the start, middle
         and end of every nominal RK4 step: where :meth:`run` reads the road."""
         dt = self.config.control_period
-        return np.arange(periods)[:, None, None] * dt + self.offsets[None]
+        return (np.arange(periods)[:, None, None] * dt + self.offsets[None]).reshape(-1, 3)
 
     def run(
         self, commands: FloatArray, start: FloatArray, road_z: FloatArray, road_v: FloatArray

@@ -158,9 +158,20 @@ def inverse(p, f, d, v, states, known, currents, finer, out, work):
                             out, work)  # fmt: skip
 
 
+# The commanded ride of mr_suspension_env.engine.adjoint: in parallel over the cars for the
+# clairvoyant bound's long rides; on one thread for a receding-horizon plan's short ones, called
+# many times a control period between the environment's steps (a parallel region each call
+# costs more than it saves there, and its threads spin against the environment's).
 @numba.njit(parallel=True, **_OPTIONS)
 def ride(p, commands, start, road_z, road_v, samples, jac, work):
     for n in numba.prange(commands.shape[0]):
+        _adjoint.forward(prepare, force, p, commands, start, road_z, road_v, samples, jac, work,
+                         n)  # fmt: skip
+
+
+@numba.njit(**_OPTIONS)
+def ride_serial(p, commands, start, road_z, road_v, samples, jac, work):
+    for n in range(commands.shape[0]):
         _adjoint.forward(prepare, force, p, commands, start, road_z, road_v, samples, jac, work,
                          n)  # fmt: skip
 

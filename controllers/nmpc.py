@@ -1,0 +1,263 @@
+"""Nonlinear model-predictive control of the quarter car on the engine's own model.
+
+Every ``replan`` [s] the controller plans the coil-current commands of the next ``horizon``
+[s], one per control period, from the car's present state and the road ahead, and applies
+the plan's first ``replan`` seconds. The model it plans on is the environment's: the compiled
+period (coil lag, RK4 steps, car and damper) run forward under the commands and its discrete
+adjoint for the gradient (:class:`~mr_suspension_env.controllers.commanded.CommandedRide`),
+so nothing in it is a second definition of the car. The plan minimises, per car,
+
+    mean(a_w^2) / A^2 + deflection * mean(d^2) / D^2 + tyre_load * mean(dF^2) / T^2
+
+over the horizon's nominal steps: a_w the Wk-weighted body acceleration (the benchmark's
+comfort figure), the Wk filter's states carried in from the periods already driven, d the
+suspension deflection and dF the dynamic tyre load as a share of the static load; the scales
+are A = 1 m/s^2, D = 10 mm and T = 10 % (:data:`SCALES`), so the weights say how much a
+deflection of 10 mm costs against a weighted acceleration of 1 m/s^2. L-BFGS-B (scipy) finds
+the commands within the coil's range, at most ``iterations`` iterations, warm-started from
+the previous plan shifted by ``replan``; the cars due a plan are planned in one call (their
+problems are separate, the sum is minimised).
+
+What the controller knows comes from its observation:
+
+* the state: deflection, body and wheel velocity and tyre deflection (``observation="kalman"``:
+  the Kalman estimate from noisy sensors; ``"full"`` or ``"privileged"``: the true state);
+* the coil current: from its own commands through the coil's lag, as the engine has it;
+* the road ahead (``preview=True``): the preview sensor's readings, interpolated in time by a
+  cubic spline (its derivative the road's velocity), held at the last reading beyond the
+  sensor's horizon. The wheel's position is taken from the first reading (the road under the
+  wheel now) plus the tyre deflection;
+* without preview, the road is held at its present height (the best guess of a random road
+  whose velocity is white: :func:`road_held`).
+
+Between plans the controller runs open loop on its last plan. Dampers without internal states
+only (the ANFIS and the linear model): a LuGre damper is refused, since the adjoint does not
+follow its states. Plan time is counted in :attr:`NMPC.plan_seconds`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from scipy import optimize, signal
+from scipy.interpolate import CubicSpline
+
+from mr_suspension_env.controllers.base import Controller, Readings
+from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
+from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.metrics import wk_filter
+
+#: The cost's scales: weighted acceleration [m/s^2], deflection [m], dynamic tyre load [share
+#: of the static load].
+SCALES = (1.0, 0.01, 0.1)
+
+
+class NMPC(Controller):
+    """Nonlinear MPC over ``horizon`` [s], re-planned every ``replan`` [s] (see the module
+    docstring). ``deflection`` and ``tyre_load`` weigh the held figures against comfort;
+    ``preview=True`` reads the road ahead from the preview sensor (the environment needs
+    ``preview``), False plans with the road held at its present height."""
+
+    needs = ("suspension_deflection", "body_velocity", "tyre_deflection", "wheel_velocity")
+
+    def __init__(
+        self,
+        env: Any,
+        horizon: float = 0.25,
+        replan: float = 0.1,
+        iterations: int = 20,
+        deflection: float = 0.0,
+        tyre_load: float = 0.0,
+        preview: bool = True,
+    ) -> None:
+        super().__init__(env)
+        config = self.config
+        dt = config.control_period
+        self.horizon, self.replan = float(horizon), float(replan)
+        self.steps = round(horizon / dt) if math.isfinite(horizon) else 0
+        self.every = round(replan / dt) if math.isfinite(replan) else 0
+        if self.steps < 1:
+            raise ValueError(f"horizon must be at least one control period ({dt} s); got {horizon}")
+        if not 1 <= self.every <= self.steps:
+            raise ValueError(
+                f"replan must lie between one control period ({dt} s) and the horizon "
+                f"({self.horizon} s); got {replan}"
+            )
+        if isinstance(iterations, bool) or not (isinstance(iterations, int) and iterations >= 1):
+            raise ValueError(f"iterations must be a whole number >= 1; got {iterations!r}")
+        for name, value in (("deflection", deflection), ("tyre_load", tyre_load)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite weight >= 0; got {value}")
+        self.iterations = iterations
+        self.weights = {"deflection": float(deflection), "tyre_load": float(tyre_load)}
+        self.preview = bool(preview)
+        if self.preview and config.preview is None:
+            raise ValueError(
+                "NMPC(preview=True) reads the road-preview sensor: make the environment with "
+                "preview=True (or a PreviewSpec)"
+            )
+        try:
+            self.ride = CommandedRide(config, parallel=False)
+        except ValueError as error:
+            raise ValueError(f"NMPC plans on the engine's adjoint: {error}") from None
+        self.sos = wk_filter(1.0 / self.ride.h)  # the Wk filter at the ride's sample rate
+        #: the times [s] from now of the horizon's RK4 stages (steps * substeps, 3)
+        self._times = self.ride.stage_times(self.steps)
+        self._cars = 0
+        #: wall time [s] spent planning so far, and the number of plans (one a car a replan)
+        self.plan_seconds, self.plans, self.plan_calls = 0.0, 0, 0
+
+    def reset(self) -> None:
+        self._cars = 0
+
+    def _restart(self, cars: np.ndarray) -> None:
+        if self._cars == len(cars):
+            self._fresh(cars)
+
+    def _fresh(self, cars: np.ndarray | slice) -> None:
+        """A new episode for ``cars``: at rest, coil off, no plan."""
+        self._plan[cars] = self.lo
+        self._age[cars] = 0
+        self._current[cars] = 0.0
+        self._wk[:, cars] = 0.0
+
+    def _size(self, cars: int) -> None:
+        if self._cars != cars:
+            self._cars = cars
+            self._plan = np.full((cars, self.steps), float(self.lo))
+            self._age = np.zeros(cars, dtype=int)  # periods since the last plan
+            self._current = np.zeros(cars)  # the coil current [A] at the period's start
+            self._wk = np.zeros((len(self.sos), cars, 2))  # the Wk filter's states (scipy's zi)
+            self._fresh(slice(None))
+
+    def current(self, x: Readings) -> FloatArray:
+        self._size(len(x["body_velocity"]))
+        due = np.flatnonzero(self._age % self.every == 0)
+        if due.size:
+            self._age[due] = 0
+            start, road_z, road_v = self.situation(x, due)
+            self._plan[due] = self.plan(start, road_z, road_v, self._wk[:, due], self._plan[due])
+            self._advance_wk(due, start, road_z, road_v)
+        command = self._plan[np.arange(self._cars), self._age]
+        self._current = self.ride.next_current(command, self._current)
+        self._age += 1
+        return command
+
+    # ------------------------------------------------------------------ what the car knows
+    def situation(self, x: Readings, cars: np.ndarray) -> tuple[FloatArray, ...]:
+        """The start (cars, 5: :data:`~mr_suspension_env.controllers.commanded.START_STATE`)
+        and the road over the horizon (elevation, velocity at the stage times) of ``cars``."""
+        if self.preview:
+            spec = self.config.preview
+            readings = np.stack([x[f"road_ahead_{j}"][cars] for j in range(spec.points)], axis=1)
+            road_z, road_v = road_from_readings(readings, spec.times, self._times)
+        else:
+            road_z, road_v = road_held(len(cars), self._times)
+        start = np.empty((len(cars), len(START_STATE)))
+        start[:, 2] = road_z[:, 0, 0] + x["tyre_deflection"][cars]  # z_u = z_r + (z_u - z_r)
+        start[:, 0] = start[:, 2] + x["suspension_deflection"][cars]
+        start[:, 1] = x["body_velocity"][cars]
+        start[:, 3] = x["wheel_velocity"][cars]
+        start[:, 4] = self._current[cars]
+        return start, road_z, road_v
+
+    # ------------------------------------------------------------------ the plan
+    def cost(
+        self, samples: FloatArray, wk: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Each car's cost (cars,) of ``samples`` (cars, 3, steps) with the Wk filter starting
+        from ``wk`` (sections, cars, 2: scipy's ``zi``), its derivative with respect to each sample, and the
+        weighted accelerations."""
+        a_scale, d_scale, t_scale = SCALES
+        count = samples.shape[2]
+        weighted, _ = signal.sosfilt(self.sos, samples[:, 0], axis=-1, zi=wk)
+        load = samples[:, 2] / self.ride.static_load - 1.0
+        w_d = self.weights["deflection"] / d_scale**2
+        w_t = self.weights["tyre_load"] / t_scale**2
+        value = (np.mean(weighted**2, axis=1) / a_scale**2 + w_d * np.mean(samples[:, 1] ** 2, axis=1)
+                 + w_t * np.mean(load**2, axis=1))  # fmt: skip
+        d_samples = np.empty(samples.shape)
+        # the transpose of the causal Wk filter is the filter run backwards from rest
+        back = signal.sosfilt(self.sos, weighted[:, ::-1], axis=-1)[:, ::-1]
+        d_samples[:, 0] = 2.0 * back / (count * a_scale**2)
+        d_samples[:, 1] = 2.0 * w_d * samples[:, 1] / count
+        d_samples[:, 2] = 2.0 * w_t * load / (count * self.ride.static_load)
+        return value, d_samples, weighted
+
+    def plan(
+        self,
+        start: FloatArray,
+        road_z: FloatArray,
+        road_v: FloatArray,
+        wk: FloatArray,
+        guess: FloatArray,
+    ) -> FloatArray:
+        """The planned commands [A] (cars, H) from ``start`` on the road over the horizon, the
+        Wk filter's states ``wk`` and the previous plan ``guess`` (cars, H), shifted here by
+        the replan interval."""
+        began = time.perf_counter()
+        cars = start.shape[0]
+        shifted = np.concatenate(
+            [guess[:, self.every :], np.repeat(guess[:, -1:], self.every, axis=1)], axis=1
+        )
+
+        def fun(flat: FloatArray) -> tuple[float, FloatArray]:
+            commands = flat.reshape(cars, self.steps)
+            samples, jac = self.ride.run(commands, start, road_z, road_v)
+            value, d_samples, _ = self.cost(samples, wk)
+            return float(value.sum()), self.ride.gradient(jac, d_samples).ravel()
+
+        result = optimize.minimize(
+            fun,
+            np.clip(shifted, self.lo, self.hi).ravel(),
+            jac=True,
+            method="L-BFGS-B",
+            bounds=optimize.Bounds(self.lo, self.hi),
+            options={"maxiter": self.iterations},
+        )
+        self.plan_seconds += time.perf_counter() - began
+        self.plans += cars
+        self.plan_calls += 1
+        return np.clip(result.x, self.lo, self.hi).reshape(cars, self.steps)
+
+    def _advance_wk(self, cars: np.ndarray, start, road_z, road_v) -> None:
+        """The Wk filter's states after the periods the new plan will drive before the next
+        one, from the accelerations the model predicts for them."""
+        samples, _ = self.ride.run(self._plan[cars], start, road_z, road_v)
+        driven = self.every * self.ride.substeps
+        _, self._wk[:, cars] = signal.sosfilt(
+            self.sos, samples[:, 0, :driven], axis=-1, zi=self._wk[:, cars]
+        )
+
+    def plan_time_per_period(self) -> float:
+        """Mean wall time [s] of planning per car and control period so far."""
+        periods = self.plans * self.every
+        return self.plan_seconds / periods if periods else math.nan
+
+    def parameters(self) -> dict[str, Any]:
+        return {"horizon": self.horizon, "replan": self.replan, "iterations": self.iterations,
+                **self.weights, "preview": self.preview}  # fmt: skip
+
+
+def road_from_readings(
+    readings: FloatArray, ahead: FloatArray, times: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The road's elevation [m] and velocity [m/s] (cars, *times.shape) at ``times`` [s] from
+    now, from preview ``readings`` (cars, points) [m] taken ``ahead`` [s] (points,): a cubic
+    spline through the readings (not-a-knot), held at the last reading beyond them."""
+    spline = CubicSpline(ahead, readings, axis=1)
+    t = np.minimum(times.ravel(), ahead[-1])
+    z = spline(t)
+    v = np.where(times.ravel() <= ahead[-1], spline(t, 1), 0.0)
+    shape = (readings.shape[0], *times.shape)
+    return z.reshape(shape), v.reshape(shape)
+
+
+def road_held(cars: int, times: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The road held at its present height over ``times``: elevation and velocity zero
+    (cars, *times.shape) on the datum of the wheel's present road."""
+    zero = np.zeros((cars, *times.shape))
+    return zero, zero.copy()
