@@ -37,6 +37,7 @@ and Stable-Baselines3 models both qualify.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -44,6 +45,8 @@ from typing import Any
 
 from mr_suspension_env import controllers
 from mr_suspension_env.controllers.evaluate import Policy
+from mr_suspension_env.controllers.nmpc import exact_preview
+from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.roads import make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 from mr_suspension_env.vehicle.half_car import HalfCarParams
@@ -225,29 +228,59 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
         controllers.MPC,
         {"preview": True, "deflection": 0.0, "tyre_load": 0.03, "force": 0.3},
     ),
+    # the nonlinear MPC on the engine's model; its settings are the defaults, tuned by
+    # experiments/tune_nmpc.py (seeds 0-7): with the preview sensor, and without it (the road
+    # held: what preview is worth)
+    "nmpc-preview": (controllers.NMPC, {"preview": True}),
+    "nmpc": (controllers.NMPC, {"preview": False}),
 }
-#: The controllers that read the road-preview sensor.
-PREVIEW_CONTROLLERS = ("mpc-preview",)
+#: The controllers of the preview comparison: they run with compare --preview only (all but
+#: "nmpc" read the road-preview sensor; "nmpc" is the NMPC without it, to show what preview
+#: is worth, and plans too long for the default run).
+PREVIEW_CONTROLLERS = ("mpc-preview", "nmpc-preview", "nmpc")
 #: The reference on the true state (not what a car can measure).
 REFERENCE = "lqr"
+#: The reference of the preview comparison: the NMPC on the true state with the exact road
+#: over its horizon (noiseless readings at every nominal step: :func:`~mr_suspension_env.
+#: controllers.nmpc.exact_preview`), a sensor no car has.
+PREVIEW_REFERENCE = "nmpc-preview"
+
+
+def preview_reference() -> Policy:
+    """``nmpc-preview [privileged]``: :data:`PREVIEW_REFERENCE` on the true state and the exact
+    road of its horizon, at the default environment's nominal step."""
+    cls, kwargs = CONTROLLERS[PREVIEW_REFERENCE]
+    horizon = inspect.signature(cls).parameters["horizon"].default
+    exact = exact_preview(horizon, make_config().control_period / make_config().substeps)
+    return Policy(
+        f"{PREVIEW_REFERENCE} [privileged]",
+        lambda env: cls(env, **kwargs),
+        observation="privileged",
+        kind="reference",
+        env_kwargs={"preview": exact},
+    )
 
 
 def controller_policies(
     names: Iterable[str], reference: bool = True, preview: bool = False
 ) -> list[Policy]:
     """The named controllers on the Kalman estimate, and (``reference``) LQR on the true
-    state; those reading the road-preview sensor (:data:`PREVIEW_CONTROLLERS`) need
-    ``preview``."""
+    state; those of the preview comparison (:data:`PREVIEW_CONTROLLERS`) need ``preview``,
+    and with ``nmpc-preview`` among them the reference adds its privileged variant
+    (:func:`preview_reference`)."""
+    names = list(names)
     out = []
     for name in names:
         if name not in CONTROLLERS:
             raise ValueError(f"unknown controller {name!r}; choose from {list(CONTROLLERS)}")
         if name in PREVIEW_CONTROLLERS and not preview:
-            raise ValueError(f"{name} reads the road-preview sensor: run compare --preview")
+            raise ValueError(f"{name} is a row of the preview comparison: run compare --preview")
         cls, kwargs = CONTROLLERS[name]
         out.append(
             Policy(name, lambda env, cls=cls, kw=kwargs: cls(env, **kw), parameters=dict(kwargs))
         )
+    if reference and preview and PREVIEW_REFERENCE in names:
+        out.append(preview_reference())
     if reference:
         cls, kwargs = CONTROLLERS[REFERENCE]
         out.append(
@@ -292,7 +325,7 @@ def body_controller_policies(names: Iterable[str], reference: bool = True,
             raise ValueError(f"unknown controller {name!r} for the half and full car; choose "
                              f"from {list(BODY_CONTROLLERS)}")  # fmt: skip
         if name in PREVIEW_CONTROLLERS and not preview:
-            raise ValueError(f"{name} reads the road-preview sensor: run compare --preview")
+            raise ValueError(f"{name} is a row of the preview comparison: run compare --preview")
         cls, kwargs = BODY_CONTROLLERS[name]
         if issubclass(cls, controllers.BodyLQR):
             make = lambda env, cls=cls, kw=kwargs: cls(env, **kw)  # noqa: E731

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -186,10 +187,16 @@ def _parameters(policy: Policy, settings: dict[str, Any]) -> dict[str, Any]:
                                   preview=settings.get("preview", False))  # fmt: skip
     else:
         env = {key: settings[key] for key in ("damper", "vehicle", "preview") if key in settings}
-        config = make_config(observation=policy.observation, **env)
+        config = make_config(observation=policy.observation, **(env | policy.env_kwargs))
     built = policy.make(config)
     own = built.parameters() if hasattr(built, "parameters") else {}
     return {**policy.parameters, **own}
+
+
+def _plain(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """A policy's own environment arguments as JSON values (a sensor's spec as its fields)."""
+    return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v
+            for k, v in env_kwargs.items()}  # fmt: skip
 
 
 #: The files every run writes; a run replaces these and the optional ones, so a folder holds
@@ -270,6 +277,7 @@ def _write_files(result: Result, folder: Path) -> dict[str, Path]:
                 "name": p.name,
                 "kind": p.kind,
                 "observation": p.observation,
+                **({"environment": _plain(p.env_kwargs)} if p.env_kwargs else {}),
                 "parameters": _parameters(p, result.settings),
             }
             for p in result.policies

@@ -62,7 +62,7 @@ def designed(policy: Policy, design: dict[str, Any]) -> Policy:
     """``policy`` built for the design model (``design``: environment options), whatever
     environment it then drives."""
     observation = {} if policy.observation is None else {"observation": policy.observation}
-    config = make_config(**design, **observation)
+    config = make_config(**(design | policy.env_kwargs), **observation)
     return dataclasses.replace(policy, make=lambda env, made=policy.make: made(config))
 
 

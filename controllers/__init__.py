@@ -11,7 +11,7 @@ which quantities it needs (:attr:`Controller.needs`); built for an observation m
 lacks them, it raises and names the modes that have them. On the half and full car
 (``MRHalfCar-v0``, ``MRFullCar-v0``): :class:`PerCorner` runs a quarter-car law on each
 corner, :class:`BodyLQR` the LQR of the whole linear body, :class:`BodyMPC` its MPC (with
-road preview at every wheel).
+road preview at every wheel). :class:`NMPC` plans on the quarter car's own nonlinear model.
 """
 
 from mr_suspension_env.controllers.base import Controller, Readings, env_config
@@ -19,6 +19,7 @@ from mr_suspension_env.controllers.body_mpc import BodyMPC
 from mr_suspension_env.controllers.corners import BodyLQR, PerCorner
 from mr_suspension_env.controllers.lqr import LQR
 from mr_suspension_env.controllers.mpc import MPC
+from mr_suspension_env.controllers.nmpc import NMPC
 from mr_suspension_env.controllers.semi_active import (
     ADD,
     SHADD,
@@ -33,6 +34,7 @@ __all__ = [
     "ADD",
     "LQR",
     "MPC",
+    "NMPC",
     "SHADD",
     "BodyLQR",
     "BodyMPC",

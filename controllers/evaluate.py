@@ -23,13 +23,22 @@ from mr_suspension_env.metrics import FIGURES
 class Policy:
     """A named policy: ``make(env)`` builds it for an environment with ``observation``;
     ``kind`` is ``passive``, ``controller``, ``reference`` (reads privileged state) or
-    ``agent``."""
+    ``agent``. ``env_kwargs`` are environment arguments of this policy's own over the run's
+    (a sensor it alone has, such as the exact road ahead of ``nmpc-preview [privileged]``):
+    nothing that changes the road or the car."""
 
     name: str
     make: Callable[[Any], Any]
     observation: str | None = "kalman"
     kind: str = "controller"
     parameters: dict[str, Any] = field(default_factory=dict)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def setting(self) -> tuple[str | None, str]:
+        """What the policy's environment is built with beyond the run's: policies of one
+        setting share a vector environment."""
+        return self.observation, repr(sorted(self.env_kwargs.items()))
 
 
 def run_policies(
@@ -41,8 +50,9 @@ def run_policies(
     **env_kwargs: Any,
 ) -> tuple[dict[str, dict[str, np.ndarray]], np.ndarray, dict[str, np.ndarray]]:
     """Drive each policy on one car per seed to the end of the episode; policies that share an
-    observation mode share one vector environment (car k * len(seeds) + i is policy k on seed
-    i), so that every policy drives the same roads. Returns the episode metrics {policy:
+    observation mode and their own environment arguments (:attr:`Policy.setting`) share one
+    vector environment (car k * len(seeds) + i is policy k on seed i); every policy drives the
+    same roads. Returns the episode metrics {policy:
     {metric: (seeds,)}} and, if ``record``, the times [s] and each policy's body acceleration
     {policy: (steps, seeds)} (the seat's on the half and full car). ``progress(car_steps)`` is
     called after every step; a policy's observation None is the environment's default mode.
@@ -52,10 +62,11 @@ def run_policies(
     metrics: dict[str, dict[str, np.ndarray]] = {}
     series: dict[str, np.ndarray] = {}
     times = np.empty(0)
-    for mode in dict.fromkeys(p.observation for p in policies):
-        group = [p for p in policies if p.observation == mode]
+    for setting in dict.fromkeys(p.setting for p in policies):
+        group = [p for p in policies if p.setting == setting]
+        mode = group[0].observation
         observation = {} if mode is None else {"observation": mode}
-        env = VECTOR_ENVS[car](n * len(group), **observation, **env_kwargs)
+        env = VECTOR_ENVS[car](n * len(group), **observation, **(env_kwargs | group[0].env_kwargs))
         built = [p.make(env) for p in group]
         for policy in built:
             getattr(policy, "reset", lambda: None)()

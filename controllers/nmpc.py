@@ -49,6 +49,7 @@ from mr_suspension_env.controllers.base import Controller, Readings
 from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.metrics import wk_filter
+from mr_suspension_env.sensors import PreviewSpec
 
 #: The cost's scales: weighted acceleration [m/s^2], deflection [m], dynamic tyre load [share
 #: of the static load].
@@ -72,6 +73,7 @@ class NMPC(Controller):
         deflection: float = 0.0,
         tyre_load: float = 0.0,
         preview: bool = True,
+        memory: bool = True,
     ) -> None:
         super().__init__(env)
         config = self.config
@@ -92,6 +94,8 @@ class NMPC(Controller):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a finite weight >= 0; got {value}")
         self.iterations = iterations
+        self.remember = bool(memory)
+        self.memory: RoadMemory | None = None
         self.weights = {"deflection": float(deflection), "tyre_load": float(tyre_load)}
         self.preview = bool(preview)
         if self.preview and config.preview is None:
@@ -121,20 +125,28 @@ class NMPC(Controller):
         """A new episode for ``cars``: at rest, coil off, no plan."""
         self._plan[cars] = self.lo
         self._age[cars] = 0
+        self._time[cars] = 0.0
         self._current[cars] = 0.0
         self._wk[:, cars] = 0.0
+        if self.memory is not None:
+            self.memory.forget(cars)
 
     def _size(self, cars: int) -> None:
         if self._cars != cars:
             self._cars = cars
             self._plan = np.full((cars, self.steps), float(self.lo))
             self._age = np.zeros(cars, dtype=int)  # periods since the last plan
+            self._time = np.zeros(cars)  # [s] since the episode's start
+            if self.preview and self.remember:
+                self.memory = RoadMemory(self.config.preview, self.config.control_period, cars)
             self._current = np.zeros(cars)  # the coil current [A] at the period's start
             self._wk = np.zeros((len(self.sos), cars, 2))  # the Wk filter's states (scipy's zi)
             self._fresh(slice(None))
 
     def current(self, x: Readings) -> FloatArray:
         self._size(len(x["body_velocity"]))
+        if self.memory is not None:
+            self.memory.add(self._time, self._readings(x, slice(None)))
         due = np.flatnonzero(self._age % self.every == 0)
         if due.size:
             self._age[due] = 0
@@ -144,16 +156,24 @@ class NMPC(Controller):
         command = self._plan[np.arange(self._cars), self._age]
         self._current = self.ride.next_current(command, self._current)
         self._age += 1
+        self._time += self.config.control_period
         return command
 
     # ------------------------------------------------------------------ what the car knows
+    def _readings(self, x: Readings, cars: np.ndarray | slice) -> FloatArray:
+        """(cars, points): the preview sensor's readings [m] of ``cars`` now."""
+        points = self.config.preview.points
+        return np.stack([x[f"road_ahead_{j}"][cars] for j in range(points)], axis=1)
+
     def situation(self, x: Readings, cars: np.ndarray) -> tuple[FloatArray, ...]:
         """The start (cars, 5: :data:`~mr_suspension_env.controllers.commanded.START_STATE`)
         and the road over the horizon (elevation, velocity at the stage times) of ``cars``."""
-        if self.preview:
+        self._size(len(x["body_velocity"]))
+        if self.memory is not None:
+            road_z, road_v = self.memory.road(cars, self._time[cars], self._times)
+        elif self.preview:
             spec = self.config.preview
-            readings = np.stack([x[f"road_ahead_{j}"][cars] for j in range(spec.points)], axis=1)
-            road_z, road_v = road_from_readings(readings, spec.times, self._times)
+            road_z, road_v = road_from_readings(self._readings(x, cars), spec.times, self._times)
         else:
             road_z, road_v = road_held(len(cars), self._times)
         start = np.empty((len(cars), len(START_STATE)))
@@ -169,16 +189,16 @@ class NMPC(Controller):
         self, samples: FloatArray, wk: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Each car's cost (cars,) of ``samples`` (cars, 3, steps) with the Wk filter starting
-        from ``wk`` (sections, cars, 2: scipy's ``zi``), its derivative with respect to each sample, and the
-        weighted accelerations."""
+        from ``wk`` (sections, cars, 2: scipy's ``zi``), its derivative with respect to each
+        sample, and the weighted accelerations."""
         a_scale, d_scale, t_scale = SCALES
         count = samples.shape[2]
         weighted, _ = signal.sosfilt(self.sos, samples[:, 0], axis=-1, zi=wk)
         load = samples[:, 2] / self.ride.static_load - 1.0
         w_d = self.weights["deflection"] / d_scale**2
         w_t = self.weights["tyre_load"] / t_scale**2
-        value = (np.mean(weighted**2, axis=1) / a_scale**2 + w_d * np.mean(samples[:, 1] ** 2, axis=1)
-                 + w_t * np.mean(load**2, axis=1))  # fmt: skip
+        comfort = np.mean(weighted**2, axis=1) / a_scale**2
+        value = comfort + w_d * np.mean(samples[:, 1] ** 2, axis=1) + w_t * np.mean(load**2, axis=1)
         d_samples = np.empty(samples.shape)
         # the transpose of the causal Wk filter is the filter run backwards from rest
         back = signal.sosfilt(self.sos, weighted[:, ::-1], axis=-1)[:, ::-1]
@@ -239,7 +259,16 @@ class NMPC(Controller):
 
     def parameters(self) -> dict[str, Any]:
         return {"horizon": self.horizon, "replan": self.replan, "iterations": self.iterations,
-                **self.weights, "preview": self.preview}  # fmt: skip
+                **self.weights, "preview": self.preview, "memory": self.remember}  # fmt: skip
+
+
+def exact_preview(horizon: float, step: float) -> PreviewSpec:
+    """The preview sensor that gives a plan of ``horizon`` [s] the road as the engine drives it
+    (what ``nmpc-preview [privileged]`` reads): noiseless readings at every RK4 stage time of
+    the nominal ``step`` [s] (every half step), so that the spline through them passes
+    through the engine's road at each stage (its velocity there is the spline's, which the
+    default car's undamped tyre does not feel)."""
+    return PreviewSpec(horizon=horizon, points=round(2 * horizon / step) + 1, noise=0.0)
 
 
 def road_from_readings(
@@ -261,3 +290,57 @@ def road_held(cars: int, times: FloatArray) -> tuple[FloatArray, FloatArray]:
     (cars, *times.shape) on the datum of the wheel's present road."""
     zero = np.zeros((cars, *times.shape))
     return zero, zero.copy()
+
+
+class RoadMemory:
+    """What the preview readings of N cars have told them of the road ahead: every reading
+    put on a grid of times ``spacing`` apart (from each car's episode start) and averaged
+    with the earlier readings of the same point. The default sensor reads every 25 ms ahead
+    once a 10 ms period, so its readings fall on a 5 ms grid, and a point near the wheel has
+    been read about ten times by the time the wheel meets it: the memory reads the road five
+    times finer than one look and with about a third of its noise.
+
+    The grid's spacing is the greatest common divisor of the control period and the readings'
+    spacing (on a 0.1 ms grid, and no finer than that); a reading off the grid goes to the
+    nearest node."""
+
+    def __init__(self, spec: PreviewSpec, period: float, cars: int) -> None:
+        tick = 1e-4
+        apart = spec.horizon / (spec.points - 1)
+        self.spacing = tick * max(math.gcd(round(period / tick), round(apart / tick)), 1)
+        self.spec = spec
+        self.nodes = math.ceil(spec.horizon / self.spacing) + 3
+        self._sum = np.zeros((cars, self.nodes))
+        self._count = np.zeros((cars, self.nodes))
+        self._node = np.full((cars, self.nodes), -1)  # the grid node each slot holds
+
+    def forget(self, cars: np.ndarray | slice) -> None:
+        self._sum[cars], self._count[cars], self._node[cars] = 0.0, 0.0, -1
+
+    def add(self, times: FloatArray, readings: FloatArray) -> None:
+        """Remember the readings (cars, points) [m] the cars took at their times (cars,) [s]."""
+        node = np.rint((times[:, None] + self.spec.times) / self.spacing).astype(int)
+        slot = node % self.nodes
+        car = np.arange(len(times))[:, None]
+        stale = self._node[car, slot] != node
+        self._sum[car, slot] = np.where(stale, 0.0, self._sum[car, slot]) + readings
+        self._count[car, slot] = np.where(stale, 0.0, self._count[car, slot]) + 1.0
+        self._node[car, slot] = node
+
+    def road(
+        self, cars: np.ndarray, times: FloatArray, ahead: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """The road's elevation [m] and velocity [m/s] (cars, *ahead.shape) at ``ahead`` [s]
+        from the times (cars,) of ``cars``: a cubic spline through the remembered points from
+        now to the sensor's horizon (:func:`road_from_readings`)."""
+        first = np.rint(times / self.spacing).astype(int)
+        z, v = np.empty((len(cars), *ahead.shape)), np.empty((len(cars), *ahead.shape))
+        span = np.arange(self.nodes - 2)
+        for k, (car, start) in enumerate(zip(cars, first, strict=True)):
+            node = start + span
+            slot = node % self.nodes
+            known = (self._node[car, slot] == node) & (self._count[car, slot] > 0)
+            value = self._sum[car, slot[known]] / self._count[car, slot[known]]
+            at = (node[known] - start) * self.spacing
+            z[k], v[k] = road_from_readings(value[None], at, ahead)
+        return z, v

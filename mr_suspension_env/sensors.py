@@ -45,6 +45,9 @@ from mr_suspension_env.base.records import P
 #: The largest noise or offset standard deviation a sensor may have [SI units]: beyond it the
 #: reading is noise alone (and a huge one overflows the readings).
 MAX_SPREAD = 1e3
+#: The most readings a road-preview sensor may take (a lidar samples finer still; beyond this
+#: the readings only cost memory and time).
+MAX_POINTS = 1000
 
 
 @dataclass(frozen=True)
@@ -127,10 +130,10 @@ class PreviewSpec:
         ):
             raise ValueError(f"PreviewSpec.horizon must lie in (0, 10] s; got {self.horizon!r}")
         if isinstance(self.points, bool) or not (
-            isinstance(self.points, int | np.integer) and 2 <= self.points <= 200
+            isinstance(self.points, int | np.integer) and 2 <= self.points <= MAX_POINTS
         ):
             raise ValueError(
-                f"PreviewSpec.points must be an integer from 2 to 200; got {self.points!r}"
+                f"PreviewSpec.points must be an integer from 2 to {MAX_POINTS}; got {self.points!r}"
             )
         if isinstance(self.noise, bool) or not (
             isinstance(self.noise, real) and 0 <= self.noise <= MAX_SPREAD

@@ -102,7 +102,7 @@ def test_the_preview_entries_extend_the_observation_and_leave_the_rest():
 @pytest.mark.parametrize(
     ("preview", "message"),
     [
-        ({"points": 1}, "points must be an integer from 2 to 200"),
+        ({"points": 1}, "points must be an integer from 2 to 1000"),
         ({"horizon": -0.5}, r"horizon must lie in \(0, 10\] s"),
         ({"horizon": True}, r"horizon must lie in \(0, 10\] s"),
         ({"noise": float("nan")}, "noise must lie in"),
