@@ -49,7 +49,7 @@ START = {"horizon": 0.25, "replan": 0.1, "iterations": 20, "deflection": 0.0, "t
 SEARCH = (
     ("horizon", (0.15, 0.25, 0.4)),
     ("replan", (0.05, 0.1)),
-    ("iterations", (10, 20, 40)),
+    ("iterations", (10, 20)),
     ("deflection", (0.0, 0.1)),
     ("tyre_load", (0.0, 0.1)),
 )

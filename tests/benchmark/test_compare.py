@@ -322,3 +322,30 @@ def test_compare_takes_a_damper_parameter_file(tmp_path):
     by_file = json.loads((tmp_path / "file" / "results.json").read_text())["rows"]
     by_name = json.loads((tmp_path / "name" / "results.json").read_text())["rows"]
     assert by_file == by_name  # the packaged file is the paper's network
+
+
+def test_a_compare_with_preview_adds_the_nmpc_rows_and_rides_the_same_roads(tmp_path):
+    """--preview with the NMPC: its three rows, the privileged one with the exact road of its
+    own (recorded with the policy), and nothing else changed: the passive rows ride the same
+    roads as in a run without the sensor, and the privileged NMPC's sensor changes neither."""
+    runs = {}
+    for preview in ([], ["--preview"]):
+        out = tmp_path / ("preview" if preview else "plain")
+        chosen = "lqr,nmpc-preview,nmpc" if preview else "lqr"
+        run = ["compare", "--no-progress", "--scenarios", "C@20", "--seeds", "2",
+               "--episode-length", "0.5", "--currents", "0,0.8", "--frequencies", "0",
+               "--controllers", chosen, "--no-bound", *preview, "--out", str(out)]  # fmt: skip
+        assert main(run) == 0
+        runs[bool(preview)] = json.loads((out / "results.json").read_text())
+    policies = {p["name"]: p for p in runs[True]["policies"]}
+    assert list(policies) == ["0.0 A", "0.8 A", "lqr", "nmpc-preview", "nmpc",
+                              "nmpc-preview [privileged]", "lqr [privileged]"]  # fmt: skip
+    privileged = policies["nmpc-preview [privileged]"]
+    assert privileged["observation"] == "privileged" and privileged["kind"] == "reference"
+    assert privileged["environment"]["preview"]["noise"] == 0.0
+    assert privileged["environment"]["preview"]["points"] == 251  # every stage of 0.25 s
+    assert "environment" not in policies["nmpc-preview"]
+    plain, seen = runs[False]["per_seed"]["C@20"], runs[True]["per_seed"]["C@20"]
+    for name in ("0.0 A", "0.8 A", "lqr", "lqr [privileged]"):
+        assert plain[name] == seen[name], name
+    assert seen["nmpc-preview"]["weighted_rms"] != seen["nmpc"]["weighted_rms"]

@@ -15,8 +15,9 @@ from mr_suspension_env.benchmark import bound
 from mr_suspension_env.benchmark.protocol import EVALUATION_SEEDS_FROM
 from mr_suspension_env.controllers.base import Readings
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
-from mr_suspension_env.controllers.nmpc import NMPC, exact_preview
+from mr_suspension_env.controllers.nmpc import NMPC, RoadMemory, exact_preview
 from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.sensors import PreviewSpec
 
 ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0}
 SEED = EVALUATION_SEEDS_FROM
@@ -91,7 +92,7 @@ def test_the_plan_gradient_is_the_finite_difference_of_its_cost():
 def test_the_exact_preview_is_the_road_the_engine_drives():
     env = gym.make("MRQuarterCar-v0", observation="privileged",
                    preview=exact_preview(0.25, 0.002), **ROAD, episode_length=1.0)  # fmt: skip
-    nmpc = NMPC(env)
+    nmpc = NMPC(env, memory=False)  # this look's readings alone
     obs, _ = env.reset(seed=SEED)
     k = 30
     for _ in range(k):
@@ -107,6 +108,32 @@ def test_the_exact_preview_is_the_road_the_engine_drives():
     # damping only, which the default car has none of
     assert env.unwrapped.config.vehicle.tyre_damping == 0.0
     assert road_v.shape == road_z.shape
+
+
+def test_the_road_memory_averages_every_reading_of_a_point():
+    spec = PreviewSpec()  # 21 readings over 0.5 s, every 25 ms, 1 mm of noise
+    cars, period = 2000, 0.01
+    memory = RoadMemory(spec, period, cars)
+    assert memory.spacing == pytest.approx(0.005)  # gcd(10 ms, 25 ms)
+    rng = np.random.default_rng(5)
+
+    def road(t):
+        return 0.01 * np.sin(2 * np.pi * 1.3 * t) + 0.003 * np.cos(2 * np.pi * 7.0 * t)
+
+    k = 60
+    for step in range(k + 1):
+        t = np.full(cars, step * period)
+        memory.add(t, road(t[:, None] + spec.times) + spec.noise * rng.normal(size=(cars, 21)))
+    # the point under the wheel now, t = 0.6 s, was read once at each look whose reading j lay
+    # there: j * 25 ms = 0.6 s - look * 10 ms, for j = 0, 2, ..., 20 (11 readings)
+    now = np.full(cars, k * period)
+    slot = round(k * period / memory.spacing) % memory.nodes
+    assert np.all(memory._count[:, slot] == 11)
+    ahead = np.array([[0.0, 0.0025, 0.005], [0.1, 0.1, 0.1]])
+    z, _ = memory.road(np.arange(cars), now, ahead)
+    error = z[:, 0, 0] - road(k * period)
+    assert np.std(error) == pytest.approx(spec.noise / np.sqrt(11), rel=0.1)
+    assert abs(np.mean(error)) < 4 * spec.noise / np.sqrt(11 * cars)
 
 
 def test_the_privileged_closed_loop_replays_in_gym_make():
