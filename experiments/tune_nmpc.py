@@ -13,7 +13,8 @@ tuning range; evaluation seeds start at 1,000,000), ANFIS damper, default vehicl
 The settings are searched one coordinate at a time from a start (the horizon, then the
 re-planning interval, then the iterations, then the penalty weights), each keeping the best so
 far. Objective: the least mean a_w ratio against 0 A among the settings whose RMS deflection
-and RMS dynamic tyre load ratios are no worse than 0 A's. The chosen settings are the rows'
+and RMS dynamic tyre load ratios are no worse than 0 A's; settings within 0.1 % of it
+(:data:`TIE`) are a tie, won by the least plan time. The chosen settings are the rows'
 in ``benchmark/protocol.py``.
 
     python experiments/tune_nmpc.py [VARIANT ...]   # about 25 min for all three; writes
@@ -45,6 +46,8 @@ VARIANTS = {
     "nmpc": ("kalman", True, {"preview": False}),
 }
 START = {"horizon": 0.25, "replan": 0.1, "iterations": 20, "deflection": 0.0, "tyre_load": 0.0}
+#: a_w ratios within this of the best are a tie, which the cheaper plan wins
+TIE = 1e-3
 #: The coordinates in the order searched, with their values.
 SEARCH = (
     ("horizon", (0.15, 0.25, 0.4)),
@@ -89,8 +92,10 @@ def tune(variant: str) -> list[dict]:
                 rows.append(seen[key])
                 print(variant, setting, [round(r, 4) for r in ratio], f"plan {plan:.3f} s/s",
                       flush=True)  # fmt: skip
-        feasible = [r for r in rows if r["ratio"][1] <= 1 and r["ratio"][2] <= 1]
-        best = dict(min(feasible or rows, key=lambda r: r["ratio"][0])["setting"])
+        feasible = [r for r in rows if r["ratio"][1] <= 1 and r["ratio"][2] <= 1] or rows
+        least = min(r["ratio"][0] for r in feasible)
+        near = [r for r in feasible if r["ratio"][0] <= least + TIE]
+        best = dict(min(near, key=lambda r: r["plan_s_per_s"])["setting"])
     for row in rows:
         row["chosen"] = row["setting"] == best
     return rows
@@ -111,7 +116,8 @@ def main(variants: list[str]) -> None:
         "",
         "`python experiments/tune_nmpc.py`: ISO 8608 class C at 20 m/s, 20 s, road seeds 0-7, "
         "ANFIS damper. Ratios: paired means over the 8 roads against 0 A. Objective: least a_w "
-        "with deflection and tyre load no worse than 0 A; searched one coordinate at a time "
+        "with deflection and tyre load no worse than 0 A (within 0.001 of it: the least plan "
+        "time); searched one coordinate at a time "
         "(horizon, re-planning interval, iterations, penalty weights). Plan time: wall seconds "
         "of planning per simulated second of one car, on this 2-core machine.",
     ]
@@ -124,7 +130,8 @@ def main(variants: list[str]) -> None:
             s = row["setting"]
             lines.append(
                 f"| {s['horizon']:g} | {s['replan']:g} | {s['iterations']} | {s['deflection']:g} "
-                f"| {s['tyre_load']:g} | " + " | ".join(f"{r:.4f}" for r in row["ratio"])
+                f"| {s['tyre_load']:g} | "
+                + " | ".join(f"{r:.4f}" for r in row["ratio"])
                 + f" | {row['plan_s_per_s']:.3f} | {'yes' if row['chosen'] else ''} |"
             )
     (RESULTS / "tuning_nmpc.md").write_text("\n".join(lines) + "\n")

@@ -18,7 +18,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from mr_suspension_env.agents.cli import add_sweep, add_train
+from mr_suspension_env.agents.cli import add_imitate, add_sweep, add_train
 from mr_suspension_env.base.arguments import count
 from mr_suspension_env.benchmark.bounds import add_bound
 from mr_suspension_env.benchmark.cli import add_compare
@@ -63,6 +63,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_bound(commands)
     add_train(commands)
     add_sweep(commands)
+    add_imitate(commands)
     add_fit_anfis(commands)
     args = parser.parse_args(argv)
     if args.command is None:  # no command: say which there are

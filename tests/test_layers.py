@@ -54,6 +54,7 @@ OPTIONAL = (
     "mr_suspension_env.agents.policy",
     "mr_suspension_env.agents.vec_env",
     "mr_suspension_env.agents.sweep",
+    "mr_suspension_env.agents.imitation",
 )
 #: Imported at the top of a module although they are above it: none.
 EXCEPTIONS: set[tuple[str, str]] = set()
