@@ -47,14 +47,16 @@ from mr_suspension_env.envs import VECTOR_ENVS
 #: The environment the demonstrations and the agent run in (compare --preview's quarter car).
 ENV_KWARGS: dict[str, Any] = {"observation": "kalman-wk", "preview": True}
 #: The road of the demonstrations and the validation (the headline scenario).
-ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0, "episode_length": 20.0}
+ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0}
 FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
 
 
-def demonstrations(seeds: list[int]) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+def demonstrations(
+    seeds: list[int], episode_length: float = 20.0
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """(observations (steps * roads, n), actions (steps * roads, 1), the NMPC's parameters)
     of the NMPC driving one car per road seed for one episode."""
-    env = VECTOR_ENVS["quarter"](len(seeds), **ENV_KWARGS, **ROAD)
+    env = VECTOR_ENVS["quarter"](len(seeds), **ENV_KWARGS, **ROAD, episode_length=episode_length)
     expert = NMPC(env)
     obs, _ = env.reset(seed=seeds)
     observations, actions = [], []
@@ -80,12 +82,14 @@ def _policy_mean(policy, obs):
     return policy.action_net(policy.mlp_extractor.forward_actor(features))
 
 
-def validate(model, normalizer, seeds: list[int]) -> dict[str, float]:
+def validate(model, normalizer, seeds: list[int], episode_length: float = 20.0) -> dict[str, float]:
     """The mean episode figures and reward of the agent (and of 0 A) on ``seeds``."""
     from mr_suspension_env.agents.policy import AgentPredictor
 
     predictor = AgentPredictor(model, normalizer)
-    env = VECTOR_ENVS["quarter"](2 * len(seeds), **ENV_KWARGS, **ROAD)
+    env = VECTOR_ENVS["quarter"](
+        2 * len(seeds), **ENV_KWARGS, **ROAD, episode_length=episode_length
+    )
     obs, _ = env.reset(seed=seeds * 2)
     rewards = np.zeros(2 * len(seeds))
     n = len(seeds)
@@ -117,6 +121,7 @@ def imitate(
     net_arch: tuple[int, ...] = (256, 256),
     learning_rate: float = 1e-3,
     batch_size: int = 256,
+    episode_length: float = 20.0,
     command: str = "",
 ) -> Path:
     """Run the recipe (see the module docstring) into ``out``; returns the run folder."""
@@ -130,11 +135,15 @@ def imitate(
     torch.manual_seed(seed)
     started = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    obs, actions, expert = demonstrations(list(range(seed, seed + roads)))
+    obs, actions, expert = demonstrations(list(range(seed, seed + roads)), episode_length)
     collected = time.perf_counter() - started
     print(f"imitate: {len(obs)} demonstration steps of the NMPC in {collected:.0f} s", flush=True)
 
-    venv = VecNormalize(NativeVecEnv(1, **ENV_KWARGS, **ROAD), norm_obs=True, norm_reward=False)
+    venv = VecNormalize(
+        NativeVecEnv(1, **ENV_KWARGS, **ROAD, episode_length=episode_length),
+        norm_obs=True,
+        norm_reward=False,
+    )
     venv.obs_rms.mean, venv.obs_rms.var = obs.mean(axis=0), obs.var(axis=0)
     venv.training = False
     policy_kwargs = {"net_arch": list(net_arch), "log_std_init": -1.0}
@@ -161,7 +170,7 @@ def imitate(
                 "timesteps": len(obs),
                 "seconds": round(time.perf_counter() - started, 1),
                 "loss": fit,
-                **validate(model, venv, validation),
+                **validate(model, venv, validation, episode_length),
             }
             rows.append(row)
             print(
@@ -183,6 +192,7 @@ def imitate(
         "timesteps": 0,  # no reinforcement learning: behaviour cloning of the NMPC
         "seed": seed,
         "env_kwargs": dict(ENV_KWARGS),
+        "episode_length": episode_length,
         "hyperparams": {
             "policy": "MlpPolicy",
             "policy_kwargs": repr(policy_kwargs),
