@@ -228,11 +228,14 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
         controllers.MPC,
         {"preview": True, "deflection": 0.0, "tyre_load": 0.03, "force": 0.3},
     ),
-    # the nonlinear MPC on the engine's model; its settings are the defaults, tuned by
-    # experiments/tune_nmpc.py (seeds 0-7): with the preview sensor, and without it (the road
-    # held: what preview is worth)
+    # the nonlinear MPC on the engine's model, with the preview sensor (its defaults) and
+    # without it (the road held: what preview is worth); settings tuned by
+    # experiments/tune_nmpc.py (seeds 0-7, results/tuning_nmpc.md)
     "nmpc-preview": (controllers.NMPC, {"preview": True}),
-    "nmpc": (controllers.NMPC, {"preview": False}),
+    "nmpc": (
+        controllers.NMPC,
+        {"preview": False, "horizon": 0.15, "replan": 0.05, "iterations": 10, "deflection": 0.1},
+    ),
 }
 #: The controllers of the preview comparison: they run with compare --preview only (all but
 #: "nmpc" read the road-preview sensor; "nmpc" is the NMPC without it, to show what preview

@@ -58,7 +58,8 @@ SCALES = (1.0, 0.01, 0.1)
 
 class NMPC(Controller):
     """Nonlinear MPC over ``horizon`` [s], re-planned every ``replan`` [s] (see the module
-    docstring). ``deflection`` and ``tyre_load`` weigh the held figures against comfort;
+    docstring); the defaults are ``nmpc-preview``'s, tuned on roads 0-7 by
+    ``experiments/tune_nmpc.py``. ``deflection`` and ``tyre_load`` weigh the held figures against comfort;
     ``preview=True`` reads the road ahead from the preview sensor (the environment needs
     ``preview``), False plans with the road held at its present height."""
 
@@ -67,10 +68,10 @@ class NMPC(Controller):
     def __init__(
         self,
         env: Any,
-        horizon: float = 0.25,
+        horizon: float = 0.4,
         replan: float = 0.1,
-        iterations: int = 20,
-        deflection: float = 0.0,
+        iterations: int = 10,
+        deflection: float = 0.1,
         tyre_load: float = 0.0,
         preview: bool = True,
         memory: bool = True,

@@ -343,7 +343,7 @@ def test_a_compare_with_preview_adds_the_nmpc_rows_and_rides_the_same_roads(tmp_
     privileged = policies["nmpc-preview [privileged]"]
     assert privileged["observation"] == "privileged" and privileged["kind"] == "reference"
     assert privileged["environment"]["preview"]["noise"] == 0.0
-    assert privileged["environment"]["preview"]["points"] == 251  # every stage of 0.25 s
+    assert privileged["environment"]["preview"]["points"] == 401  # every stage of 0.4 s
     assert "environment" not in policies["nmpc-preview"]
     plain, seen = runs[False]["per_seed"]["C@20"], runs[True]["per_seed"]["C@20"]
     for name in ("0.0 A", "0.8 A", "lqr", "lqr [privileged]"):
