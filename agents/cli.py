@@ -373,15 +373,15 @@ def add_imitate(commands: argparse._SubParsersAction) -> None:
         "imitate", help="a policy that learns from the NMPC (behaviour cloning)",
         description=IMITATE_HELP,
     )  # fmt: skip
-    run.add_argument("--roads", type=count("--roads"), default=64,
+    run.add_argument("--roads", type=count("--roads", 1), default=64,
                      help="training roads the NMPC drives, 20 s each (default 64)")  # fmt: skip
-    run.add_argument("--seed", type=int, default=0,
+    run.add_argument("--seed", type=count("--seed", 0), default=0,
                      help="the first training road's seed (default 0)")  # fmt: skip
-    run.add_argument("--epochs", type=count("--epochs"), default=60,
+    run.add_argument("--epochs", type=count("--epochs", 1), default=60,
                      help="passes over the demonstrations (default 60)")  # fmt: skip
-    run.add_argument("--eval-every", type=count("--eval-every"), default=10,
+    run.add_argument("--eval-every", type=count("--eval-every", 1), default=10,
                      help="epochs between validation runs (default 10)")  # fmt: skip
-    run.add_argument("--threads", type=count("--threads"), default=1,
+    run.add_argument("--threads", type=count("--threads", 1), default=1,
                      help="torch threads (default 1: the network is small)")  # fmt: skip
     run.add_argument("--out", type=Path, default=Path("runs/nmpc-imitation"),
                      help="the run folder (default runs/nmpc-imitation)")  # fmt: skip

@@ -28,9 +28,9 @@ def agent_policies(
 ) -> list:
     """The trained agents at ``paths`` as policies. One trained on another damper or vehicle
     than ``env_kwargs`` name (its keys those of :data:`TRAINED_DEFAULTS`) is refused, or, for
-    the ``shipped`` agents, left out with a note (silently if it is another car's); with
-    ``allow_mismatch`` it runs, its name
-    saying what it was trained on. One trained with or without the preview sensor, or on
+    the ``shipped`` agents, left out with a note (silently if it is another car's or has
+    another preview sensor); with ``allow_mismatch`` it runs, its name saying what it was
+    trained on. One trained with or without the preview sensor, or on
     another car (quarter, half, full), unlike the run, is refused or left out always: its
     observation has another size. Names are unique: ``taken`` maps the names in use to their
     run folders (None for other policies) and gains the new ones; ``labels``, if given, name
@@ -63,7 +63,7 @@ def agent_policies(
             agents.append(agent)
             continue
         what = ", ".join(f"{key}={trained[key]!r}" for key in wrong)
-        if shipped and "car" in wrong:  # another vehicle's shipped agent: not this run's
+        if shipped and set(SIZES) & set(wrong):  # another car's or sensor's: not this run's
             continue
         if shipped:
             print(f"note: the shipped agent {agent.name} (trained with {what}) is left out",

@@ -23,10 +23,12 @@ What the controller knows comes from its observation:
 * the state: deflection, body and wheel velocity and tyre deflection (``observation="kalman"``:
   the Kalman estimate from noisy sensors; ``"full"`` or ``"privileged"``: the true state);
 * the coil current: from its own commands through the coil's lag, as the engine has it;
-* the road ahead (``preview=True``): the preview sensor's readings, interpolated in time by a
-  cubic spline (its derivative the road's velocity), held at the last reading beyond the
-  sensor's horizon. The wheel's position is taken from the first reading (the road under the
-  wheel now) plus the tyre deflection;
+* the road ahead (``preview=True``): the preview sensor's readings, with ``memory`` (the
+  default) every reading so far averaged per point of the road (:class:`RoadMemory`: for the
+  default sensor five times finer than one look, with a third of its noise), without it the
+  present readings alone; interpolated in time by a cubic spline (its derivative the road's
+  velocity), held at the last point beyond the sensor's horizon. The wheel's position is the
+  road under the wheel now plus the tyre deflection;
 * without preview, the road is held at its present height (the best guess of a random road
   whose velocity is white: :func:`road_held`).
 
@@ -59,9 +61,10 @@ SCALES = (1.0, 0.01, 0.1)
 class NMPC(Controller):
     """Nonlinear MPC over ``horizon`` [s], re-planned every ``replan`` [s] (see the module
     docstring); the defaults are ``nmpc-preview``'s, tuned on roads 0-7 by
-    ``experiments/tune_nmpc.py``. ``deflection`` and ``tyre_load`` weigh the held figures against comfort;
-    ``preview=True`` reads the road ahead from the preview sensor (the environment needs
-    ``preview``), False plans with the road held at its present height."""
+    ``experiments/tune_nmpc.py``. ``deflection`` and ``tyre_load`` weigh the held figures
+    against comfort; ``preview=True`` reads the road ahead from the preview sensor (the
+    environment needs ``preview``), False plans with the road held at its present height;
+    ``memory`` remembers the readings (:class:`RoadMemory`)."""
 
     needs = ("suspension_deflection", "body_velocity", "tyre_deflection", "wheel_velocity")
 

@@ -269,7 +269,9 @@ def test_the_shipped_agent_loads_and_drives_one_episode():
 
 def test_an_agent_runs_only_on_the_damper_vehicle_and_sensors_it_was_trained_on(capsys):
     """The shipped agent's config names neither damper nor vehicle: trained on the defaults."""
-    assert [path.name for path in shipped_agents()] == ["ppo-full-kalman", "ppo-kalman"]
+    assert [path.name for path in shipped_agents()] == [
+        "nmpc-imitation", "ppo-full-kalman", "ppo-kalman"
+    ]  # fmt: skip
     shipped = [ROOT / "agents" / "shipped" / "ppo-kalman"]  # the quarter car's
     assert len(_agents(shipped, {"damper": "anfis", "vehicle": "suv", "preview": False}, {})) == 1
     assert (
