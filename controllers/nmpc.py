@@ -32,8 +32,10 @@ What the controller knows comes from its observation:
 * without preview, the road is held at its present height (the best guess of a random road
   whose velocity is white: :func:`road_held`).
 
-Between plans the controller runs open loop on its last plan. Dampers without internal states
-only (the ANFIS and the linear model): a LuGre damper is refused, since the adjoint does not
+Between plans the controller runs open loop on its last plan. It keeps each car's plan, time,
+coil current, Wk states and remembered road from period to period: a car's new episode needs
+``predict(..., episode_start=...)`` or :meth:`NMPC.reset` (as every stateful controller here).
+Dampers without internal states only (the ANFIS and the linear model): a LuGre damper is refused, since the adjoint does not
 follow its states. Plan time is counted in :attr:`NMPC.plan_seconds`.
 """
 
