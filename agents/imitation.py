@@ -21,8 +21,8 @@ The recipe:
    (``evaluations.csv``, ``learning_curve.png``); the model of the last pass is kept.
 
 The run folder has the layout of ``mr-suspension train``'s (``config.yaml`` with ``algo: ppo``,
-``model.zip``, ``vecnormalize.pkl``), so ``compare --agent`` evaluates it and ``train
---resume`` could go on with PPO from it. The ``imitation`` package would have been the
+``model.zip``, ``vecnormalize.pkl``), so ``compare --agent`` evaluates it. The ``imitation``
+package would have been the
 library for step 2, but its release pins Gymnasium 0.29 and Stable-Baselines3 2.2 (we run
 Gymnasium 1.x and Stable-Baselines3 2.9): the cloning here is a plain regression loop.
 """
@@ -68,12 +68,7 @@ def demonstrations(
         if truncated.all():
             break
     env.close()
-    width = observations[0].shape[1]
-    return (
-        np.concatenate(observations).reshape(-1, width),
-        np.concatenate(actions),
-        expert.parameters(),
-    )
+    return np.concatenate(observations), np.concatenate(actions), expert.parameters()
 
 
 def _policy_mean(policy, obs):
@@ -131,6 +126,14 @@ def imitate(
 
     from mr_suspension_env.agents.vec_env import NativeVecEnv
 
+    counts = {"roads": roads, "epochs": epochs, "eval_every": eval_every,
+              "validation_roads": validation_roads, "batch_size": batch_size}  # fmt: skip
+    for name, value in counts.items():
+        if isinstance(value, bool) or not (isinstance(value, int) and value >= 1):
+            raise ValueError(f"{name} must be a whole number >= 1; got {value!r}")
+    if not (isinstance(learning_rate, float | int) and learning_rate > 0):
+        raise ValueError(f"learning_rate must be > 0; got {learning_rate!r}")
+    out = Path(out)
     check_training_seeds(seed, roads)
     torch.manual_seed(seed)
     started = time.perf_counter()

@@ -8,13 +8,14 @@ period) that minimises, with the whole road known,
 * ``deflection``: the RMS deflection with a_w and the tyre load no worse than at 0 A.
 
 The figures are the episode metrics over the whole episode, as ``compare`` scores them. The
-rides and their gradients come from the engine (:mod:`mr_suspension_env.controllers.
-commanded`: the environment's own period run forward, then its discrete adjoint), the Wk
-filter and its transpose from scipy; L-BFGS-B (scipy) optimises within the current range. The
-constraints enter as a quadratic penalty on their relative excess, in rounds of rising weight
-(:data:`PENALTIES`), each starting from the last; the roads of a scenario are optimised
-together (the objective is the sum of their separate problems). It is a local optimum: a
-lower bound on what the damper allows, not a proof of the least a_w.
+rides and their gradients come from the engine (through
+:mod:`mr_suspension_env.controllers.commanded`: the environment's own period run forward,
+then its discrete adjoint), the Wk filter and its transpose from scipy; L-BFGS-B (scipy)
+optimises within the current range. The constraints enter as a quadratic penalty on their
+relative excess, in rounds of rising weight (:data:`PENALTIES`), each starting from the last;
+the roads of a scenario are optimised together (the objective is the sum of their separate
+problems). It is a local optimum: a lower bound on what the damper allows, not a proof of the
+least a_w.
 
 ``compare`` replays the recorded commands (:class:`Replay`) in the environment with the other
 policies, on the same roads, so the bound's figures in its tables are the environment's.
@@ -59,12 +60,7 @@ class Ride:
     @staticmethod
     def check(config: EnvConfig) -> None:
         """Refuse a configuration the bound cannot ride: a damper with internal states."""
-        if config.damper.state_size:
-            raise ValueError(
-                f"the clairvoyant bound needs a damper without internal states (the ANFIS or "
-                f"the linear model); {type(config.damper).__name__} has "
-                f"{config.damper.state_size}"
-            )
+        CommandedRide.check(config, "the clairvoyant bound")
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -23,6 +23,7 @@ from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_f
 from mr_suspension_env.benchmark.aggregate import markdown as aggregate_markdown
 from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
 from mr_suspension_env.benchmark.protocol import (
+    ADJOINT_CONTROLLERS,
     BODY_CONTROLLERS,
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
@@ -237,9 +238,19 @@ def _quarter_car_policies(args: argparse.Namespace, scenarios: list) -> tuple[li
     """The quarter car's policies, environment arguments and sweep groups."""
     env_kwargs = {"damper": args.damper, "vehicle": args.vehicle, "preview": args.preview}
     for scenario in scenarios:  # a bad name or length fails before anything loads
-        make_config(**env_kwargs, **scenario.env_kwargs())
+        config = make_config(**env_kwargs, **scenario.env_kwargs())
     every = [c for c in CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
     chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
+    if config.damper.state_size:  # the NMPC plans on the adjoint, which does not follow them
+        planning = [c for c in chosen if c in ADJOINT_CONTROLLERS]
+        if planning and args.controllers != "all":
+            raise ValueError(f"{', '.join(planning)} plan(s) on the engine's adjoint, which needs "
+                             f"a damper without internal states; --damper {args.damper} has "
+                             f"{config.damper.state_size}")  # fmt: skip
+        if planning:
+            print(f"note: {', '.join(planning)} left out: the NMPC needs a damper without "
+                  f"internal states", file=sys.stderr)  # fmt: skip
+        chosen = [c for c in chosen if c not in planning]
     policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
     policies += controller_policies(chosen, reference=not args.no_reference, preview=args.preview)
     taken: dict[str, Path | None] = {policy.name: None for policy in policies}

@@ -46,7 +46,6 @@ from typing import Any
 from mr_suspension_env import controllers
 from mr_suspension_env.controllers.evaluate import Policy
 from mr_suspension_env.controllers.nmpc import exact_preview
-from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.roads import make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 from mr_suspension_env.vehicle.half_car import HalfCarParams
@@ -244,17 +243,19 @@ PREVIEW_CONTROLLERS = ("mpc-preview", "nmpc-preview", "nmpc")
 #: The reference on the true state (not what a car can measure).
 REFERENCE = "lqr"
 #: The reference of the preview comparison: the NMPC on the true state with the exact road
-#: over its horizon (noiseless readings at every nominal step: :func:`~mr_suspension_env.
+#: over its horizon (noiseless readings at every RK4 stage time: :func:`~mr_suspension_env.
 #: controllers.nmpc.exact_preview`), a sensor no car has.
 PREVIEW_REFERENCE = "nmpc-preview"
+#: The controllers that plan on the engine's adjoint: dampers without internal states only.
+ADJOINT_CONTROLLERS = ("nmpc-preview", "nmpc")
 
 
 def preview_reference() -> Policy:
     """``nmpc-preview [privileged]``: :data:`PREVIEW_REFERENCE` on the true state and the exact
     road of its horizon, at the default environment's nominal step."""
     cls, kwargs = CONTROLLERS[PREVIEW_REFERENCE]
-    horizon = inspect.signature(cls).parameters["horizon"].default
-    exact = exact_preview(horizon, make_config().control_period / make_config().substeps)
+    horizon = kwargs.get("horizon", inspect.signature(cls).parameters["horizon"].default)
+    exact = exact_preview(horizon)
     return Policy(
         f"{PREVIEW_REFERENCE} [privileged]",
         lambda env: cls(env, **kwargs),

@@ -41,12 +41,7 @@ class CommandedRide:
     does not follow them."""
 
     def __init__(self, config, parallel: bool = True) -> None:
-        if config.damper.state_size:
-            raise ValueError(
-                f"a ride under known commands needs a damper without internal states (the ANFIS "
-                f"or the linear model); {type(config.damper).__name__} has "
-                f"{config.damper.state_size}"
-            )
+        self.check(config)
         self.config = config
         #: the nominal RK4 step [s]: the metrics' sample interval, as the environment's
         self.h = config.control_period / config.substeps
@@ -60,6 +55,16 @@ class CommandedRide:
         # the coil lag is linear in the command and the period's first current
         self.lag = np.array([[_affine(self.p, t) for t in row] for row in self.offsets])
         self.carried = np.array(_affine(self.p, config.control_period))
+
+    @staticmethod
+    def check(config, who: str = "a ride under known commands") -> None:
+        """Refuse a configuration whose damper has internal states (the adjoint does not follow
+        them), in a message that says ``who`` needs it."""
+        if config.damper.state_size:
+            raise ValueError(
+                f"{who} needs a damper without internal states (the ANFIS or the linear "
+                f"model); {type(config.damper).__name__} has {config.damper.state_size}"
+            )
 
     def stage_times(self, periods: int) -> FloatArray:
         """(periods * substeps, 3): the times [s] from the ride's start of the start, middle
@@ -75,6 +80,8 @@ class CommandedRide:
         :data:`START_STATE`) on the road ``road_z``, ``road_v`` (cars, steps, 3: elevation [m]
         and velocity [m/s] at :meth:`stage_times`)."""
         commands = np.ascontiguousarray(commands, dtype=float)
+        if commands.ndim != 2:
+            raise ValueError(f"commands must have shape (cars, periods); got {commands.shape}")
         cars, periods = commands.shape
         steps = periods * self.substeps
         for name, value, shape in (("start", start, (cars, len(START_STATE))),
@@ -96,6 +103,11 @@ class CommandedRide:
     def gradient(self, jac: FloatArray, weights: FloatArray) -> FloatArray:
         """(cars, periods): d objective / d command, from ``weights`` (cars, 3, steps) = d
         objective / d sample and the stage derivatives ``jac`` of :meth:`run`."""
+        if np.shape(weights) != (jac.shape[0], 3, jac.shape[1]):
+            raise ValueError(
+                f"weights must have the samples' shape {(jac.shape[0], 3, jac.shape[1])}; got "
+                f"{np.shape(weights)}"
+            )
         grad = np.empty((jac.shape[0], jac.shape[1] // self.substeps))
         backward(jac, np.ascontiguousarray(weights), self.h, self.lag, self.carried, grad)
         return grad

@@ -18,6 +18,9 @@ from mr_suspension_env.envs import VECTOR_ENVS
 from mr_suspension_env.envs.body_spec import BODY_FIGURES
 from mr_suspension_env.metrics import FIGURES
 
+#: The environment arguments a policy may have of its own (:attr:`Policy.env_kwargs`).
+OWN_ENV_KWARGS = ("preview",)
+
 
 @dataclass(frozen=True)
 class Policy:
@@ -33,6 +36,15 @@ class Policy:
     kind: str = "controller"
     parameters: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        changing = sorted(set(self.env_kwargs) - set(OWN_ENV_KWARGS))
+        if changing:
+            raise ValueError(
+                f"policy {self.name!r}: its own environment arguments may be "
+                f"{list(OWN_ENV_KWARGS)} (a sensor of its own), not {changing}: those would "
+                "change the road or the car the comparison pairs"
+            )
 
     @property
     def setting(self) -> tuple[str | None, str]:

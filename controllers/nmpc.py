@@ -15,8 +15,8 @@ suspension deflection and dF the dynamic tyre load as a share of the static load
 are A = 1 m/s^2, D = 10 mm and T = 10 % (:data:`SCALES`), so the weights say how much a
 deflection of 10 mm costs against a weighted acceleration of 1 m/s^2. L-BFGS-B (scipy) finds
 the commands within the coil's range, at most ``iterations`` iterations, warm-started from
-the previous plan shifted by ``replan``; the cars due a plan are planned in one call (their
-problems are separate, the sum is minimised).
+the previous plan shifted by ``replan``; each car's problem on its own, so that a car's plan
+does not depend on the others of its batch.
 
 What the controller knows comes from its observation:
 
@@ -35,8 +35,10 @@ What the controller knows comes from its observation:
 Between plans the controller runs open loop on its last plan. It keeps each car's plan, time,
 coil current, Wk states and remembered road from period to period: a car's new episode needs
 ``predict(..., episode_start=...)`` or :meth:`NMPC.reset` (as every stateful controller here).
-Dampers without internal states only (the ANFIS and the linear model): a LuGre damper is refused, since the adjoint does not
-follow its states. Plan time is counted in :attr:`NMPC.plan_seconds`.
+Dampers without internal states only (the ANFIS and the linear model): a LuGre damper is
+refused, since the adjoint does not follow its states. Plan time is counted in
+:attr:`NMPC.plan_seconds`. ``horizon`` and ``replan`` run as whole control periods (rounded;
+:meth:`NMPC.parameters` gives them as they run).
 """
 
 from __future__ import annotations
@@ -46,14 +48,16 @@ import time
 from typing import Any
 
 import numpy as np
-from scipy import optimize, signal
-from scipy.interpolate import CubicSpline
 
 from mr_suspension_env.controllers.base import Controller, Readings
 from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
 from mr_suspension_env.dampers.base import FloatArray
+from mr_suspension_env.envs.spec import EnvConfig, make_config
 from mr_suspension_env.metrics import wk_filter
-from mr_suspension_env.sensors import PreviewSpec
+from mr_suspension_env.sensors import MAX_POINTS, PreviewSpec
+
+# scipy's optimize, signal and interpolate are imported where they are used: importing them
+# takes longer than the rest of the controllers.
 
 #: The cost's scales: weighted acceleration [m/s^2], deflection [m], dynamic tyre load [share
 #: of the static load].
@@ -84,22 +88,32 @@ class NMPC(Controller):
         super().__init__(env)
         config = self.config
         dt = config.control_period
-        self.horizon, self.replan = float(horizon), float(replan)
-        self.steps = round(horizon / dt) if math.isfinite(horizon) else 0
-        self.every = round(replan / dt) if math.isfinite(replan) else 0
+        self.steps = round(_seconds("horizon", horizon) / dt)
+        self.every = round(_seconds("replan", replan) / dt)
         if self.steps < 1:
             raise ValueError(f"horizon must be at least one control period ({dt} s); got {horizon}")
         if not 1 <= self.every <= self.steps:
             raise ValueError(
                 f"replan must lie between one control period ({dt} s) and the horizon "
-                f"({self.horizon} s); got {replan}"
+                f"({self.steps * dt:g} s); got {replan}"
             )
-        if isinstance(iterations, bool) or not (isinstance(iterations, int) and iterations >= 1):
+        # both in whole control periods, as they run
+        self.horizon, self.replan = self.steps * dt, self.every * dt
+        if isinstance(iterations, bool) or not (
+            isinstance(iterations, int | np.integer) and iterations >= 1
+        ):
             raise ValueError(f"iterations must be a whole number >= 1; got {iterations!r}")
         for name, value in (("deflection", deflection), ("tyre_load", tyre_load)):
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite weight >= 0; got {value}")
-        self.iterations = iterations
+            if isinstance(value, bool) or not (
+                isinstance(value, int | float | np.integer | np.floating)
+                and math.isfinite(value)
+                and value >= 0
+            ):
+                raise ValueError(f"{name} must be a finite weight >= 0; got {value!r}")
+        for name, value in (("preview", preview), ("memory", memory)):
+            if not isinstance(value, bool | np.bool_):
+                raise ValueError(f"{name} must be True or False; got {value!r}")
+        self.iterations = int(iterations)
         self.remember = bool(memory)
         self.memory: RoadMemory | None = None
         self.weights = {"deflection": float(deflection), "tyre_load": float(tyre_load)}
@@ -109,16 +123,15 @@ class NMPC(Controller):
                 "NMPC(preview=True) reads the road-preview sensor: make the environment with "
                 "preview=True (or a PreviewSpec)"
             )
-        try:
-            self.ride = CommandedRide(config, parallel=False)
-        except ValueError as error:
-            raise ValueError(f"NMPC plans on the engine's adjoint: {error}") from None
+        CommandedRide.check(config, "NMPC (it plans on the engine's adjoint)")
+        self.ride = CommandedRide(config, parallel=False)
         self.sos = wk_filter(1.0 / self.ride.h)  # the Wk filter at the ride's sample rate
         #: the times [s] from now of the horizon's RK4 stages (steps * substeps, 3)
         self._times = self.ride.stage_times(self.steps)
         self._cars = 0
-        #: wall time [s] spent planning so far, and the number of plans (one a car a replan)
-        self.plan_seconds, self.plans, self.plan_calls = 0.0, 0, 0
+        #: wall time [s] spent planning so far (the road ahead, the optimisation and the Wk
+        #: states' update of every car due a plan), and the number of plans (one a car a plan)
+        self.plan_seconds, self.plans = 0.0, 0
 
     def reset(self) -> None:
         self._cars = 0
@@ -155,10 +168,13 @@ class NMPC(Controller):
             self.memory.add(self._time, self._readings(x, slice(None)))
         due = np.flatnonzero(self._age % self.every == 0)
         if due.size:
+            began = time.perf_counter()
             self._age[due] = 0
             start, road_z, road_v = self.situation(x, due)
             self._plan[due] = self.plan(start, road_z, road_v, self._wk[:, due], self._plan[due])
             self._advance_wk(due, start, road_z, road_v)
+            self.plan_seconds += time.perf_counter() - began
+            self.plans += due.size
         command = self._plan[np.arange(self._cars), self._age]
         self._current = self.ride.next_current(command, self._current)
         self._age += 1
@@ -197,6 +213,8 @@ class NMPC(Controller):
         """Each car's cost (cars,) of ``samples`` (cars, 3, steps) with the Wk filter starting
         from ``wk`` (sections, cars, 2: scipy's ``zi``), its derivative with respect to each
         sample, and the weighted accelerations."""
+        from scipy import signal
+
         a_scale, d_scale, t_scale = SCALES
         count = samples.shape[2]
         weighted, _ = signal.sosfilt(self.sos, samples[:, 0], axis=-1, zi=wk)
@@ -223,39 +241,45 @@ class NMPC(Controller):
     ) -> FloatArray:
         """The planned commands [A] (cars, H) from ``start`` on the road over the horizon, the
         Wk filter's states ``wk`` and the previous plan ``guess`` (cars, H), shifted here by
-        the replan interval."""
-        began = time.perf_counter()
-        cars = start.shape[0]
+        the replan interval. Each car's problem is optimised on its own, so that a car's plan
+        does not depend on the others of its batch (the seeds of a run, the cars due a plan
+        together)."""
+        from scipy import optimize
+
         shifted = np.concatenate(
             [guess[:, self.every :], np.repeat(guess[:, -1:], self.every, axis=1)], axis=1
         )
+        planned = np.empty(shifted.shape)
+        for k in range(start.shape[0]):
+            car = slice(k, k + 1)
 
-        def fun(flat: FloatArray) -> tuple[float, FloatArray]:
-            commands = flat.reshape(cars, self.steps)
-            samples, jac = self.ride.run(commands, start, road_z, road_v)
-            value, d_samples, _ = self.cost(samples, wk)
-            return float(value.sum()), self.ride.gradient(jac, d_samples).ravel()
+            def fun(commands: FloatArray, car=car) -> tuple[float, FloatArray]:
+                samples, jac = self.ride.run(commands[None], start[car], road_z[car], road_v[car])
+                value, d_samples, _ = self.cost(samples, wk[:, car])
+                return float(value[0]), self.ride.gradient(jac, d_samples)[0]
 
-        result = optimize.minimize(
-            fun,
-            np.clip(shifted, self.lo, self.hi).ravel(),
-            jac=True,
-            method="L-BFGS-B",
-            bounds=optimize.Bounds(self.lo, self.hi),
-            options={"maxiter": self.iterations},
-        )
-        self.plan_seconds += time.perf_counter() - began
-        self.plans += cars
-        self.plan_calls += 1
-        return np.clip(result.x, self.lo, self.hi).reshape(cars, self.steps)
+            result = optimize.minimize(
+                fun,
+                np.clip(shifted[k], self.lo, self.hi),
+                jac=True,
+                method="L-BFGS-B",
+                bounds=optimize.Bounds(self.lo, self.hi),
+                options={"maxiter": self.iterations},
+            )
+            planned[k] = np.clip(result.x, self.lo, self.hi)
+        return planned
 
     def _advance_wk(self, cars: np.ndarray, start, road_z, road_v) -> None:
         """The Wk filter's states after the periods the new plan will drive before the next
         one, from the accelerations the model predicts for them."""
-        samples, _ = self.ride.run(self._plan[cars], start, road_z, road_v)
+        from scipy import signal
+
         driven = self.every * self.ride.substeps
+        samples, _ = self.ride.run(
+            self._plan[cars, : self.every], start, road_z[:, :driven], road_v[:, :driven]
+        )
         _, self._wk[:, cars] = signal.sosfilt(
-            self.sos, samples[:, 0, :driven], axis=-1, zi=self._wk[:, cars]
+            self.sos, samples[:, 0], axis=-1, zi=self._wk[:, cars]
         )
 
     def plan_time_per_period(self) -> float:
@@ -268,13 +292,32 @@ class NMPC(Controller):
                 **self.weights, "preview": self.preview, "memory": self.remember}  # fmt: skip
 
 
-def exact_preview(horizon: float, step: float) -> PreviewSpec:
+def exact_preview(horizon: float, config: EnvConfig | None = None) -> PreviewSpec:
     """The preview sensor that gives a plan of ``horizon`` [s] the road as the engine drives it
     (what ``nmpc-preview [privileged]`` reads): noiseless readings at every RK4 stage time of
-    the nominal ``step`` [s] (every half step), so that the spline through them passes
-    through the engine's road at each stage (its velocity there is the spline's, which the
-    default car's undamped tyre does not feel)."""
-    return PreviewSpec(horizon=horizon, points=round(2 * horizon / step) + 1, noise=0.0)
+    ``config``'s nominal step (default: the default environment's), every half step, so that
+    the spline through them passes through the engine's road at each stage (its velocity
+    there is the spline's, which the default car's undamped tyre does not feel)."""
+    config = config or make_config()
+    half_step = config.control_period / config.substeps / 2
+    points = round(_seconds("horizon", horizon) / half_step) + 1
+    if not 2 <= points <= MAX_POINTS:
+        raise ValueError(
+            f"the exact preview of {horizon} s takes {points} readings (one every "
+            f"{half_step:g} s); a preview sensor takes 2 to {MAX_POINTS}: a horizon from "
+            f"{half_step:g} to {(MAX_POINTS - 1) * half_step:g} s"
+        )
+    return PreviewSpec(horizon=(points - 1) * half_step, points=points, noise=0.0)
+
+
+def _seconds(name: str, value: Any) -> float:
+    """A finite time [s] > 0, or a ValueError naming ``name``."""
+    if isinstance(value, bool) or not (
+        isinstance(value, int | float | np.integer | np.floating) and math.isfinite(value)
+        and value > 0
+    ):  # fmt: skip
+        raise ValueError(f"{name} must be a finite time > 0 [s]; got {value!r}")
+    return float(value)
 
 
 def road_from_readings(
@@ -283,6 +326,8 @@ def road_from_readings(
     """The road's elevation [m] and velocity [m/s] (cars, *times.shape) at ``times`` [s] from
     now, from preview ``readings`` (cars, points) [m] taken ``ahead`` [s] (points,): a cubic
     spline through the readings (not-a-knot), held at the last reading beyond them."""
+    from scipy.interpolate import CubicSpline
+
     spline = CubicSpline(ahead, readings, axis=1)
     t = np.minimum(times.ravel(), ahead[-1])
     z = spline(t)
@@ -313,7 +358,12 @@ class RoadMemory:
     def __init__(self, spec: PreviewSpec, period: float, cars: int) -> None:
         tick = 1e-4
         apart = spec.horizon / (spec.points - 1)
-        self.spacing = tick * max(math.gcd(round(period / tick), round(apart / tick)), 1)
+        if apart < tick:
+            raise ValueError(
+                f"the road memory needs preview readings at least {tick:g} s apart; this sensor "
+                f"reads every {apart:g} s (NMPC(memory=False) plans on its readings alone)"
+            )
+        self.spacing = tick * math.gcd(round(period / tick), round(apart / tick))
         self.spec = spec
         self.nodes = math.ceil(spec.horizon / self.spacing) + 3
         self._sum = np.zeros((cars, self.nodes))
@@ -345,7 +395,12 @@ class RoadMemory:
         for k, (car, start) in enumerate(zip(cars, first, strict=True)):
             node = start + span
             slot = node % self.nodes
-            known = (self._node[car, slot] == node) & (self._count[car, slot] > 0)
+            known = self._node[car, slot] == node
+            if known.sum() < 2:
+                raise ValueError(
+                    f"the road memory of car {car} holds {known.sum()} reading(s) ahead: it "
+                    "learns the road from predict, called every control period"
+                )
             value = self._sum[car, slot[known]] / self._count[car, slot[known]]
             at = (node[known] - start) * self.spacing
             z[k], v[k] = road_from_readings(value[None], at, ahead)

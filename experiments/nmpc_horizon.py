@@ -37,7 +37,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = list(range(EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 16))
 SCENARIO = parse_scenario("C@20")
 HORIZONS = (0.05, 0.1, 0.25, 0.5)
-STEP = 0.002  # the default environment's nominal RK4 step [s]
+FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
 SPACING = PreviewSpec().horizon / (PreviewSpec().points - 1)  # the default sensor's, 25 ms
 
 
@@ -45,7 +45,15 @@ def sensors(horizon: float) -> dict[str, tuple[str, PreviewSpec]]:
     """The variants' observation and preview sensor at ``horizon`` [s]."""
     measured = PreviewSpec(horizon=horizon, points=round(horizon / SPACING) + 1)
     return {"nmpc-preview": ("kalman", measured),
-            "nmpc-preview [privileged]": ("privileged", exact_preview(horizon, STEP))}  # fmt: skip
+            "nmpc-preview [privileged]": ("privileged", exact_preview(horizon))}  # fmt: skip
+
+
+def change_against(metrics: dict, policy: str, figure: str) -> tuple[float, float]:
+    """The paired change of ``figure`` of ``policy`` against 0 A on the same roads and its 95 %
+    half-width, as shares of 0 A's mean (as compare's tables give them)."""
+    base = metrics["0 A"][figure]
+    change, half = paired_change(metrics[policy][figure], base)
+    return change / float(np.mean(base)), half / float(np.mean(base))
 
 
 def main() -> None:
@@ -67,29 +75,27 @@ def main() -> None:
                        observation=observation),
             ]  # fmt: skip
             metrics = run_policies(policies, SEEDS, preview=spec, **road)[0]
-            aw = {name: metrics[name]["weighted_rms"] for name in ("0 A", variant, "bound")}
-            change, half = paired_change(aw[variant] / aw["0 A"], np.ones(len(SEEDS)))
-            bound_change = float(np.mean(aw["bound"] / aw["0 A"] - 1))
-            nmpc = made[0]
+            changes = {f: change_against(metrics, variant, f) for f in FIGURES}
+            bound = change_against(metrics, "bound", "weighted_rms")[0]
             rows.append({
-                "horizon_s": horizon, "variant": variant, "a_w_change": change,
-                "a_w_half_width": half, "bound_change": bound_change,
-                "share": change / bound_change,
-                "deflection_change": float(np.mean(metrics[variant]["deflection_rms"]
-                                                   / metrics["0 A"]["deflection_rms"] - 1)),
-                "tyre_load_change": float(np.mean(metrics[variant]["dynamic_tyre_load_rms"]
-                                                  / metrics["0 A"]["dynamic_tyre_load_rms"] - 1)),
-                "plan_ms_per_period": 1e3 * nmpc.plan_time_per_period(),
-                "settings": nmpc.parameters(),
+                "horizon_s": horizon, "variant": variant,
+                **{f"{f}_change": value for f, (value, _) in changes.items()},
+                "weighted_rms_half_width": changes["weighted_rms"][1], "bound_change": bound,
+                "share": changes["weighted_rms"][0] / bound,
+                "plan_ms_per_period": 1e3 * made[0].plan_time_per_period(),
+                "settings": made[0].parameters(),
+                "per_seed": {name: {f: metrics[name][f].tolist() for f in FIGURES}
+                             for name in ("0 A", variant, "bound")},
             })  # fmt: skip
-            print(json.dumps(rows[-1]), flush=True)
+            print(json.dumps({k: v for k, v in rows[-1].items() if k != "per_seed"}), flush=True)
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "nmpc_horizon.json").write_text(json.dumps(rows, indent=1) + "\n")
     lines = [
         "# The NMPC's share of the clairvoyant bound against the preview horizon",
         "",
         "`python experiments/nmpc_horizon.py`: C@20, 20 s, the 16 evaluation roads; a_w change "
-        "against 0 A on the same roads (95 % interval) and its share of the comfort bound's "
+        "against 0 A on the same roads (paired, in % of 0 A's mean, 95 % interval, as compare's "
+        "tables) and its share of the comfort bound's "
         f"({100 * rows[0]['bound_change']:+.1f} %); deflection and tyre load changes; wall "
         "time of planning per control period of one car (2-core machine). The NMPC at its "
         f"default settings ({json.dumps(rows[0]['settings'])}).",
@@ -100,10 +106,11 @@ def main() -> None:
     ]
     for row in rows:
         lines.append(
-            f"| {row['horizon_s']:g} | {row['variant']} | {100 * row['a_w_change']:+.1f} ± "
-            f"{100 * row['a_w_half_width']:.1f} % | {100 * row['share']:.0f} % | "
-            f"{100 * row['deflection_change']:+.1f} % | {100 * row['tyre_load_change']:+.1f} % "
-            f"| {row['plan_ms_per_period']:.2f} |"
+            f"| {row['horizon_s']:g} | {row['variant']} | {100 * row['weighted_rms_change']:+.1f} "
+            f"± {100 * row['weighted_rms_half_width']:.1f} % | {100 * row['share']:.0f} % | "
+            f"{100 * row['deflection_rms_change']:+.1f} % | "
+            f"{100 * row['dynamic_tyre_load_rms_change']:+.1f} % | "
+            f"{row['plan_ms_per_period']:.2f} |"
         )
     (RESULTS / "nmpc_horizon.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

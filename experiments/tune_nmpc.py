@@ -38,7 +38,6 @@ RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = list(range(8))
 ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0, "episode_length": 20.0}
 FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
-STEP = 0.002  # the default environment's nominal RK4 step [s]
 #: variant -> (observation, preview or None for the exact road of the horizon, NMPC keywords)
 VARIANTS = {
     "nmpc-preview": ("kalman", True, {"preview": True}),
@@ -62,7 +61,7 @@ def evaluate(variant: str, setting: dict) -> tuple[list[float], float]:
     """The mean ratios of :data:`FIGURES` against 0 A and the plan time per simulated second."""
     observation, preview, keywords = VARIANTS[variant]
     if preview is None:
-        preview = exact_preview(setting["horizon"], STEP)
+        preview = exact_preview(setting["horizon"])
     made: list[NMPC] = []
 
     def make(env):

@@ -1,5 +1,5 @@
 """The nonlinear MPC's plan time and the cost of the agent that learned from it, per control
-period, against the issue's targets: the NMPC plans in real time on one core (plan time per
+period, against their targets: the NMPC plans in real time on one core (plan time per
 simulated second at most 1 s), the agent at most 1 % of the NMPC's compute per period.
 
     python -m speed.nmpc [--cars 1 16] [--seconds 5]

@@ -12,7 +12,9 @@ pytest.importorskip("stable_baselines3")
 
 from mr_suspension_env.agents import imitation
 from mr_suspension_env.agents.policy import agent_policy, load
+from mr_suspension_env.controllers import NMPC
 from mr_suspension_env.controllers.evaluate import run_policies
+from mr_suspension_env.envs.spec import make_config
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +36,9 @@ def test_the_clone_fits_the_expert_better_than_its_mean(run):
 def test_the_run_is_an_agent_of_compare(run):
     config = yaml.safe_load((run / "config.yaml").read_text())
     assert config["algo"] == "ppo" and config["env_kwargs"] == imitation.ENV_KWARGS
-    assert config["imitation"]["expert"]["NMPC"]["horizon"] > 0
+    # the expert is the NMPC at its defaults, on the environment the agent observes
+    expert = NMPC(make_config(**imitation.ENV_KWARGS, **imitation.ROAD))
+    assert config["imitation"]["expert"]["NMPC"] == expert.parameters()
     policy = agent_policy(run)
     assert policy.observation == "kalman-wk" and policy.kind == "agent"
     metrics = run_policies([policy], [1_000_000], preview=True, **imitation.ROAD,

@@ -244,6 +244,10 @@ def test_the_tables_show_episode_figures() -> None:
         (["--out", "{file}"], "a file of that name exists"),
         (["--out", "{file}/sub"], "cannot be written there"),
         (["--out", "/proc/results"], "cannot be written there"),
+        (
+            ["--preview", "--damper", "lugre", "--controllers", "nmpc-preview"],
+            "without internal states; --damper lugre has 1",
+        ),
     ],
 )
 def test_compare_checks_its_options_before_any_simulation(args, words, tmp_path, capsys,
@@ -260,6 +264,17 @@ def test_compare_checks_its_options_before_any_simulation(args, words, tmp_path,
     args = [a.format(file=file) for a in args]
     assert main(["compare", "--no-progress", "--no-shipped", *args]) == 2
     assert words in capsys.readouterr().err
+
+
+def test_with_a_lugre_damper_the_preview_comparison_leaves_the_nmpc_out(tmp_path, capsys):
+    args = ["compare", "--no-progress", "--no-shipped", "--preview", "--damper", "lugre",
+            "--scenarios", "C@20", "--seeds", "2", "--episode-length", "0.1", "--currents", "0,0.8",
+            "--frequencies", "0", "--no-bound", "--no-reference",
+            "--out", str(tmp_path)]  # fmt: skip
+    assert main(args) == 0
+    assert "nmpc-preview, nmpc left out" in capsys.readouterr().err
+    names = [p["name"] for p in json.loads((tmp_path / "results.json").read_text())["policies"]]
+    assert "mpc-preview" in names and not any(name.startswith("nmpc") for name in names)
 
 
 def test_quick_is_a_preset_that_explicit_options_override(tmp_path):
@@ -334,7 +349,8 @@ def test_a_compare_with_preview_adds_the_nmpc_rows_and_rides_the_same_roads(tmp_
         chosen = "lqr,nmpc-preview,nmpc" if preview else "lqr"
         run = ["compare", "--no-progress", "--scenarios", "C@20", "--seeds", "2",
                "--episode-length", "0.5", "--currents", "0,0.8", "--frequencies", "0",
-               "--controllers", chosen, "--no-bound", *preview, "--out", str(out)]  # fmt: skip
+               "--controllers", chosen, "--no-bound", "--no-shipped", *preview,
+               "--out", str(out)]  # fmt: skip
         assert main(run) == 0
         runs[bool(preview)] = json.loads((out / "results.json").read_text())
     policies = {p["name"]: p for p in runs[True]["policies"]}
@@ -348,4 +364,4 @@ def test_a_compare_with_preview_adds_the_nmpc_rows_and_rides_the_same_roads(tmp_
     plain, seen = runs[False]["per_seed"]["C@20"], runs[True]["per_seed"]["C@20"]
     for name in ("0.0 A", "0.8 A", "lqr", "lqr [privileged]"):
         assert plain[name] == seen[name], name
-    assert seen["nmpc-preview"]["weighted_rms"] != seen["nmpc"]["weighted_rms"]
+    assert seen["nmpc-preview"]["weighted_rms"] != seen["nmpc"]["weighted_rms"]  # both ran

@@ -32,11 +32,11 @@ def test_one_plan_over_the_whole_episode_is_the_clairvoyant_bound():
     config = make_config(**ROAD, episode_length=2.0, observation="privileged")
     found = bound.optimise(config, [SEED], "comfort")
     ride = bound.Ride(config, [SEED])
-    nmpc = NMPC(config, horizon=2.0, replan=2.0, iterations=600, preview=False)
+    nmpc = NMPC(config, horizon=2.0, replan=2.0, iterations=600, deflection=0.0, preview=False)
     start = np.zeros((1, 5))  # at rest, coil off: a reset
     plan = nmpc.plan(start, ride.road_z, ride.road_v, _rest(nmpc), np.zeros(ride.shape))
     got = ride.figures(plan)
-    # the bound holds deflection and tyre load at 0 A's; here they lie below it unheld
+    # the bound holds deflection and tyre load at 0 A's; here, unpenalised, they lie below
     assert np.all(got[:, 1:] < found.passive[:, 1:])
     np.testing.assert_allclose(got, found.figures, rtol=5e-3)
 
@@ -91,8 +91,8 @@ def test_the_plan_gradient_is_the_finite_difference_of_its_cost():
 
 def test_the_exact_preview_is_the_road_the_engine_drives():
     env = gym.make("MRQuarterCar-v0", observation="privileged",
-                   preview=exact_preview(0.25, 0.002), **ROAD, episode_length=1.0)  # fmt: skip
-    nmpc = NMPC(env, memory=False)  # this look's readings alone
+                   preview=exact_preview(0.25), **ROAD, episode_length=1.0)  # fmt: skip
+    nmpc = NMPC(env, horizon=0.25, memory=False)  # this look's readings alone
     obs, _ = env.reset(seed=SEED)
     k = 30
     for _ in range(k):
@@ -139,7 +139,7 @@ def test_the_road_memory_averages_every_reading_of_a_point():
 def test_the_privileged_closed_loop_replays_in_gym_make():
     kwargs = {**ROAD, "episode_length": 1.0}
     env = gym.make("MRQuarterCar-v0", observation="privileged",
-                   preview=exact_preview(0.25, 0.002), **kwargs)  # fmt: skip
+                   preview=exact_preview(0.4), **kwargs)  # fmt: skip
     nmpc = NMPC(env)
     obs, _ = env.reset(seed=SEED)
     actions, done = [], False
@@ -180,6 +180,61 @@ def test_the_default_penalties_hold_deflection_and_tyre_load():
     assert np.all(ratio["dynamic_tyre_load_rms"] <= 1.0)
 
 
+def _commands(seeds, restart_at=None):
+    """Each car's commands [A] (steps, cars) of the NMPC driving one car per seed; with
+    ``restart_at``, every car's episode starts again at that step (a reset to the same seed)."""
+    from mr_suspension_env.envs import VECTOR_ENVS
+
+    # the true state: the Kalman estimate of a car differs in its last bits with the batch's
+    # size (numpy's matrix products), which the plan's iterations would carry further
+    env = VECTOR_ENVS["quarter"](len(seeds), observation="privileged", preview=True, **ROAD,
+                                 episode_length=0.6, action_mode="physical")  # fmt: skip
+    nmpc = NMPC(env)
+    obs, _ = env.reset(seed=seeds)
+    out = []
+    for step in range(60):
+        start = None
+        if step == restart_at:
+            obs, _ = env.reset(seed=seeds)
+            start = np.ones(len(seeds), dtype=bool)
+        action, _ = nmpc.predict(obs, episode_start=start)
+        out.append(action[:, 0])
+        obs, *_ = env.step(action)
+    return np.array(out)
+
+
+def test_a_cars_plan_is_its_own_whatever_its_batch_and_a_restart_starts_afresh():
+    alone = _commands([SEED + 1])
+    batch = _commands([SEED, SEED + 1, SEED + 2])
+    np.testing.assert_array_equal(batch[:, 1], alone[:, 0])
+    # restarted at step 30 on the same road: the first 30 commands again, exactly
+    restarted = _commands([SEED + 1], restart_at=30)
+    np.testing.assert_array_equal(restarted[30:], alone[:30])
+
+
+def test_a_policy_sensor_of_its_own_keeps_the_roads():
+    seeds = [SEED, SEED + 1]
+    policies = [
+        Policy("0 A", lambda env: controllers.Constant(env, 0.0), observation="privileged"),
+        Policy("0 A, exact preview", lambda env: controllers.Constant(env, 0.0),
+               observation="privileged", env_kwargs={"preview": exact_preview(0.4)}),
+    ]  # fmt: skip
+    metrics = run_policies(policies, seeds, preview=True, **ROAD, episode_length=0.5)[0]
+    for figure in FIGURES:
+        np.testing.assert_array_equal(metrics["0 A"][figure], metrics["0 A, exact preview"][figure])
+    with pytest.raises(ValueError, match="not \\['road'\\]"):
+        Policy("bad", lambda env: None, env_kwargs={"road": "flat"})
+
+
+def test_the_exact_preview_reads_every_stage_and_says_what_it_takes():
+    spec = exact_preview(0.4)
+    assert spec.points == 401 and spec.noise == 0.0 and spec.horizon == pytest.approx(0.4)
+    with pytest.raises(ValueError, match=r"a horizon from 0\.001 to 0\.999 s"):
+        exact_preview(1.5)
+    with pytest.raises(ValueError, match="horizon must be a finite time"):
+        exact_preview(float("nan"))
+
+
 def test_what_the_nmpc_cannot_plan_on_is_refused():
     with pytest.raises(ValueError, match="without internal states"):
         NMPC(make_config(damper="lugre", observation="kalman"), preview=False)
@@ -196,3 +251,14 @@ def test_what_the_nmpc_cannot_plan_on_is_refused():
         NMPC(config, iterations=0, preview=False)
     with pytest.raises(ValueError, match="deflection must be"):
         NMPC(config, deflection=float("nan"), preview=False)
+    with pytest.raises(ValueError, match="horizon must be a finite time"):
+        NMPC(config, horizon="long", preview=False)
+    with pytest.raises(ValueError, match="memory must be True or False"):
+        NMPC(config, memory="yes", preview=False)
+    fine = PreviewSpec(horizon=0.04, points=1000)  # readings 0.04 ms apart
+    with pytest.raises(ValueError, match=r"at least 0\.0001 s apart"):
+        RoadMemory(fine, 0.01, 1)
+    memory = RoadMemory(PreviewSpec(), 0.01, 1)
+    with pytest.raises(ValueError, match="holds 0 reading"):
+        memory.road(np.array([0]), np.zeros(1), np.zeros((1, 3)))
+    assert NMPC(config, horizon=0.405, preview=False).parameters()["horizon"] == 0.4
