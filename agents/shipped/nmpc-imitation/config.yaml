@@ -26,7 +26,7 @@ imitation:
   epochs: 60
   learning_rate: 0.001
   batch_size: 256
-  seconds: 259.7
+  seconds: 329.2
 training_seeds:
 - 0
 - 63
