@@ -113,7 +113,7 @@ def imitate(
     epochs: int = 60,
     eval_every: int = 10,
     validation_roads: int = 8,
-    net_arch: tuple[int, ...] = (256, 256),
+    net_arch: tuple[int, ...] = (64, 64),
     learning_rate: float = 1e-3,
     batch_size: int = 256,
     episode_length: float = 20.0,

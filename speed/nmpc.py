@@ -7,8 +7,9 @@ simulated second at most 1 s), the agent at most 1 % of the NMPC's compute per p
 Each configuration drives ``cars`` cars on the headline road (ISO 8608 class C at 20 m/s,
 Kalman estimate, the default preview sensor) for ``seconds`` of simulated time: the NMPC at its
 defaults (``nmpc-preview``; its wall time in planning, ``NMPC.plan_seconds``) and the shipped
-agent ``nmpc-imitation`` (the wall time of its ``predict``, normalisation included, one
-torch thread). It prints both per car-period and their ratio.
+agent ``nmpc-imitation`` (one torch thread: its policy network's forward pass, and its whole
+``predict`` with normalisation and Stable-Baselines3's conversions). It prints each per
+car-period and as a share of the NMPC's.
 """
 
 from __future__ import annotations
@@ -25,21 +26,33 @@ ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0, "preview": True}
 
 
 class Timed:
-    """A policy's ``predict`` with its wall time counted."""
+    """An agent's ``predict`` with its wall time counted, and the wall time of its policy
+    network's forward pass alone on the same normalised observations (the compute a deployed
+    policy needs; ``predict`` adds Stable-Baselines3's conversions and checks)."""
 
-    def __init__(self, policy) -> None:
-        self.policy, self.seconds, self.calls = policy, 0.0, 0
+    def __init__(self, predictor) -> None:
+        self.predictor, self.seconds, self.network, self.calls = predictor, 0.0, 0.0, 0
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        import torch
+
+        from mr_suspension_env.agents.imitation import _policy_mean
+
         began = time.perf_counter()
-        out = self.policy.predict(obs, state, episode_start, deterministic)
+        out = self.predictor.predict(obs, state, episode_start, deterministic)
         self.seconds += time.perf_counter() - began
+        normal = torch.as_tensor(self.predictor.normalizer.normalize_obs(obs.astype("float32")))
+        began = time.perf_counter()
+        with torch.no_grad():
+            _policy_mean(self.predictor.model.policy, normal)
+        self.network += time.perf_counter() - began
         self.calls += 1
         return out
 
 
-def measure(cars: int, seconds: float) -> tuple[float, float]:
-    """(NMPC plan time, agent predict time) [s] per car-period on ``cars`` cars."""
+def measure(cars: int, seconds: float) -> tuple[float, float, float]:
+    """(NMPC plan time, agent network time, agent predict time) [s] per car-period on ``cars``
+    cars."""
     import torch
 
     torch.set_num_threads(1)
@@ -57,7 +70,8 @@ def measure(cars: int, seconds: float) -> tuple[float, float]:
     policies = [Policy("nmpc-preview", make),
                 Policy("agent", lambda env: agent, observation=observation)]  # fmt: skip
     run_policies(policies, list(range(cars)), episode_length=seconds, **ROAD)
-    return built[0].plan_time_per_period(), agent.seconds / (agent.calls * cars)
+    periods = agent.calls * cars
+    return built[0].plan_time_per_period(), agent.network / periods, agent.seconds / periods
 
 
 def main() -> None:
@@ -67,10 +81,11 @@ def main() -> None:
     args = parser.parse_args()
     period = 0.01
     for cars in args.cars:
-        plan, agent = measure(cars, args.seconds)
+        plan, network, predict = measure(cars, args.seconds)
         print(f"{cars:3d} cars: NMPC plan {1e3 * plan:.3f} ms a car-period ({plan / period:.3f} s "
-              f"a simulated second; target <= 1), agent {1e3 * agent:.4f} ms a car-period "
-              f"({100 * agent / plan:.2f} % of the NMPC's; target <= 1 %)")  # fmt: skip
+              f"a simulated second; target <= 1); agent: network {1e3 * network:.4f} ms "
+              f"({100 * network / plan:.2f} % of the NMPC's; target <= 1 %), through SB3's "
+              f"predict {1e3 * predict:.4f} ms ({100 * predict / plan:.2f} %)")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ env_kwargs:
 episode_length: 20.0
 hyperparams:
   policy: MlpPolicy
-  policy_kwargs: '{''net_arch'': [256, 256], ''log_std_init'': -1.0}'
+  policy_kwargs: '{''net_arch'': [64, 64], ''log_std_init'': -1.0}'
   normalize:
     norm_obs: true
     norm_reward: false
@@ -26,7 +26,7 @@ imitation:
   epochs: 60
   learning_rate: 0.001
   batch_size: 256
-  seconds: 329.2
+  seconds: 237.0
 training_seeds:
 - 0
 - 63
