@@ -178,7 +178,7 @@ def imitate(
             rows.append(row)
             print(
                 f"imitate: epoch {epoch}, loss {fit:.4f}, validation a_w "
-                f"{row['weighted_rms_against_0A']:.4f} of 0 A, {row['seconds']:.0f} s",
+                f"{100 * row['weighted_rms_against_0A']:.1f} % of 0 A's, {row['seconds']:.0f} s",
                 flush=True,
             )
     model.save(out / "model.zip")

@@ -244,9 +244,10 @@ def _quarter_car_policies(args: argparse.Namespace, scenarios: list) -> tuple[li
     if config.damper.state_size:  # the NMPC plans on the adjoint, which does not follow them
         planning = [c for c in chosen if c in ADJOINT_CONTROLLERS]
         if planning and args.controllers != "all":
-            raise ValueError(f"{', '.join(planning)} plan(s) on the engine's adjoint, which needs "
-                             f"a damper without internal states; --damper {args.damper} has "
-                             f"{config.damper.state_size}")  # fmt: skip
+            raise ValueError(f"{', '.join(planning)}: the NMPC plans on the engine's adjoint, "
+                             f"which needs a damper without internal states; --damper "
+                             f"{args.damper} has {config.damper.state_size} internal "
+                             "state(s)")  # fmt: skip
         if planning:
             print(f"note: {', '.join(planning)} left out: the NMPC needs a damper without "
                   f"internal states", file=sys.stderr)  # fmt: skip

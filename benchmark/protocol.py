@@ -37,7 +37,6 @@ and Stable-Baselines3 models both qualify.
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -45,7 +44,7 @@ from typing import Any
 
 from mr_suspension_env import controllers
 from mr_suspension_env.controllers.evaluate import Policy
-from mr_suspension_env.controllers.nmpc import exact_preview
+from mr_suspension_env.controllers.nmpc import TUNED, exact_preview
 from mr_suspension_env.roads import make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 from mr_suspension_env.vehicle.half_car import HalfCarParams
@@ -227,14 +226,11 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
         controllers.MPC,
         {"preview": True, "deflection": 0.0, "tyre_load": 0.03, "force": 0.3},
     ),
-    # the nonlinear MPC on the engine's model, with the preview sensor (its defaults) and
-    # without it (the road held: what preview is worth); settings tuned by
+    # the nonlinear MPC on the engine's model, with the preview sensor and without it (the road
+    # held: what preview is worth); its defaults are the settings tuned for each by
     # experiments/tune_nmpc.py (seeds 0-7, results/tuning_nmpc.md)
     "nmpc-preview": (controllers.NMPC, {"preview": True}),
-    "nmpc": (
-        controllers.NMPC,
-        {"preview": False, "horizon": 0.15, "replan": 0.05, "iterations": 10, "deflection": 0.1},
-    ),
+    "nmpc": (controllers.NMPC, {"preview": False}),
 }
 #: The controllers of the preview comparison: they run with compare --preview only (all but
 #: "nmpc" read the road-preview sensor; "nmpc" is the NMPC without it, to show what preview
@@ -254,8 +250,7 @@ def preview_reference() -> Policy:
     """``nmpc-preview [privileged]``: :data:`PREVIEW_REFERENCE` on the true state and the exact
     road of its horizon, at the default environment's nominal step."""
     cls, kwargs = CONTROLLERS[PREVIEW_REFERENCE]
-    horizon = kwargs.get("horizon", inspect.signature(cls).parameters["horizon"].default)
-    exact = exact_preview(horizon)
+    exact = exact_preview(kwargs.get("horizon", TUNED[True]["horizon"]))
     return Policy(
         f"{PREVIEW_REFERENCE} [privileged]",
         lambda env: cls(env, **kwargs),

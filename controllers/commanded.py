@@ -63,7 +63,8 @@ class CommandedRide:
         if config.damper.state_size:
             raise ValueError(
                 f"{who} needs a damper without internal states (the ANFIS or the linear "
-                f"model); {type(config.damper).__name__} has {config.damper.state_size}"
+                f"model); {type(config.damper).__name__} has {config.damper.state_size} internal "
+                f"state(s)"
             )
 
     def stage_times(self, periods: int) -> FloatArray:

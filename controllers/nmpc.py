@@ -62,23 +62,28 @@ from mr_suspension_env.sensors import MAX_POINTS, PreviewSpec
 #: The cost's scales: weighted acceleration [m/s^2], deflection [m], dynamic tyre load [share
 #: of the static load].
 SCALES = (1.0, 0.01, 0.1)
+#: The horizon and re-planning interval [s] by ``preview``, tuned on roads 0-7
+#: (``experiments/tune_nmpc.py``): with the road ahead a longer look pays; with the road held,
+#: a long plan follows a road that is not there (0.4 s without preview: a_w 8 % above 0 A's).
+TUNED = {True: {"horizon": 0.4, "replan": 0.1}, False: {"horizon": 0.15, "replan": 0.05}}
 
 
 class NMPC(Controller):
     """Nonlinear MPC over ``horizon`` [s], re-planned every ``replan`` [s] (see the module
-    docstring); the defaults are ``nmpc-preview``'s, tuned on roads 0-7 by
-    ``experiments/tune_nmpc.py``. ``deflection`` and ``tyre_load`` weigh the held figures
-    against comfort; ``preview=True`` reads the road ahead from the preview sensor (the
-    environment needs ``preview``), False plans with the road held at its present height;
-    ``memory`` remembers the readings (:class:`RoadMemory`)."""
+    docstring); left out, they are those tuned on roads 0-7 by ``experiments/tune_nmpc.py``
+    with and without preview (:data:`TUNED`), as the other defaults. ``deflection`` and
+    ``tyre_load`` weigh the held figures against comfort; ``preview=True`` reads the road
+    ahead from the preview sensor (the environment needs ``preview``), False plans with the
+    road held at its present height; ``memory`` remembers the readings (:class:`RoadMemory`);
+    a horizon beyond the sensor's reach holds the road at its last reading."""
 
     needs = ("suspension_deflection", "body_velocity", "tyre_deflection", "wheel_velocity")
 
     def __init__(
         self,
         env: Any,
-        horizon: float = 0.4,
-        replan: float = 0.1,
+        horizon: float | None = None,
+        replan: float | None = None,
         iterations: int = 10,
         deflection: float = 0.1,
         tyre_load: float = 0.0,
@@ -88,6 +93,9 @@ class NMPC(Controller):
         super().__init__(env)
         config = self.config
         dt = config.control_period
+        tuned = TUNED[bool(preview)] if isinstance(preview, bool | np.bool_) else TUNED[True]
+        horizon = tuned["horizon"] if horizon is None else horizon
+        replan = tuned["replan"] if replan is None else replan
         self.steps = round(_seconds("horizon", horizon) / dt)
         self.every = round(_seconds("replan", replan) / dt)
         if self.steps < 1:
@@ -121,7 +129,7 @@ class NMPC(Controller):
         if self.preview and config.preview is None:
             raise ValueError(
                 "NMPC(preview=True) reads the road-preview sensor: make the environment with "
-                "preview=True (or a PreviewSpec)"
+                "preview=True (or a PreviewSpec), or plan without it: NMPC(env, preview=False)"
             )
         CommandedRide.check(config, "NMPC (it plans on the engine's adjoint)")
         self.ride = CommandedRide(config, parallel=False)

@@ -246,7 +246,7 @@ def test_the_tables_show_episode_figures() -> None:
         (["--out", "/proc/results"], "cannot be written there"),
         (
             ["--preview", "--damper", "lugre", "--controllers", "nmpc-preview"],
-            "without internal states; --damper lugre has 1",
+            "without internal states; --damper lugre has 1 internal",
         ),
     ],
 )

@@ -262,3 +262,8 @@ def test_what_the_nmpc_cannot_plan_on_is_refused():
     with pytest.raises(ValueError, match="holds 0 reading"):
         memory.road(np.array([0]), np.zeros(1), np.zeros((1, 3)))
     assert NMPC(config, horizon=0.405, preview=False).parameters()["horizon"] == 0.4
+    # left out, the horizon and re-planning are those tuned with or without preview
+    held = NMPC(config, preview=False).parameters()
+    assert (held["horizon"], held["replan"]) == (0.15, 0.05)
+    seen = NMPC(make_config(observation="kalman", preview=True)).parameters()
+    assert (seen["horizon"], seen["replan"]) == (0.4, 0.1)
