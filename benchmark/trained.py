@@ -75,6 +75,8 @@ def agent_policies(
             if set(SIZES) & set(wrong)
             else "--allow-mismatch runs it"
         )
+        if trained["preview"] and not run_has["preview"]:
+            hint += "; compare --preview gives every car the sensor"
         raise ValueError(f"{path} was trained with {what}; compare runs {ran} ({hint})")
     return agents
 
