@@ -41,6 +41,7 @@ import yaml
 
 from mr_suspension_env.agents.evaluation import VALIDATION_SEEDS_FROM
 from mr_suspension_env.agents.train import _versions, check_training_seeds
+from mr_suspension_env.benchmark.protocol import COMFORT, DEFLECTION, TYRE
 from mr_suspension_env.controllers import NMPC
 from mr_suspension_env.envs import VECTOR_ENVS
 
@@ -48,7 +49,7 @@ from mr_suspension_env.envs import VECTOR_ENVS
 ENV_KWARGS: dict[str, Any] = {"observation": "kalman-wk", "preview": True}
 #: The road of the demonstrations and the validation (the headline scenario).
 ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0}
-FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
+FIGURES = (COMFORT, DEFLECTION, TYRE)
 
 
 def demonstrations(

@@ -44,7 +44,8 @@ from typing import Any
 
 from mr_suspension_env import controllers
 from mr_suspension_env.controllers.evaluate import Policy
-from mr_suspension_env.controllers.nmpc import TUNED, exact_preview
+from mr_suspension_env.controllers.nmpc import TUNED
+from mr_suspension_env.controllers.road_ahead import exact_preview
 from mr_suspension_env.roads import make_road
 from mr_suspension_env.roads.iso8608 import ISO8608_CLASSES
 from mr_suspension_env.vehicle.half_car import HalfCarParams
@@ -240,7 +241,7 @@ PREVIEW_CONTROLLERS = ("mpc-preview", "nmpc-preview", "nmpc")
 REFERENCE = "lqr"
 #: The reference of the preview comparison: the NMPC on the true state with the exact road
 #: over its horizon (noiseless readings at every RK4 stage time: :func:`~mr_suspension_env.
-#: controllers.nmpc.exact_preview`), a sensor no car has.
+#: controllers.road_ahead.exact_preview`), a sensor no car has.
 PREVIEW_REFERENCE = "nmpc-preview"
 #: The controllers that plan on the engine's adjoint: dampers without internal states only.
 ADJOINT_CONTROLLERS = ("nmpc-preview", "nmpc")

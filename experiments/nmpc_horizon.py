@@ -9,7 +9,7 @@ reading):
 * ``nmpc-preview``: the Kalman estimate, a preview sensor reaching the horizon with the
   default's spacing (25 ms) and noise (1 mm);
 * ``nmpc-preview [privileged]``: the true state and the exact road up to the horizon
-  (``nmpc.exact_preview``).
+  (``road_ahead.exact_preview``).
 
 Each row: the paired a_w change against 0 A on the same roads (95 % interval), its share of
 the comfort bound's change (the recorded bound's commands replayed on the same roads), and
@@ -27,17 +27,18 @@ import numpy as np
 
 import mr_suspension_env.controllers as c
 from mr_suspension_env.benchmark import bounds
+from mr_suspension_env.benchmark.bound import FIGURES
 from mr_suspension_env.benchmark.protocol import EVALUATION_SEEDS_FROM, parse_scenario
 from mr_suspension_env.benchmark.stats import paired_change
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
-from mr_suspension_env.controllers.nmpc import NMPC, exact_preview
+from mr_suspension_env.controllers.nmpc import NMPC
+from mr_suspension_env.controllers.road_ahead import exact_preview
 from mr_suspension_env.sensors import PreviewSpec
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = list(range(EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 16))
 SCENARIO = parse_scenario("C@20")
 HORIZONS = (0.05, 0.1, 0.25, 0.5)
-FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
 SPACING = PreviewSpec().horizon / (PreviewSpec().points - 1)  # the default sensor's, 25 ms
 
 

@@ -7,7 +7,7 @@ tuning range; evaluation seeds start at 1,000,000), ANFIS damper, default vehicl
 * ``nmpc-preview``: the Kalman estimate, the default preview sensor (21 readings over 0.5 s,
   1 mm noise);
 * ``nmpc-preview [privileged]``: the true state, the exact road (noiseless readings at every
-  nominal step over the horizon: ``nmpc.exact_preview``);
+  RK4 stage over the horizon: ``road_ahead.exact_preview``);
 * ``nmpc``: the Kalman estimate, no preview (the road held).
 
 The settings are searched one coordinate at a time from a start (the horizon, then the
@@ -31,13 +31,14 @@ from pathlib import Path
 import numpy as np
 
 import mr_suspension_env.controllers as c
+from mr_suspension_env.benchmark.bound import FIGURES
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
-from mr_suspension_env.controllers.nmpc import NMPC, exact_preview
+from mr_suspension_env.controllers.nmpc import NMPC
+from mr_suspension_env.controllers.road_ahead import exact_preview
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SEEDS = list(range(8))
 ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0, "episode_length": 20.0}
-FIGURES = ("weighted_rms", "deflection_rms", "dynamic_tyre_load_rms")
 #: variant -> (observation, preview or None for the exact road of the horizon, NMPC keywords)
 VARIANTS = {
     "nmpc-preview": ("kalman", True, {"preview": True}),

@@ -18,7 +18,8 @@ import sys
 import time
 from collections.abc import Sequence
 
-from mr_suspension_env.agents.cli import add_imitate, add_sweep, add_train
+from mr_suspension_env.agents.cli import add_sweep, add_train
+from mr_suspension_env.agents.imitation_cli import add_imitate
 from mr_suspension_env.base.arguments import count
 from mr_suspension_env.benchmark.bounds import add_bound
 from mr_suspension_env.benchmark.cli import add_compare

@@ -15,7 +15,8 @@ from mr_suspension_env.benchmark import bound
 from mr_suspension_env.benchmark.protocol import EVALUATION_SEEDS_FROM
 from mr_suspension_env.controllers.base import Readings
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
-from mr_suspension_env.controllers.nmpc import NMPC, RoadMemory, exact_preview
+from mr_suspension_env.controllers.nmpc import NMPC
+from mr_suspension_env.controllers.road_ahead import RoadMemory, exact_preview
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.sensors import PreviewSpec
 
