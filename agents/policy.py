@@ -20,7 +20,14 @@ from mr_suspension_env.controllers.evaluate import Policy
 
 class AgentPredictor:
     """``predict`` on a batch of raw observations: normalised as in training, then the SB3
-    model's deterministic action."""
+    model's deterministic action.
+
+    Each prediction runs on one torch thread (torch's own count is restored after it), as
+    ``mr-suspension train`` trains: the policies are small networks evaluated for a few cars
+    at a time, which a second thread does not speed up, and on a machine with other work on
+    it torch's threads wait for a core at every layer (a 64x64 network took 0.5-8 ms a call
+    with two threads there, 15 us with one).
+    """
 
     def __init__(self, model: Any, normalizer: Any | None) -> None:
         self.model, self.normalizer = model, normalizer
@@ -32,10 +39,17 @@ class AgentPredictor:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
+        import torch
+
         obs = np.asarray(observation, dtype=np.float32)
         if self.normalizer is not None:
             obs = self.normalizer.normalize_obs(obs)
-        return self.model.predict(obs, state, episode_start, deterministic)
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            return self.model.predict(obs, state, episode_start, deterministic)
+        finally:
+            torch.set_num_threads(threads)
 
 
 def run_folder(path: Path) -> tuple[Path, Path]:

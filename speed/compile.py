@@ -4,7 +4,7 @@
 
 In a fresh interpreter with an empty kernel cache (``MR_SUSPENSION_ENV_CACHE`` set to a new
 temporary folder), for each damper model in turn, the public calls that compile each kernel:
-``gym.make`` + ``reset`` (``look``), ``step`` (``step_one``, which compiles the period),
+``gym.make`` + ``reset`` (``look``), ``step`` (``step_serial``, which compiles the period),
 the native vector environment's ``step`` (``step_many``), a road sampled in numpy
 (``refinement``), the inverse damper model (``inverse``), the compiled force of the Kalman
 filter and the LQR (``forces``) and the damper test rig (``drive``). The first figure,
@@ -47,7 +47,7 @@ for name in sys.argv[1:]:
     env.reset(seed=0)
     kernels = {"look": lap()}
     env.step(env.action_space.sample())
-    kernels["step_one"] = lap()
+    kernels["step_serial"] = lap()
     if first is None:
         first = time.perf_counter() - start
     vec = gym.make_vec("MRQuarterCar-v0", num_envs=4, vectorization_mode="vector_entry_point",

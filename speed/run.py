@@ -18,7 +18,9 @@ CartPole-v1's step rate of the same run so that a figure from a slower machine r
    kernels cached) against the same for CartPole-v1;
 6. the cold compile of every kernel from an empty cache (:mod:`speed.compile`);
 7. ``mr-suspension compare`` and ``compare --quick``: wall time warm, and cold (an empty
-   kernel cache: the first run after an install).
+   kernel cache: the first run after an install);
+8. ``compare --quick`` beside four busy-loop processes against the same run idle: wall and
+   CPU time and their loaded / idle ratios (:mod:`speed.loaded`).
 
 Writes ``speed/results/latest/run.json`` (not tracked), or with ``--record`` the tracked
 ``speed/results/run.json``. ``--quick`` is a smoke run: small sizes, one repetition, no
@@ -45,6 +47,7 @@ import gymnasium as gym
 import numpy as np
 
 import mr_suspension_env  # noqa: F401
+from speed.loaded import compare_quick, quiet_and_loaded
 
 
 def spread(values: list[float]) -> dict[str, float]:
@@ -251,6 +254,8 @@ FLOORS: tuple[tuple[str, Callable[[dict], float | None], float, bool], ...] = (
         12.0,
         False,
     ),
+    ("compare --quick loaded / idle wall", lambda r: r["loaded"]["loaded / idle wall"], 3.5, False),
+    ("compare --quick loaded / idle cpu", lambda r: r["loaded"]["loaded / idle cpu"], 1.2, False),
     (
         "compare first run - warm [s]",
         lambda r: r["compare"].get("compare first run - warm [s]"),
@@ -309,6 +314,8 @@ def main() -> None:
             [16, 64], timesteps=8192 if quick else 65_536, repeats=1 if quick else 2
         ),
     }
+    with tempfile.TemporaryDirectory() as folder:  # after the rest: nothing else running
+        report["loaded"] = quiet_and_loaded(compare_quick(folder), busy=4)
     if not quick:
         from speed.compile import cold_compile
 

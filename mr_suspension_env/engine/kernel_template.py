@@ -102,13 +102,14 @@ def periods(params, state, keys, road_in, action, refine, out, work, first, last
 
 
 @numba.njit(**_OPTIONS)
-def step_one(params, state, keys, road_in, action, refine, out, work):
-    """One period of the single car of the arrays; -1 if the action is not finite."""
+def step_serial(params, state, keys, road_in, action, refine, out, work):
+    """One period of every car, one after the other on the calling thread; -1 if an action
+    is not finite, else the number of cars whose state became non-finite."""
     if not _period.finite_actions(action):
         return -1
-    # int64 bounds, not literals: the same compiled periods as step_many's
+    # int64 bounds: the same compiled periods as step_many's
     return periods(params, state, keys, road_in, action, refine, out, work, numba.int64(0),
-                   numba.int64(1))  # fmt: skip
+                   numba.int64(state.shape[0]))  # fmt: skip
 
 
 @numba.njit(parallel=True, **_OPTIONS)
@@ -243,12 +244,13 @@ def body_periods(p, b, state, keys, grid, action, out, work, first, last):
 
 
 @numba.njit(**_OPTIONS)
-def body_step_one(p, b, state, keys, grid, action, out, work):
-    """One period of the single car of the arrays; -1 if an action is not finite."""
+def body_step_serial(p, b, state, keys, grid, action, out, work):
+    """One period of every car on the calling thread; -1 if an action is not finite, else
+    the number of cars whose state became non-finite."""
     if not _body.finite_actions(action):
         return -1
     return body_periods(p, b, state, keys, grid, action, out, work, numba.int64(0),
-                        numba.int64(1))  # fmt: skip
+                        numba.int64(state.shape[0]))  # fmt: skip
 
 
 @numba.njit(parallel=True, **_OPTIONS)

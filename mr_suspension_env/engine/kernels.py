@@ -72,6 +72,19 @@ def source_key(extra: tuple[Path, ...] = ()) -> str:
 
 _LOADED: dict[str, ModuleType] = {}
 
+#: Batches of at least this many quarter cars, or half or full cars, step in numba's parallel
+#: loop, smaller ones on the calling thread: below it the threads' start and wait cost more
+#: than they share out (``python -m speed.threads`` prints the two rates per batch size).
+PARALLEL_FROM = {"quarter": 16, "body": 8}
+
+
+def step_kernel(module: ModuleType, cars: int, body: bool = False):
+    """The stepping kernel of ``module`` (:func:`kernels`) for a batch of ``cars`` quarter
+    cars, or of half or full cars if ``body``: parallel from :data:`PARALLEL_FROM` cars."""
+    parallel = cars >= PARALLEL_FROM["body" if body else "quarter"]
+    name = "step_many" if parallel else "step_serial"
+    return getattr(module, f"body_{name}" if body else name)
+
 
 def _template() -> str:
     """The kernels' module as this process imported the sources (:data:`SOURCES` holds it)."""

@@ -32,7 +32,7 @@ from mr_suspension_env.base.records import (
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import rk4
-from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.kernels import kernels, step_kernel
 from mr_suspension_env.engine.outputs import PREVIEW_SCALE
 from mr_suspension_env.engine.params import pack
 from mr_suspension_env.engine.period import BOUNDS
@@ -136,14 +136,14 @@ class QuarterCarBatch:
 
     def _bind_kernels(self) -> None:
         self.kernels = kernels(self._form)
-        self._step_kernel = self.kernels.step_one if self.n == 1 else self.kernels.step_many
+        self.step_kernel = step_kernel(self.kernels, self.n)
         self._announce = True
 
     # A copy (copy.deepcopy, pickle) finds the kernels again by the damper form's name and
     # keeps its metrics as a view of its own state (a copied view is not one).
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        del state["kernels"], state["_step_kernel"]
+        del state["kernels"], state["step_kernel"]
         return state
 
     def __setstate__(self, state: dict) -> None:
@@ -288,9 +288,9 @@ class QuarterCarBatch:
         args = (self.params, self.state, self.keys, road_in, actions, refine, self.out, self._work)
         if self._announce:  # the first step may compile the kernel: say so
             self._announce = False
-            status = compile_announced(self._step_kernel, *args)
+            status = compile_announced(self.step_kernel, *args)
         else:
-            status = self._step_kernel(*args)
+            status = self.step_kernel(*args)
         if status:
             self._fail(status, actions)
         if self.estimator is not None:

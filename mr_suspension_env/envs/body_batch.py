@@ -16,7 +16,7 @@ from mr_suspension_env.body_estimation import body_estimator, body_kalman_observ
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine import body_records as bp
-from mr_suspension_env.engine.kernels import kernels
+from mr_suspension_env.engine.kernels import kernels, step_kernel
 from mr_suspension_env.engine.outputs import PREVIEW_SCALE
 from mr_suspension_env.engine.params import pack_body
 from mr_suspension_env.engine.period import BOUNDS
@@ -71,6 +71,7 @@ class BodyCarBatch:
         self.preview = None if config.preview is None else TrackPreview(config, self.n)
         self._fixed_grid = None if config.road.is_random else self._road_grid()
         self.kernels = kernels(form_name(config.damper))
+        self.step_kernel = step_kernel(self.kernels, self.n, body=True)
         self._announce = True
 
     def _road_grid(self) -> FloatArray:
@@ -152,7 +153,7 @@ class BodyCarBatch:
         moves). Returns the output rows (the batch's own array)."""
         actions = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.n, -1)
         args = (self.p, self.b, self.state, self.keys, self.grid, actions, self.out, self.work)
-        kernel = self.kernels.body_step_one if self.n == 1 else self.kernels.body_step_many
+        kernel = self.step_kernel
         if self._announce:
             self._announce = False
             status = compile_announced(kernel, *args)

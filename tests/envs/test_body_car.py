@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 import mr_suspension_env  # noqa: F401 - registers the environments
 from mr_suspension_env.base.records import S
 from mr_suspension_env.engine import body_records as bp
+from mr_suspension_env.engine.kernels import PARALLEL_FROM
 from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.roads import BumpRoad
 from mr_suspension_env.vehicle.body import X
@@ -173,26 +174,30 @@ def test_the_reward_terms_sum_to_the_vibration_total_value_squared_at_their_weig
     assert -total / env.config.max_steps == pytest.approx(m["vibration_total_value"] ** 2, rel=1e-9)
 
 
-@pytest.mark.parametrize("observation, preview", [
-    ("sensors", None), ("kalman", None), ("kalman-body", None), ("sensors", True),
+# 3 cars step on the calling thread, PARALLEL_FROM in numba's parallel loop
+@pytest.mark.parametrize("observation, preview, n", [
+    ("sensors", None, 3), ("kalman", None, 3), ("kalman-body", None, 3), ("sensors", True, 3),
+    ("sensors", None, PARALLEL_FROM["body"]),
 ])  # fmt: skip
-def test_the_vector_env_equals_single_envs_seeded_in_turn(observation, preview):
+def test_the_vector_env_equals_single_envs_seeded_in_turn(observation, preview, n):
     kwargs = {"episode_length": 0.3, "observation": observation, "preview": preview}
     # bitwise, but the Kalman filters' matrix products round by the batch's size (1e-16)
     tolerance = (
         {"rtol": 0, "atol": 0} if observation == "sensors" else {"rtol": 1e-12, "atol": 1e-15}
     )
-    vec = gym.make_vec("MRFullCar-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    vec = gym.make_vec("MRFullCar-v0", num_envs=n, vectorization_mode="vector_entry_point",
                        **kwargs)  # fmt: skip
+    parallel = vec.unwrapped.batch.step_kernel.__name__ == "body_step_many"
+    assert parallel == (n >= PARALLEL_FROM["body"])
     obs, _ = vec.reset(seed=20)
-    singles = [gym.make("MRFullCar-v0", **kwargs) for _ in range(3)]
+    singles = [gym.make("MRFullCar-v0", **kwargs) for _ in range(n)]
     first = [env.reset(seed=20 + i)[0] for i, env in enumerate(singles)]
     np.testing.assert_allclose(obs, np.array(first), **tolerance)
-    actions = np.random.default_rng(0).uniform(-1, 1, (40, 3, 4)).astype(np.float32)
+    actions = np.random.default_rng(0).uniform(-1, 1, (40, n, 4)).astype(np.float32)
     for k in range(40):  # past the autoreset at step 30
         obs, reward, _, truncated, info = vec.step(actions[k])
         if k == 29:  # the episodes end: their metrics as arrays over the cars
-            assert info["episode_metrics"]["deflection_rms_corners"].shape == (3, 4)
+            assert info["episode_metrics"]["deflection_rms_corners"].shape == (n, 4)
         for i, env in enumerate(singles):
             if k == 30:  # the vector env's next-step autoreset
                 o, r = env.reset()[0], 0.0

@@ -9,17 +9,23 @@ import numpy as np
 import pytest
 
 import mr_suspension_env  # noqa: F401
+from mr_suspension_env.engine.kernels import PARALLEL_FROM
 from mr_suspension_env.envs import MRQuarterCarVectorEnv
 
 
-@pytest.mark.parametrize("damper", ["anfis", "lugre"])
-def test_vector_env_matches_single_envs_across_autoreset(damper: str) -> None:
-    n, seed, steps = 3, 11, 130
+# a batch below PARALLEL_FROM steps on the calling thread, one from it in numba's parallel loop
+@pytest.mark.parametrize("damper, n", [
+    ("anfis", 3), ("lugre", 3), ("anfis", PARALLEL_FROM["quarter"]),
+])  # fmt: skip
+def test_vector_env_matches_single_envs_across_autoreset(damper: str, n: int) -> None:
+    seed, steps = 11, 130
     kwargs = {"damper": damper, "episode_length": 0.5}  # 50 steps: two autoresets
     vec = gym.make_vec(
         "MRQuarterCar-v0", num_envs=n, vectorization_mode="vector_entry_point", **kwargs
     )
     assert isinstance(vec.unwrapped, MRQuarterCarVectorEnv)
+    parallel = vec.unwrapped.batch.step_kernel.__name__ == "step_many"
+    assert parallel == (n >= PARALLEL_FROM["quarter"])
     singles = [gym.make("MRQuarterCar-v0", **kwargs) for _ in range(n)]
     v_obs, _ = vec.reset(seed=seed)
     s_obs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
