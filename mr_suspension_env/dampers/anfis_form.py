@@ -18,9 +18,10 @@ sum e2, P', Q', T' (n0 n1 each) and e2 (n2).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from mr_suspension_env.base.exp import exp
 from mr_suspension_env.base.jit import called, jit
 from mr_suspension_env.base.records import DAMPER, offsets
 from mr_suspension_env.dampers.anfis_domain import (
@@ -54,11 +55,6 @@ PUBLISHED_SIZES = (5, 6, 3)
 #: product of the three sums in the output's denominator cannot underflow.
 TINY_COVER = 1e-100
 
-#: The fast-math flags of the network's functions: every one but reassociation, which would
-#: let LLVM fold the two-constant range reduction of :func:`~mr_suspension_env.base.exp.exp`
-#: (inlined into them) into one constant, about 200 ulp off at x = -700.
-FASTMATH = set({"nnan", "ninf", "nsz", "arcp", "contract", "afn"})
-
 
 def pack(damper: DamperModel) -> tuple[np.ndarray, int]:
     """The block of an :class:`~mr_suspension_env.dampers.anfis.AnfisDamper` (module
@@ -86,58 +82,27 @@ def pack(damper: DamperModel) -> tuple[np.ndarray, int]:
     return np.concatenate([head, *mfs, coef.ravel()]), scratch
 
 
-@jit(fastmath=FASTMATH)
-def _exponents(p, sc, x, at, count, base):
-    """sc[at:at+count] = the exponents of the Gaussian memberships of x (the MF parameters at
-    p[base:])."""
-    for m in range(count):
-        sc[at + m] = -((x - p[base + m]) ** 2) * p[base + count + m]
-
-
-@jit(fastmath=FASTMATH)
-def _exponentials(sc, first, last):
-    """sc[first:last] = exp(sc[first:last]): in place, so that LLVM vectorises the loop
-    (no other array's loads or stores come between)."""
-    for m in range(first, last):
-        sc[m] = exp(sc[m])
-
-
-@jit(fastmath=FASTMATH)
-def _cover(p, sc, x, at, count, base):
-    """The sum of the memberships of x at sc[at:at+count] (exponentials of
-    :func:`_exponents`), after taking them relative to the largest if it is below
-    :data:`TINY_COVER`."""
-    total = 0.0
-    for m in range(count):
-        total += sc[at + m]
-    if total >= TINY_COVER:
-        return total
-    return _far_memberships(p, sc, x, at, count, base)
-
-
-@jit(fastmath=FASTMATH)
+@jit(fastmath=True)
 def _memberships(p, sc, x, at, count, base):
     """sc[at:at+count] = Gaussian memberships of x (the MF parameters at p[base:]); returns
     their sum. Far from every centre they are taken relative to the closest one."""
-    _exponents(p, sc, x, at, count, base)
-    _exponentials(sc, at, at + count)
-    return _cover(p, sc, x, at, count, base)
-
-
-@called
-def _far_memberships(p, sc, x, at, count, base):
-    """:func:`_memberships` relative to the largest (its sum would underflow)."""
+    total = 0.0
+    for m in range(count):
+        sc[at + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + count + m])
+        total += sc[at + m]
+    if total >= TINY_COVER:
+        return total
     top = -np.inf
     for m in range(count):
         top = max(top, -((x - p[base + m]) ** 2) * p[base + count + m])
     total = 0.0
     for m in range(count):
-        sc[at + m] = exp(-((x - p[base + m]) ** 2) * p[base + count + m] - top)
+        sc[at + m] = math.exp(-((x - p[base + m]) ** 2) * p[base + count + m] - top)
         total += sc[at + m]
     return total
 
 
-@jit(fastmath=FASTMATH)
+@jit(fastmath=True)
 def _prepare_sized(p, sc, i, n0, n1, n2):
     pairs = n0 * n1
     base = DAMPER + HEAD_SIZE + 2 * (n0 + n1)  # the current's MFs
@@ -158,16 +123,11 @@ def _prepare_sized(p, sc, i, n0, n1, n2):
             )
 
 
-@jit(fastmath=FASTMATH)
+@jit(fastmath=True)
 def _network(p, sc, u, du, n0, n1):
     """The network [N] at u [mm], du [mm/s] and the current of the last ``prepare``."""
-    # the memberships of displacement and velocity, side by side in the scratch: their
-    # exponentials in one loop
-    _exponents(p, sc, u, 0, n0, DAMPER + HEAD_SIZE)
-    _exponents(p, sc, du, n0, n1, DAMPER + HEAD_SIZE + 2 * n0)
-    _exponentials(sc, 0, n0 + n1)
-    s0 = _cover(p, sc, u, 0, n0, DAMPER + HEAD_SIZE)
-    s1 = _cover(p, sc, du, n0, n1, DAMPER + HEAD_SIZE + 2 * n0)
+    s0 = _memberships(p, sc, u, 0, n0, DAMPER + HEAD_SIZE)
+    s1 = _memberships(p, sc, du, n0, n1, DAMPER + HEAD_SIZE + 2 * n0)
     pairs = n0 * n1
     total_p = 0.0
     total_q = 0.0
@@ -188,7 +148,7 @@ def _network(p, sc, u, du, n0, n1):
     return (u * total_p + du * total_q + total_t) * 1e3 / (s0 * s1 * sc[n0 + n1])
 
 
-@jit(fastmath=FASTMATH)
+@jit(fastmath=True)
 def _force_sized(p, sc, d, v, n0, n1):
     """The network with the domain strategy of AnfisDamper, at d [m] and v [m/s]: the force
     [N], whether (d, v) is outside the training ellipse, and its distance from the ring."""
