@@ -1,44 +1,55 @@
-"""The recorded clairvoyant bounds, their replay in ``compare``, and ``mr-suspension bound``.
+"""The recorded clairvoyant bounds and their replay in ``compare``.
 
-    mr-suspension bound [--scenarios C@20,B@30,D@10,bump@10] [--seeds 16] [--out DIR] ...
+A bound file (``mr-suspension bound``, :mod:`mr_suspension_env.benchmark.bound_cli`) holds,
+for one scenario and episode length, the optimised commands of both problems
+(:data:`~mr_suspension_env.benchmark.bound.GOALS`) for each road seed, and what they were
+computed for: the scenario, the damper (a built-in name, or a parameter file by the SHA-256 of
+its content, so that a moved file matches and an edited one does not), the vehicle, the
+control period and the optimiser's iterations, and the 0 A figures of every road in the
+environment. The bounds of the default scenarios are recorded in the package
+(:data:`RECORDED`), for the default run and for ``--quick``.
 
-A bound file holds, for one scenario and episode length, the optimised commands of both
-problems (:data:`~mr_suspension_env.benchmark.bound.GOALS`) for each road seed, and what they
-were computed for (damper, vehicle, control period, the command). The bounds of the default
-scenarios are recorded in the package (:data:`RECORDED`), for the default run and for
-``--quick``; ``compare`` replays them (:class:`Replay`) as the rows ``bound [clairvoyant,
-comfort]`` and ``bound [clairvoyant, deflection]`` when a folder holds a bound of every
-scenario of the run for its seeds, damper, vehicle and control period.
+``compare`` replays them (:class:`Replay`) as the rows ``bound [clairvoyant, comfort]`` and
+``bound [clairvoyant, deflection]`` when a folder holds a bound of every scenario of the run
+for its seeds and settings. Before the run it checks what a replay relies on: the file is the
+scenario's (not another's under its name), its commands are finite and within the coil's
+range, and the 0 A ride of each road in today's environment gives the 0 A figures the file
+recorded (to 1e-9 relative: a file of another engine or damper fails here). A file that fails
+a check is an error; one of other settings or seeds is a note, and the run goes on without
+bound rows.
 """
 
 from __future__ import annotations
 
-import argparse
+import hashlib
 import json
-import sys
-import time
+import os
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from mr_suspension_env.base.arguments import count, names, positive
 from mr_suspension_env.benchmark import bound
-from mr_suspension_env.benchmark.protocol import (
-    EVALUATION_SEEDS_FROM,
-    SCENARIOS,
-    Scenario,
-    parse_scenario,
-)
+from mr_suspension_env.benchmark.protocol import Scenario
 from mr_suspension_env.controllers.base import Controller, Readings
-from mr_suspension_env.controllers.evaluate import Policy
+from mr_suspension_env.controllers.evaluate import Policy, run_policies
+from mr_suspension_env.dampers.base import COIL_RANGE
+from mr_suspension_env.dampers.forms import BUILT_IN
 from mr_suspension_env.envs.spec import make_config
 
 #: The bounds recorded with the package.
 RECORDED = Path(__file__).with_name("bounds")
 #: The goals in the order of the table's rows.
 GOALS = tuple(bound.GOALS)
+#: The version of the file layout this module writes and reads.
+FORMAT = 2
+#: What a bound file was computed for; a file's seeds share them.
+KEYS = ("scenario", "episode_length_s", "damper", "vehicle", "control_period", "iterations")
+#: How closely today's 0 A ride must give a file's 0 A figures: the same engine gives them
+#: bit for bit; the margin allows a summation in another order.
+PASSIVE_RTOL = 1e-9
 
 
 def bound_name(goal: str) -> str:
@@ -50,84 +61,127 @@ def file_name(scenario: Scenario) -> str:
     return f"{scenario.name}-{scenario.episode_length:g}s.npz"
 
 
-#: What a bound file was computed for; a file's seeds share them.
-KEYS = ("scenario", "episode_length_s", "damper", "vehicle", "control_period")
+def damper_identity(damper: str) -> str:
+    """A built-in damper's name, or ``sha256:...`` of a parameter file's bytes."""
+    if damper in BUILT_IN:
+        return damper
+    try:
+        return "sha256:" + hashlib.sha256(Path(damper).expanduser().read_bytes()).hexdigest()
+    except OSError as error:
+        raise ValueError(f"cannot read the damper parameter file {damper}: {error}") from None
 
 
-def save(folder: Path, scenario: Scenario, bounds: dict, settings: dict[str, Any]) -> Path:
-    """Write the :class:`~mr_suspension_env.benchmark.bound.Bound` of each goal of
-    ``scenario`` (``bounds``: goal -> Bound, one set of seeds) with ``settings`` (damper,
-    vehicle, control period, the command, iterations). A file of the same scenario and settings
-    in ``folder`` keeps its other seeds (the default run's and ``--quick``'s bump share one
-    file); one of other settings is replaced, and the run says so."""
-    first = next(iter(bounds.values()))
-    meta = {
+def settings(scenario: Scenario, damper: str, vehicle: str, iterations: int) -> dict[str, Any]:
+    """The :data:`KEYS` of a bound of ``scenario`` for these options."""
+    config = make_config(damper=damper, vehicle=vehicle, **scenario.env_kwargs())
+    return {
         "scenario": scenario.name,
         "episode_length_s": scenario.episode_length,
-        **{key: settings[key] for key in KEYS[2:]},
+        "damper": damper_identity(damper),
+        "vehicle": vehicle,
+        "control_period": config.control_period,
+        "iterations": iterations,
     }
-    run = {
-        "command": settings["command"],
-        "iterations": settings["iterations"],
-        "seeds": first.seeds,
-        "goals": {goal: b.summary() for goal, b in bounds.items()},
-    }
-    seeds, commands, runs = list(first.seeds), {g: b.commands for g, b in bounds.items()}, [run]
-    path = folder / file_name(scenario)
-    if path.is_file():
-        old, recorded = load(path)
-        if all(old.get(key) == meta[key] for key in KEYS):
-            kept = [k for k, seed in enumerate(old["seeds"]) if seed not in seeds]
-            seeds = [old["seeds"][k] for k in kept] + seeds
-            commands = {g: np.concatenate([recorded[g][kept], c]) for g, c in commands.items()}
-            runs = old["runs"] + runs
-        else:
-            print(f"note: {path} held the bound of other settings; replaced", file=sys.stderr)
-    folder.mkdir(parents=True, exist_ok=True)
-    meta |= {"seeds": seeds, "runs": runs}
-    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **commands)
-    return path
+
+
+def passive_figures(
+    scenario: Scenario, seeds: Sequence[int], damper: str, vehicle: str
+) -> np.ndarray:
+    """(seeds, 3): :data:`~mr_suspension_env.benchmark.bound.FIGURES` of every road at 0 A,
+    driven by the environment as compare drives it."""
+    config = make_config(damper=damper, vehicle=vehicle, **scenario.env_kwargs())
+    zeros = np.zeros((len(seeds), config.max_steps))
+    policy = Policy("0 A", lambda env: Replay(env, zeros), observation=None)
+    metrics = run_policies([policy], seeds, damper=damper, vehicle=vehicle,
+                           **scenario.env_kwargs())[0]["0 A"]  # fmt: skip
+    return np.stack([metrics[f] for f in bound.FIGURES], axis=1)
+
+
+def write(path: Path, meta: dict[str, Any], commands: dict[str, np.ndarray]) -> None:
+    """Write a bound file atomically (a temporary file renamed over ``path``) and
+    reproducibly: the same content gives the same bytes (the archive's entries carry a fixed
+    date, where ``numpy.savez`` stamps the time of writing)."""
+    partial = path.with_name(path.name + ".partial")
+    arrays = {"meta": np.array(json.dumps(meta)), **commands}
+    with zipfile.ZipFile(partial, "w") as archive:
+        for name, array in arrays.items():
+            entry = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            entry.compress_type = zipfile.ZIP_DEFLATED
+            with archive.open(entry, "w") as stream:
+                np.lib.format.write_array(stream, np.asarray(array), allow_pickle=False)
+    os.replace(partial, path)
 
 
 def load(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """(settings, {goal: commands (roads, periods)}) of a bound file."""
+    """(settings, {goal: commands (roads, periods)}) of a bound file, checked: its settings
+    complete and sane, one 0 A figure triple a seed, the commands of the right shape, finite
+    and within the coil's range. Anything else is a ValueError that names the file."""
     try:
         with np.load(path) as data:
             meta = json.loads(str(data["meta"]))
             commands = {goal: data[goal] for goal in GOALS}
-        lacking = [key for key in (*KEYS, "seeds", "runs") if key not in meta]
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"its format is {meta.get('format')!r}, not {FORMAT} (recompute it)")
+        lacking = [key for key in (*KEYS, "seeds", "passive") if key not in meta]
         if lacking:
             raise KeyError(f"its settings lack {lacking}")
-        shape = (len(meta["seeds"]), round(meta["episode_length_s"] / meta["control_period"]))
-        if any(c.shape != shape for c in commands.values()):
-            raise ValueError(f"its commands are not of shape {shape}")
-    except (OSError, ValueError, KeyError, TypeError) as error:
+        period, length = float(meta["control_period"]), float(meta["episode_length_s"])
+        if not (np.isfinite(period) and np.isfinite(length) and 0 < period <= length):
+            raise ValueError(f"its control period {period} s and episode length {length} s "
+                             "are not 0 < period <= length")  # fmt: skip
+        seeds = meta["seeds"]
+        if len(set(seeds)) != len(seeds) or not all(isinstance(s, int) for s in seeds):
+            raise ValueError("its seeds are not distinct integers")
+        if np.shape(meta["passive"]) != (len(seeds), len(bound.FIGURES)):
+            raise ValueError("its 0 A figures are not one triple a seed")
+        shape = (len(seeds), round(length / period))
+        lo, hi = COIL_RANGE
+        for goal, c in commands.items():
+            if c.shape != shape:
+                raise ValueError(f"its {goal} commands are not of shape {shape}")
+            if not np.all(np.isfinite(c) & (c >= lo) & (c <= hi)):
+                raise ValueError(f"its {goal} commands are not all within the coil's range "
+                                 f"{lo:g}-{hi:g} A")  # fmt: skip
+    except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile, EOFError) as error:
         raise ValueError(f"{path} is not a bound file of mr-suspension bound ({error})") from None
     return meta, commands
 
 
 def find(
-    folder: Path, scenario: Scenario, seeds: Sequence[int], env: dict[str, Any]
+    folder: Path, scenario: Scenario, seeds: Sequence[int], damper: str, vehicle: str
 ) -> dict[str, np.ndarray] | str:
     """The recorded commands {goal: (len(seeds), periods)} of ``scenario`` in ``folder`` for
-    ``seeds`` and the environment options ``env`` (damper, vehicle, control period), or why
-    there are none."""
+    ``seeds``, ``damper`` and ``vehicle``, or why there are none. A file that fails a check
+    (:func:`load`, the scenario it holds, the 0 A figures of its roads today) raises a
+    ValueError."""
     path = folder / file_name(scenario)
     if not path.is_file():
         return f"no bound of {scenario.name} ({scenario.episode_length:g} s) in {folder}"
     meta, commands = load(path)
-    for key, value in env.items():
-        if meta.get(key) != value:
-            return (
-                f"the bound of {scenario.name} in {path} is for {key}={meta.get(key)!r}, "
-                f"not {value!r}"
-            )
+    if (meta["scenario"], meta["episode_length_s"]) != (scenario.name, scenario.episode_length):
+        raise ValueError(f"{path} holds the bound of {meta['scenario']} "
+                         f"({meta['episode_length_s']:g} s), not of {scenario.name} "
+                         f"({scenario.episode_length:g} s)")  # fmt: skip
+    wanted = settings(scenario, damper, vehicle, meta["iterations"])
+    for key in KEYS:
+        if meta[key] != wanted[key]:
+            return (f"the bound of {scenario.name} in {path} is for {key}={meta[key]!r}, "
+                    f"not {wanted[key]!r}")  # fmt: skip
     rows = {seed: k for k, seed in enumerate(meta["seeds"])}
     missing = [s for s in seeds if s not in rows]
     if missing:
         shown = ", ".join(str(s) for s in missing[:3]) + (", ..." if len(missing) > 3 else "")
         return f"the bound of {scenario.name} in {path} lacks the seeds {shown}"
-    return {goal: c[[rows[s] for s in seeds]] for goal, c in commands.items()}
+    chosen = [rows[s] for s in seeds]
+    today = passive_figures(scenario, seeds, damper, vehicle)
+    recorded = np.asarray(meta["passive"], dtype=float)[chosen]
+    if not np.allclose(today, recorded, rtol=PASSIVE_RTOL, atol=0.0):
+        worst = float(np.max(np.abs(today / recorded - 1.0)))
+        raise ValueError(f"{path}: the 0 A rides of its roads differ from the figures it "
+                         f"recorded (by up to {worst:.2g} relative): it was computed with "
+                         f"another engine or damper; recompute it with mr-suspension bound "
+                         f"--scenarios {scenario.name}")  # fmt: skip
+    return {goal: c[chosen] for goal, c in commands.items()}
 
 
 class Replay(Controller):
@@ -154,11 +208,12 @@ class Replay(Controller):
 
 
 def bound_policies(
-    folder: Path, scenarios: Sequence[Scenario], seeds: Sequence[int], env: dict[str, Any]
+    folder: Path, scenarios: Sequence[Scenario], seeds: Sequence[int], damper: str, vehicle: str
 ) -> tuple[dict[str, list[Policy]], list[str]]:
     """The replayed bounds of every scenario ({scenario name: policies}), or none and the
-    reasons when a scenario has no bound for these seeds and options."""
-    found = {s.name: find(folder, s, seeds, env) for s in scenarios}
+    reasons when a scenario has no bound for these seeds and options; a file that fails a
+    check raises a ValueError (:func:`find`)."""
+    found = {s.name: find(folder, s, seeds, damper, vehicle) for s in scenarios}
     missing = [why for why in found.values() if isinstance(why, str)]
     if missing:
         return {}, missing
@@ -170,76 +225,3 @@ def bound_policies(
         for name, commands in found.items()
     }
     return policies, []
-
-
-# ------------------------------------------------------------------ mr-suspension bound
-BOUND_HELP = """\
-Compute the clairvoyant bound of each scenario: for every road seed the command sequence that
-gives the least a_w with deflection and tyre load no worse than 0 A ("comfort") and the least
-deflection with a_w and tyre load no worse than 0 A ("deflection"), the whole road known.
-Writes one file per scenario into --out, which compare reads with --bounds.
-"""
-
-
-def add_bound(commands: argparse._SubParsersAction) -> None:
-    cmd = commands.add_parser(
-        "bound",
-        help="the clairvoyant bound of scenarios (what compare's bound rows replay)",
-        description=BOUND_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    cmd.add_argument("--scenarios", default=",".join(SCENARIOS), help="ROAD@SPEED, comma-separated")
-    cmd.add_argument("--seeds", type=count("--seeds", 1), default=16, help="road seeds (16)")
-    cmd.add_argument(
-        "--first-seed",
-        type=count("--first-seed", EVALUATION_SEEDS_FROM),
-        default=EVALUATION_SEEDS_FROM,
-        help=f"first evaluation seed, >= {EVALUATION_SEEDS_FROM}",
-    )
-    cmd.add_argument(
-        "--episode-length",
-        type=positive("--episode-length"),
-        default=20.0,
-        help="seconds per random-road episode (20; a bump runs 4 s)",
-    )
-    cmd.add_argument("--damper", default="anfis", help="anfis, linear or a parameter file")
-    cmd.add_argument("--vehicle", default="suv", help="suv or compact (default suv)")
-    cmd.add_argument(
-        "--iterations",
-        type=count("--iterations", 1),
-        default=bound.ITERATIONS,
-        help=f"L-BFGS-B iterations per penalty round ({bound.ITERATIONS})",
-    )
-    cmd.add_argument("--out", default="bounds", help="output folder (default ./bounds)")
-    cmd.set_defaults(run=run_bound)
-
-
-def run_bound(args: argparse.Namespace) -> int:
-    try:
-        scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
-        env = {"damper": args.damper, "vehicle": args.vehicle}
-        configs = [make_config(**env, **s.env_kwargs()) for s in scenarios]
-        for config in configs:
-            bound.Ride.check(config)
-    except (ValueError, TypeError, FileNotFoundError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
-    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    settings = {
-        **env,
-        "control_period": configs[0].control_period,
-        "command": "mr-suspension bound " + " ".join(sys.argv[2:]),
-        "iterations": args.iterations,
-    }
-    for scenario, config in zip(scenarios, configs, strict=True):
-        started = time.perf_counter()
-        ride = bound.Ride(config, seeds)
-        found = {g: bound.optimise(config, seeds, g, args.iterations, ride=ride) for g in GOALS}
-        path = save(Path(args.out), scenario, found, settings)
-        changes = {goal: 100 * b.change().mean(axis=0) for goal, b in found.items()}
-        summary = "; ".join(
-            f"{goal}: a_w {c[0]:+.1f} %, deflection {c[1]:+.1f} %, tyre load {c[2]:+.1f} %"
-            for goal, c in changes.items()
-        )
-        print(f"{scenario.name}: {summary} ({time.perf_counter() - started:.0f} s) -> {path}")
-    return 0

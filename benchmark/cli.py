@@ -18,7 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mr_suspension_env.agents import shipped_agents
-from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.base.arguments import count, names, output_folder, positive
 from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_figure
 from mr_suspension_env.benchmark.aggregate import markdown as aggregate_markdown
 from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
@@ -27,6 +27,7 @@ from mr_suspension_env.benchmark.protocol import (
     BODY_CONTROLLERS,
     CONTROLLERS,
     EVALUATION_SEEDS_FROM,
+    MOST_SEEDS,
     PASSIVE_CURRENTS,
     PREVIEW_CONTROLLERS,
     SCENARIOS,
@@ -90,9 +91,9 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     )
     cmp.add_argument(
         "--seeds",
-        type=count("--seeds", 2),
+        type=count("--seeds", 2, MOST_SEEDS),
         default=None,
-        help="road seeds per scenario (default 16; --quick 4)",
+        help=f"road seeds per scenario, 2 to {MOST_SEEDS} (default 16; --quick 4)",
     )
     cmp.add_argument(
         "--first-seed",
@@ -197,30 +198,13 @@ FULL = {"seeds": 16, "episode_length": 20.0, "frequencies": 10}
 QUICK = {"seeds": 4, "episode_length": 4.0, "frequencies": 0}
 
 
-def _output_folder(text: str) -> Path:
-    """The folder ``--out`` names, created and written to once as a probe, so that a folder
-    the results cannot be written to fails before the work starts."""
-    if not text.strip():
-        raise ValueError("--out needs a folder name; got an empty one")
-    folder = Path(text)
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--out {text}: a file of that name exists; name a folder")
-    probe = folder / ".mr-suspension-probe"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe.write_text("")
-        probe.unlink()
-    except OSError as error:
-        raise ValueError(f"--out {text}: the results cannot be written there ({error})") from None
-    return folder
-
-
-def _compile_first(env_kwargs: dict[str, str], car: str) -> None:
-    """One step of two cars (the quarter car with the Kalman observation): whatever kernels
-    the run needs and the cache lacks compile now, announced on lines of their own, not under
-    the progress bar (whose first estimate of the time left would count the compilation)."""
+def _compile_first(env_kwargs: dict[str, str], car: str, cars: int) -> None:
+    """One step of ``cars`` cars, the run's batch (the quarter car with the Kalman
+    observation): whatever kernels the run needs and the cache lacks compile now, announced on
+    lines of their own, not under the progress bar (whose first estimate of the time left
+    would count the compilation)."""
     mode = "kalman" if car == "quarter" else "privileged"
-    env = VECTOR_ENVS[car](num_envs=2, observation=mode, **env_kwargs)  # the parallel kernel
+    env = VECTOR_ENVS[car](num_envs=cars, observation=mode, **env_kwargs)  # its step kernel
     env.reset(seed=EVALUATION_SEEDS_FROM)
     env.step(np.zeros(env.action_space.shape, dtype=np.float32))
 
@@ -317,7 +301,7 @@ def compare(args: argparse.Namespace) -> int:
             policies, env_kwargs, groups = _quarter_car_policies(args, scenarios)
         else:
             policies, env_kwargs, groups = _body_car_policies(args, scenarios, car)
-        out = _output_folder(args.out)
+        out = output_folder(args.out)
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -325,11 +309,10 @@ def compare(args: argparse.Namespace) -> int:
     bounds: dict = {}
     if not args.no_bound and car == "quarter":  # the bounds are the quarter car's
         # the bound is the damper's, the car's and the roads' (not the sensors')
-        match = {"damper": args.damper, "vehicle": args.vehicle}
-        match["control_period"] = make_config(**match).control_period
         try:
-            bounds, missing = bound_policies(args.bounds, scenarios, seeds, match)
-        except ValueError as error:  # a damaged bound file
+            bounds, missing = bound_policies(args.bounds, scenarios, seeds, args.damper,
+                                             args.vehicle)  # fmt: skip
+        except ValueError as error:  # a damaged bound file, or one of another engine
             print(f"error: {error} (--no-bound leaves the bound out)", file=sys.stderr)
             return 2
         for why in missing:
@@ -341,7 +324,7 @@ def compare(args: argparse.Namespace) -> int:
         frequencies = [LOWEST]
     per_scenario = len(next(iter(bounds.values()), []))
     steps = work(scenarios, policies, seeds, frequencies, bounds=per_scenario)
-    _compile_first(env_kwargs, car)
+    _compile_first(env_kwargs, car, len(seeds))
     start = time.perf_counter()
     with tqdm(
         total=steps,

@@ -52,6 +52,10 @@ from mr_suspension_env.vehicle.half_car import HalfCarParams
 
 #: The first evaluation road seed; tuning and training seeds lie below it.
 EVALUATION_SEEDS_FROM = 1_000_000
+#: The most road seeds a run takes: the default compare costs a few seconds of a 2-core
+#: machine a seed, so that 10,000 seeds are most of a day; a larger request is refused before
+#: anything is allocated (100 million asked for 101 GiB).
+MOST_SEEDS = 10_000
 #: The passive frontier's constant currents [A].
 PASSIVE_CURRENTS = tuple(round(0.1 * k, 1) for k in range(9))
 #: The length [s] of a bump or pothole run, and the time at least left after the event.

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from mr_suspension_env.agents.cli import add_sweep, add_train
 from mr_suspension_env.agents.imitation_cli import add_imitate
 from mr_suspension_env.base.arguments import count
-from mr_suspension_env.benchmark.bounds import add_bound
+from mr_suspension_env.benchmark.bound_cli import add_bound
 from mr_suspension_env.benchmark.cli import add_compare
 
 

@@ -4,20 +4,24 @@ that names the option and what it takes."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 
 def names(text: str) -> list[str]:
     return [part.strip() for part in text.split(",") if part.strip()]
 
 
-def count(name: str, low: int):
+def count(name: str, low: int, high: int | None = None):
+    """An integer of at least ``low`` (and at most ``high``)."""
+
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             value = low - 1
-        if value < low:
-            raise argparse.ArgumentTypeError(f"{name} takes an integer >= {low}; got {text!r}")
+        if value < low or (high is not None and value > high):
+            within = f">= {low}" if high is None else f"from {low} to {high}"
+            raise argparse.ArgumentTypeError(f"{name} takes an integer {within}; got {text!r}")
         return value
 
     return parse
@@ -34,3 +38,21 @@ def positive(name: str):
         return value
 
     return parse
+
+
+def output_folder(text: str, option: str = "--out") -> Path:
+    """The folder ``option`` names, created and written to once as a probe, so that a folder
+    the results cannot be written to fails before the work starts."""
+    if not text.strip():
+        raise ValueError(f"{option} needs a folder name; got an empty one")
+    folder = Path(text)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{option} {text}: a file of that name exists; name a folder")
+    probe = folder / ".mr-suspension-probe"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise ValueError(f"{option} {text}: cannot be written there ({error})") from None
+    return folder

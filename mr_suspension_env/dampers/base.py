@@ -91,6 +91,12 @@ def parameter_vector(params: FloatArray) -> FloatArray:
     return p
 
 
+#: The coil current range [A] of the paper's damper: the environments' action space, the
+#: passive frontier's currents and every built-in model's range. A parameter file of another
+#: range is refused (:func:`mr_suspension_env.dampers.make_damper`).
+COIL_RANGE = (0.0, 0.8)
+
+
 class DamperModel(ABC):
     """A damper force model (SI units) with an optional internal state.
 
@@ -105,7 +111,7 @@ class DamperModel(ABC):
     #: Number of internal states (0 for a static force map).
     state_size: int = 0
     #: Range of coil current [A] the model is valid for.
-    current_range: tuple[float, float] = (0.0, 0.8)
+    current_range: tuple[float, float] = COIL_RANGE
 
     # ----------------------------------------------------------------------------- public API
     def initial_state(self, shape: tuple[int, ...] = ()) -> FloatArray:

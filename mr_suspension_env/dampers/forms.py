@@ -33,7 +33,7 @@ from typing import Any
 
 from mr_suspension_env.base.resolver import resolve
 from mr_suspension_env.dampers.anfis import AnfisDamper
-from mr_suspension_env.dampers.base import DamperModel
+from mr_suspension_env.dampers.base import COIL_RANGE, DamperModel
 from mr_suspension_env.dampers.linear import LinearDamper
 from mr_suspension_env.dampers.lugre import LuGreDamper
 
@@ -84,6 +84,8 @@ _FACTORIES: dict[str, Any] = {
     "linear": LinearDamper,
 }
 
+#: The names :func:`make_damper` takes besides a parameter file.
+BUILT_IN = tuple(_FACTORIES)
 
 #: The damper class of each parameter file format (the file's "format" entry).
 _FILE_FORMATS: dict[str, Any] = {
@@ -98,7 +100,9 @@ def make_damper(name: str | DamperModel, **params: Any) -> DamperModel:
     ``"anfis"``: :meth:`AnfisDamper.from_paper`; ``"lugre"``: :meth:`LuGreDamper.identified`;
     ``"lugre-paper"``: :meth:`LuGreDamper.from_paper` (Table 3 as printed); ``"linear"``:
     :class:`LinearDamper`; a ``.json`` path: the ANFIS or LuGre parameter file it holds (what
-    ``mr-suspension fit-anfis`` writes), by its ``format``. ``params`` go to that constructor.
+    ``mr-suspension fit-anfis`` writes), by its ``format``, whose current range must be the
+    coil's (:data:`~mr_suspension_env.dampers.base.COIL_RANGE`: the action space and the
+    passive frontier are). ``params`` go to that constructor.
     """
     if isinstance(name, str) and name not in _FACTORIES and name.endswith(".json"):
         return _from_file(Path(name), **params)
@@ -115,4 +119,10 @@ def _from_file(path: Path, **params: Any) -> DamperModel:
             f"{path} is not a damper parameter file: its format is {kind!r}, not one of "
             f"{sorted(_FILE_FORMATS)}"
         )
-    return _FILE_FORMATS[kind](path, **params)
+    damper = _FILE_FORMATS[kind](path, **params)
+    if tuple(damper.current_range) != COIL_RANGE:
+        lo, hi = damper.current_range
+        raise ValueError(f"{path}: its current range is {lo:g}-{hi:g} A; a damper of this "
+                         f"package has the coil's range, {COIL_RANGE[0]:g}-{COIL_RANGE[1]:g} A "
+                         "(the action space, the passive frontier)")  # fmt: skip
+    return damper

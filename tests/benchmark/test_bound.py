@@ -90,30 +90,30 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
     args = ["--scenarios", "C@20", "--seeds", "2", "--episode-length", "0.5"]
     assert main(["bound", *args, "--iterations", "5", "--out", str(tmp_path / "b")]) == 0
     scenario = parse_scenario("C@20", 0.5)
-    env = {"damper": "anfis", "vehicle": "suv", "control_period": 0.01}
-    found = bounds.find(tmp_path / "b", scenario, SEEDS[::-1], env)
+    found = bounds.find(tmp_path / "b", scenario, SEEDS[::-1], "anfis", "suv")
     assert set(found) == {"comfort", "deflection"} and found["comfort"].shape == (2, 50)
     meta, commands = bounds.load(tmp_path / "b" / bounds.file_name(scenario))
     np.testing.assert_array_equal(found["comfort"], commands["comfort"][::-1])
-    assert (
-        meta["seeds"] == SEEDS and meta["damper"] == "anfis" and meta["runs"][0]["iterations"] == 5
-    )
-    # a run on other seeds of the same scenario keeps these
+    assert meta["seeds"] == SEEDS and meta["damper"] == "anfis" and meta["iterations"] == 5
+    # the 0 A figures it recorded are the environment's 0 A rides of its roads
+    at_zero = _replayed(np.zeros((2, 50)), **ROAD, episode_length=0.5)
+    np.testing.assert_array_equal(np.array(meta["passive"]), at_zero)
+    # a run on other seeds of the same settings keeps these, in seed order
     other = ["--scenarios", "C@20", "--seeds", "1", "--first-seed", str(EVALUATION_SEEDS_FROM + 2)]
-    other += ["--episode-length", "0.5", "--iterations", "2", "--out", str(tmp_path / "b")]
+    other += ["--episode-length", "0.5", "--iterations", "5", "--out", str(tmp_path / "b")]
     assert main(["bound", *other]) == 0
     merged, both = bounds.load(tmp_path / "b" / bounds.file_name(scenario))
-    assert merged["seeds"] == [*SEEDS, EVALUATION_SEEDS_FROM + 2] and len(merged["runs"]) == 2
+    assert merged["seeds"] == [*SEEDS, EVALUATION_SEEDS_FROM + 2]
     np.testing.assert_array_equal(both["comfort"][:2], commands["comfort"])
     # another damper, other seeds or no file: no bound, and why
-    assert "damper='anfis', not 'lugre'" in str(
-        bounds.find(tmp_path / "b", scenario, SEEDS, {"damper": "lugre"})
+    assert "damper='anfis', not 'linear'" in str(
+        bounds.find(tmp_path / "b", scenario, SEEDS, "linear", "suv")
     )
     assert "lacks the seeds" in bounds.find(
-        tmp_path / "b", scenario, [EVALUATION_SEEDS_FROM + 5], env
+        tmp_path / "b", scenario, [EVALUATION_SEEDS_FROM + 5], "anfis", "suv"
     )
     assert "no bound of B@30" in bounds.find(
-        tmp_path / "b", parse_scenario("B@30", 0.5), SEEDS, env
+        tmp_path / "b", parse_scenario("B@30", 0.5), SEEDS, "anfis", "suv"
     )
     out = tmp_path / "cmp"
     assert main(["compare", *args, "--controllers", "skyhook", "--no-reference", "--no-shipped",

@@ -1,0 +1,216 @@
+"""``mr-suspension bound``: compute the clairvoyant bounds that ``compare`` replays.
+
+    mr-suspension bound [--scenarios C@20,B@30,D@10,bump@10] [--seeds 16] [--out DIR] ...
+
+Each road seed is optimised on its own (its problem does not share anything with the other
+roads') and written into its scenario's file as soon as it is done, atomically; a run
+interrupted by Ctrl-C or SIGTERM keeps every finished road and exits 130, and the same
+command run again skips the roads its files already hold for the same settings
+(:data:`~mr_suspension_env.benchmark.bounds.KEYS`), so an interrupted run resumed gives the
+same files, byte for byte, as one run straight through. A file of other settings in the
+folder is replaced (the run says so first).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from mr_suspension_env.base.arguments import count, names, output_folder, positive
+from mr_suspension_env.benchmark import bound
+from mr_suspension_env.benchmark.bounds import (
+    FORMAT,
+    GOALS,
+    KEYS,
+    file_name,
+    load,
+    passive_figures,
+    settings,
+    write,
+)
+from mr_suspension_env.benchmark.protocol import (
+    EVALUATION_SEEDS_FROM,
+    MOST_SEEDS,
+    SCENARIOS,
+    Scenario,
+    parse_scenario,
+)
+from mr_suspension_env.envs.spec import make_config
+
+BOUND_HELP = """\
+Compute the clairvoyant bound of each scenario: for every road seed the command sequence that
+gives the least a_w with deflection and tyre load no worse than 0 A ("comfort") and the least
+deflection with a_w and tyre load no worse than 0 A ("deflection"), the whole road known.
+Writes one file per scenario into --out, which compare reads with --bounds. Each road is
+written when it is done: after an interruption (exit 130) the same command continues.
+"""
+
+
+def add_bound(commands: argparse._SubParsersAction) -> None:
+    cmd = commands.add_parser(
+        "bound",
+        help="the clairvoyant bound of scenarios (what compare's bound rows replay)",
+        description=BOUND_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cmd.add_argument("--scenarios", default=",".join(SCENARIOS),
+                     help="ROAD@SPEED, comma-separated (the quarter car's)")  # fmt: skip
+    cmd.add_argument("--seeds", type=count("--seeds", 1, MOST_SEEDS), default=16,
+                     help=f"road seeds, 1 to {MOST_SEEDS} (16)")  # fmt: skip
+    cmd.add_argument(
+        "--first-seed",
+        type=count("--first-seed", EVALUATION_SEEDS_FROM),
+        default=EVALUATION_SEEDS_FROM,
+        help=f"first evaluation seed, >= {EVALUATION_SEEDS_FROM}",
+    )
+    cmd.add_argument(
+        "--episode-length",
+        type=positive("--episode-length"),
+        default=20.0,
+        help="seconds per random-road episode (20; a bump runs 4 s)",
+    )
+    cmd.add_argument("--damper", default="anfis", help="anfis, linear or a parameter file")
+    cmd.add_argument("--vehicle", default="suv", help="suv or compact (default suv)")
+    cmd.add_argument(
+        "--iterations",
+        type=count("--iterations", 1),
+        default=bound.ITERATIONS,
+        help=f"L-BFGS-B iterations per penalty round ({bound.ITERATIONS})",
+    )
+    cmd.add_argument("--out", default="bounds", help="output folder (default ./bounds)")
+    cmd.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cmd.set_defaults(run=run_bound)
+
+
+class Stopped(Exception):
+    """SIGTERM, raised where the run is (Ctrl-C raises KeyboardInterrupt)."""
+
+
+def _stop(signum: int, frame: Any) -> None:
+    raise Stopped
+
+
+def _plan(args: argparse.Namespace) -> tuple[Path, list[tuple[Scenario, dict, Path]]]:
+    """The output folder (probed) and, per scenario, its settings and file; every check that
+    can fail is made here, before any road is optimised."""
+    scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
+    if not scenarios:
+        raise ValueError("--scenarios needs at least one ROAD@SPEED")
+    doubled = sorted({s.name for s in scenarios if [t.name for t in scenarios].count(s.name) > 1})
+    if doubled:
+        raise ValueError(f"--scenarios names {', '.join(doubled)} more than once")
+    body = [s.name for s in scenarios if s.car != "quarter"]
+    if body:
+        raise ValueError(f"the clairvoyant bound is the quarter car's; {', '.join(body)} is "
+                         "not (name its road without the car)")  # fmt: skip
+    out = output_folder(args.out)
+    plan = []
+    for scenario in scenarios:
+        config = make_config(damper=args.damper, vehicle=args.vehicle, **scenario.env_kwargs())
+        bound.Ride.check(config)
+        path = out / file_name(scenario)
+        if path.exists():
+            if not path.is_file():
+                raise ValueError(f"{path} is in the way of the bound file: move it")
+            try:
+                load(path)
+            except ValueError as error:
+                raise ValueError(f"{error}: move it or choose another --out") from None
+        plan.append((scenario, settings(scenario, args.damper, args.vehicle, args.iterations),
+                     path))  # fmt: skip
+    return out, plan
+
+
+def _held(path: Path, wanted: dict) -> tuple[dict, dict[str, np.ndarray]]:
+    """The file's settings and commands if it holds roads of the ``wanted`` settings, else an
+    empty file of them (saying so when it replaces one)."""
+    if path.is_file():
+        meta, commands = load(path)
+        if all(meta[key] == wanted[key] for key in KEYS):
+            return meta, commands
+        print(f"note: {path} holds a bound of other settings; it will be replaced",
+              file=sys.stderr)  # fmt: skip
+    periods = round(wanted["episode_length_s"] / wanted["control_period"])
+    empty = {goal: np.zeros((0, periods), dtype=np.float32) for goal in GOALS}
+    meta = {"format": FORMAT, **wanted, "seeds": [], "passive": [],
+            "goals": {goal: {"evaluations": [], "change_pct": {}} for goal in GOALS}}  # fmt: skip
+    return meta, empty
+
+
+def _add_road(meta: dict, commands: dict, seed: int, passive: np.ndarray, found: dict) -> None:
+    """Put the optimised road ``seed`` into the file's content, in seed order."""
+    seeds = sorted([*meta["seeds"], seed])
+    at = seeds.index(seed)
+    meta["seeds"] = seeds
+    meta["passive"].insert(at, [float(f) for f in passive])
+    for goal, result in found.items():
+        commands[goal] = np.insert(commands[goal], at, result.commands[0], axis=0)
+        summary = meta["goals"][goal]
+        summary["evaluations"].insert(at, result.evaluations)
+        for k, figure in enumerate(bound.FIGURES):
+            change = round(float(100 * result.change()[0, k]), 3)
+            summary["change_pct"].setdefault(figure, []).insert(at, change)
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The command line of this run, every option spelled out."""
+    options = ("scenarios", "seeds", "first_seed", "episode_length", "damper", "vehicle",
+               "iterations", "out")  # fmt: skip
+    return "mr-suspension bound " + " ".join(
+        f"--{name.replace('_', '-')} {getattr(args, name)}" for name in options
+    )
+
+
+def run_bound(args: argparse.Namespace) -> int:
+    try:
+        out, plan = _plan(args)
+    except (ValueError, TypeError, FileNotFoundError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    files = {path: _held(path, wanted) for _, wanted, path in plan}
+    todo = [(scenario, path, seed) for scenario, _, path in plan for seed in seeds
+            if seed not in files[path][0]["seeds"]]  # fmt: skip
+    previous = signal.signal(signal.SIGTERM, _stop)
+    started = time.perf_counter()
+    try:
+        with tqdm(total=len(todo), unit=" roads", desc="bound", file=sys.stderr,
+                  disable=args.no_progress) as bar:  # fmt: skip
+            for scenario, path, seed in todo:
+                bar.set_postfix_str(f"{scenario.name}, seed {seed}")
+                config = make_config(damper=args.damper, vehicle=args.vehicle,
+                                     **scenario.env_kwargs())  # fmt: skip
+                ride = bound.Ride(config, [seed])
+                found = {g: bound.optimise(config, [seed], g, args.iterations, ride=ride)
+                         for g in GOALS}  # fmt: skip
+                passive = passive_figures(scenario, [seed], args.damper, args.vehicle)[0]
+                meta, commands = files[path]
+                _add_road(meta, commands, seed, passive, found)
+                write(path, meta, commands)
+                bar.update()
+    except (KeyboardInterrupt, Stopped):
+        done = sum(len(meta["seeds"]) for meta, _ in files.values())
+        print(f"\ninterrupted: the {done} roads finished are in {out}; the same command "
+              f"continues:\n  {_command(args)}", file=sys.stderr)  # fmt: skip
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    for scenario, _, path in plan:
+        meta = files[path][0]
+        rows = [meta["seeds"].index(s) for s in seeds]
+        parts = []
+        for goal in GOALS:
+            change = meta["goals"][goal]["change_pct"]
+            means = [np.mean(np.asarray(change[f])[rows]) for f in bound.FIGURES]
+            parts.append(f"{goal}: a_w {means[0]:+.1f} %, deflection {means[1]:+.1f} %, "
+                         f"tyre load {means[2]:+.1f} %")  # fmt: skip
+        print(f"{scenario.name}: {'; '.join(parts)} -> {path}")
+    print(f"took {time.perf_counter() - started:.0f} s")
+    return 0
