@@ -11,8 +11,14 @@ from pathlib import Path
 
 def saved_steps(model: Path) -> int:
     """The environment steps a saved Stable-Baselines3 model had trained (its ``data``)."""
-    with zipfile.ZipFile(model) as archive:
-        return int(json.loads(archive.read("data"))["num_timesteps"])
+    try:
+        with zipfile.ZipFile(model) as archive:
+            return int(json.loads(archive.read("data"))["num_timesteps"])
+    except (OSError, KeyError, ValueError, TypeError, zipfile.BadZipFile) as error:
+        raise ValueError(
+            f"{model} is not a Stable-Baselines3 model that can be read ({error}); "
+            "it is damaged: delete it to resume from an earlier checkpoint"
+        ) from None
 
 
 def latest_checkpoint(run: Path) -> tuple[Path, Path | None, Path | None]:

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from mr_suspension_env.agents import ALGOS
-from mr_suspension_env.base.arguments import count, names, positive
+from mr_suspension_env.base.arguments import count, names, output_folder, positive
 from mr_suspension_env.benchmark.cli import add_compare
 from mr_suspension_env.benchmark.protocol import CONTROLLERS, parse_scenario
 from mr_suspension_env.envs import check_env_kwargs
@@ -44,8 +44,8 @@ def add_train(commands: argparse._SubParsersAction) -> None:
     run.add_argument(
         "--seed",
         type=count("--seed", 0),
-        default=0,
-        help="training seed: cars seed .. seed + n_envs - 1 (default 0)",
+        default=None,
+        help="training seed: cars seed .. seed + n_envs - 1 (default 0; a resume keeps the run's)",
     )
     _training_options(run, "in all")
     run.add_argument("--out", default="runs", help="folder of the run folders (default ./runs)")
@@ -76,7 +76,7 @@ def _training_options(run: argparse.ArgumentParser, budget: str) -> None:
     )
     run.add_argument(
         "--env-kwargs",
-        default="{}",
+        default=None,
         help='environment arguments as JSON, e.g. \'{"observation": "kalman"}\'; "car": "half" '
         'or "full" trains on the half or full car (MRHalfCar-v0, MRFullCar-v0)',
     )
@@ -110,8 +110,11 @@ def train_command(args: argparse.Namespace) -> int:
         print(f"train needs Stable-Baselines3: pip install -e '.[rl]' ({error})", file=sys.stderr)
         return 2
     try:
-        env_kwargs = parse_env_kwargs(args.env_kwargs)
-        check_env_kwargs(env_kwargs)  # a bad argument fails now, not after the set-up
+        # a resume takes the run's environment unless --env-kwargs is given
+        env_kwargs = None if args.env_kwargs is None else parse_env_kwargs(args.env_kwargs)
+        if env_kwargs is not None or args.resume is None:
+            env_kwargs = env_kwargs or {}
+            check_env_kwargs(env_kwargs)  # a bad argument fails now, not after the set-up
         run = train(
             args.algo,
             args.timesteps,
@@ -318,10 +321,13 @@ def sweep_command(args: argparse.Namespace) -> int:
         if args.resume or args.aggregate_only:
             settings = settings_of(out)
         else:
+            if not args.out.strip():
+                raise ValueError("--out needs a folder name; got an empty one")
             trial_list = trials(args.algos, args.seeds, args.variants, dict(args.grid))
-            env_kwargs = parse_env_kwargs(args.env_kwargs)
+            env_kwargs = parse_env_kwargs(args.env_kwargs or "{}")
             settings = _sweep_settings(args, env_kwargs, VARIANTS)
             check_budgets(trial_list, settings)
+            out = output_folder(args.out)  # last: a refused sweep leaves no folder
         if not args.aggregate_only:
             results = sweep(out, settings, [] if args.resume else trial_list, args.address,
                             args.cpus, args.resume, args.max_concurrent)  # fmt: skip

@@ -9,6 +9,7 @@ and acts deterministically.
 from __future__ import annotations
 
 import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -65,9 +66,10 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
 
     run, model_file = run_folder(Path(path))
     config_file = run / "config.yaml"
-    if not model_file.exists() or not config_file.exists():
+    lacking = [f.name for f in (model_file, config_file) if not f.exists()]
+    if lacking:
         raise FileNotFoundError(
-            f"{path} is not a run of mr-suspension train: need {model_file} and {config_file}"
+            f"{path} is not a run of mr-suspension train: it lacks {' and '.join(lacking)}"
         )
     try:
         config = yaml.safe_load(config_file.read_text())
@@ -76,7 +78,15 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
         raise ValueError(
             f"{config_file} is not a run configuration with an algo ({error})"
         ) from None
-    model = algorithm_class(algo).load(model_file, device="cpu")
+    try:
+        model = algorithm_class(algo).load(model_file, device="cpu")
+    except (OSError, ValueError, KeyError, EOFError, RuntimeError, AttributeError,
+            zipfile.BadZipFile) as error:  # fmt: skip
+        # a model of another algorithm than config.yaml names fails here too
+        raise ValueError(
+            f"{model_file} cannot be loaded as the {algo} model {config_file.name} names "
+            f"({type(error).__name__}: {error})"
+        ) from None
     normalizer = None
     stats = run / "vecnormalize.pkl"
     if (config.get("hyperparams") or {}).get("normalize") is not None and not stats.exists():

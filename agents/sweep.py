@@ -84,6 +84,8 @@ def trials(
     """The trials of a sweep, each {algo, seed, variant, point, overrides}; ValueError for an
     unknown algorithm or variant, or one given twice (two trials would share a run folder)."""
     for kind, given, known in (("algorithm", algos, ALGOS), ("variant", variants, VARIANTS)):
+        if not given:
+            raise ValueError(f"a sweep needs at least one {kind}; choose from {list(known)}")
         unknown = [name for name in given if name not in known]
         if unknown:
             raise ValueError(f"unknown {kind}(s) {unknown}; choose from {list(known)}")
@@ -240,6 +242,9 @@ def sweep(
         ray.shutdown()
     results = []
     for result in grid:
+        if not result.config:  # interrupted before Ray Tune started the trial
+            results.append({"trial": None, "status": "unfinished", "metrics": {}, "error": None})
+            continue
         finished = (result.metrics or {}).get("phase") == "benchmark"
         results.append({
             "trial": result.config["trial"],
@@ -256,12 +261,19 @@ def settings_of(out: Path) -> dict[str, Any]:
     file = out / "sweep.yaml"
     if not file.is_file():
         raise FileNotFoundError(f"{out} is not a sweep folder: no {file.name}")
-    return yaml.safe_load(file.read_text())["settings"]
+    try:
+        return yaml.safe_load(file.read_text())["settings"]
+    except (yaml.YAMLError, KeyError, TypeError) as error:
+        raise ValueError(
+            f"{file} is not a sweep's settings ({type(error).__name__}: {error})"
+        ) from None
 
 
 def print_results(results: list[dict[str, Any]]) -> None:
     for entry in results:
         trial, metrics = entry["trial"], entry["metrics"]
+        if trial is None:  # a trial Ray Tune had not started
+            continue
         name = trial_folder(Path(), trial["variant"], trial["algo"], trial["seed"],
                             trial["point"])  # fmt: skip
         if entry["error"]:

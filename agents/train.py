@@ -35,6 +35,7 @@ import platform
 import signal
 import sys
 import threading
+import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -113,7 +114,7 @@ def make_envs(
 def train(
     algo: str,
     timesteps: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     env_kwargs: Mapping[str, Any] | None = None,
     hyperparams: str | Path | None = None,
     out: str | Path = "runs",
@@ -137,7 +138,12 @@ def train(
     default): one thread, the default, trains PPO's 64x64 networks faster on a two-core
     machine than two, whose threads compete with the compiled vector environment's.
     ``report`` is called with every evaluation's row of evaluations.csv; ``name`` is the run
-    folder's name under ``out`` (default ``<algo>-seed<seed>``)."""
+    folder's name under ``out`` (default ``<algo>-seed<seed>``).
+
+    A resume continues the run as it was begun: its seed, environment and hyper-parameters
+    are the run's, and a ``seed``, ``env_kwargs`` or ``hyperparams`` given that differ from
+    them are refused (None, the default, takes the run's); ``timesteps`` is the new total
+    budget, which must exceed the steps already trained. The seed of a new run defaults to 0."""
     import torch
 
     if threads is not None:
@@ -145,12 +151,14 @@ def train(
     intervals = dict(INTERVALS)
     if resume is not None:
         run, config = Path(resume), _resumed(Path(resume), algo)
+        _check_unchanged(run, config, seed, env_kwargs, hyperparams)
         params = dict(config["hyperparams"])
         params["policy_kwargs"] = read_expression("policy_kwargs", params.get("policy_kwargs"))
         env_kwargs, seed = config["env_kwargs"], config["seed"]
         timesteps = int(timesteps or config["timesteps"])
         intervals |= {key: config[key] for key in INTERVALS if key in config}
     else:
+        seed = 0 if seed is None else seed
         params = load_hyperparams(algo, hyperparams) | dict(overrides or {})
         timesteps = int(timesteps or params["n_timesteps"])
         env_kwargs = dict(env_kwargs or {})
@@ -194,6 +202,12 @@ def train(
         )
     train_env, eval_env = make_envs(n_envs, seed, env_kwargs, normalize, n_eval, checkpoint[1])
     model = _model(algo, policy, params, train_env, seed, run, checkpoint, noise)
+    if resume is not None and timesteps <= model.num_timesteps:
+        train_env.close()
+        eval_env.close()
+        raise ValueError(f"{run} has trained {model.num_timesteps} steps: --timesteps is the "
+                         f"run's total budget, and {timesteps} does not continue it (give more "
+                         f"than {model.num_timesteps})")  # fmt: skip
     if resume is None:
         (run / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
     else:
@@ -267,7 +281,14 @@ def _model(algo, policy, params, train_env, seed, run, checkpoint, noise):
             params["action_noise"] = noise
         return cls(policy, train_env, seed=seed, verbose=0, tensorboard_log=tensorboard,
                    device="cpu", **read_schedules(params))  # fmt: skip
-    model = cls.load(model_path, env=train_env, tensorboard_log=tensorboard, device="cpu")
+    try:
+        model = cls.load(model_path, env=train_env, tensorboard_log=tensorboard, device="cpu")
+    except (OSError, ValueError, KeyError, EOFError, RuntimeError, AttributeError,
+            zipfile.BadZipFile) as error:  # fmt: skip
+        raise ValueError(
+            f"{model_path} cannot be loaded ({type(error).__name__}: {error}); it is damaged: "
+            "delete it to resume from an earlier checkpoint"
+        ) from None
     if buffer is not None:
         model.load_replay_buffer(buffer)
     elif algo != "ppo":
@@ -279,10 +300,32 @@ def _resumed(run: Path, algo: str) -> dict[str, Any]:
     """The configuration of the run to resume, checked."""
     if not (run / "config.yaml").is_file():
         raise FileNotFoundError(f"--resume {run}: not a run folder of mr-suspension train")
-    config = yaml.safe_load((run / "config.yaml").read_text())
+    try:
+        config = yaml.safe_load((run / "config.yaml").read_text())
+    except yaml.YAMLError as error:
+        raise ValueError(f"{run}/config.yaml cannot be read ({error})") from None
+    lacking = [key for key in ("algo", "timesteps", "seed", "env_kwargs", "hyperparams")
+               if not isinstance(config, dict) or key not in config]  # fmt: skip
+    if lacking:
+        raise ValueError(f"{run}/config.yaml is not a run's configuration: it lacks {lacking}")
     if config["algo"] != algo:
         raise ValueError(f"{run} was trained with {config['algo']}, not {algo}")
     return config
+
+
+def _check_unchanged(run: Path, config: dict, seed, env_kwargs, hyperparams) -> None:
+    """Refuse what a resume cannot change: a seed or environment other than the run's, and
+    another hyper-parameter file."""
+    changed = []
+    if seed is not None and seed != config["seed"]:
+        changed.append(f"--seed {seed} (the run's: {config['seed']})")
+    if env_kwargs is not None and dict(env_kwargs) != dict(config["env_kwargs"]):
+        changed.append(f"--env-kwargs {dict(env_kwargs)} (the run's: {config['env_kwargs']})")
+    if hyperparams is not None:
+        changed.append(f"--hyperparams {hyperparams} (the run keeps its own)")
+    if changed:
+        raise ValueError(f"--resume {run} continues the run as it began; leave out "
+                         f"{', '.join(changed)}, or start a new run with --out")  # fmt: skip
 
 
 def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_replay_buffer,

@@ -37,8 +37,8 @@ from mr_suspension_env.benchmark.protocol import (
     passive_policies,
 )
 from mr_suspension_env.benchmark.report import text, write
+from mr_suspension_env.benchmark.robustness import OTHER_MODEL, robustness
 from mr_suspension_env.benchmark.robustness import markdown as robustness_markdown
-from mr_suspension_env.benchmark.robustness import robustness
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import work
 from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_policies
@@ -187,7 +187,8 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
         "--robustness",
         action="store_true",
         help="also drive every policy, built for the run's model, on the headline scenario with "
-        "the other damper model, a heavier and a lighter car and a randomised car (robustness.md)",
+        "the other identified model of the damper (ANFIS <-> LuGre), a heavier and a lighter car "
+        "and a randomised car (robustness.md)",
     )
     cmp.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmp.set_defaults(run=compare)
@@ -204,9 +205,14 @@ def _compile_first(env_kwargs: dict[str, str], car: str, cars: int) -> None:
     lines of their own, not under the progress bar (whose first estimate of the time left
     would count the compilation)."""
     mode = "kalman" if car == "quarter" else "privileged"
-    env = VECTOR_ENVS[car](num_envs=cars, observation=mode, **env_kwargs)  # its step kernel
-    env.reset(seed=EVALUATION_SEEDS_FROM)
-    env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    try:  # the damper of a parameter file is first built and driven here
+        env = VECTOR_ENVS[car](num_envs=cars, observation=mode, **env_kwargs)  # its kernel
+        env.reset(seed=EVALUATION_SEEDS_FROM)
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    except (ValueError, FloatingPointError) as error:
+        raise ValueError(
+            f"the car of this run (--damper {env_kwargs.get('damper')}) cannot be driven: {error}"
+        ) from None
 
 
 def _one_car(scenarios: list) -> str:
@@ -296,16 +302,21 @@ def compare(args: argparse.Namespace) -> int:
         scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
         if not scenarios:
             raise ValueError("--scenarios needs at least one ROAD@SPEED")
+        named = [s.name for s in scenarios]
+        if len(set(named)) < len(named):
+            doubled = sorted({name for name in named if named.count(name) > 1})
+            raise ValueError(f"--scenarios names {', '.join(doubled)} more than once")
         car = _one_car(scenarios)
         if car == "quarter":
             policies, env_kwargs, groups = _quarter_car_policies(args, scenarios)
         else:
             policies, env_kwargs, groups = _body_car_policies(args, scenarios, car)
         out = output_folder(args.out)
+        seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+        _compile_first(env_kwargs, car, len(seeds))
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     bounds: dict = {}
     if not args.no_bound and car == "quarter":  # the bounds are the quarter car's
         # the bound is the damper's, the car's and the roads' (not the sensors')
@@ -324,7 +335,6 @@ def compare(args: argparse.Namespace) -> int:
         frequencies = [LOWEST]
     per_scenario = len(next(iter(bounds.values()), []))
     steps = work(scenarios, policies, seeds, frequencies, bounds=per_scenario)
-    _compile_first(env_kwargs, car, len(seeds))
     start = time.perf_counter()
     with tqdm(
         total=steps,
@@ -358,7 +368,11 @@ def compare(args: argparse.Namespace) -> int:
     }
     extra = {}
     if args.robustness:
-        print(f"robustness: every policy on {scenarios[0].name} in five cases ...", file=sys.stderr)
+        if args.damper not in OTHER_MODEL:
+            print(f"note: robustness without the damper case: {args.damper} has no other "
+                  f"identified model of the same damper (those are {', '.join(OTHER_MODEL)})",
+                  file=sys.stderr)  # fmt: skip
+        print(f"robustness: every policy on {scenarios[0].name} ...", file=sys.stderr)
         cases = robustness(scenarios[0], policies, seeds, env_kwargs, measured=result)
         extra["robustness.md"] = robustness_markdown(cases)
     if groups:

@@ -58,6 +58,10 @@ EVALUATION_SEEDS_FROM = 1_000_000
 MOST_SEEDS = 10_000
 #: The passive frontier's constant currents [A].
 PASSIVE_CURRENTS = tuple(round(0.1 * k, 1) for k in range(9))
+#: The highest speed [m/s] of a scenario (360 km/h): at 1,000 m/s a bump is crossed within the
+#: first control period and its settling statistics are empty; a random road at 1e9 m/s asks
+#: for a road sampled billions of times a second.
+FASTEST = 100.0
 #: The length [s] of a bump or pothole run, and the time at least left after the event.
 EVENT_EPISODE, SETTLE_TIME = 4.0, 1.0
 #: The settling band on the bump: a fraction of the peak body acceleration.
@@ -159,9 +163,10 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
         speed = float(speed_text)
     except ValueError:
         speed = math.nan
-    if not sep or not (math.isfinite(speed) and speed > 0):
+    if not sep or not (math.isfinite(speed) and 0 < speed <= FASTEST):
         raise ValueError(
-            f"a scenario is ROAD@SPEED with a speed in m/s > 0, e.g. C@20; got {text!r}"
+            f"a scenario is ROAD@SPEED with a speed in m/s above 0 and at most {FASTEST:g}, "
+            f"e.g. C@20; got {text!r}"
         )
     if road in ISO8608_CLASSES:
         return Scenario(road, speed, episode_length, car)

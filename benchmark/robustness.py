@@ -42,16 +42,22 @@ RANDOMISED_CAR = {"speed": None, "road_classes": None}
 FIGURES = ((COMFORT, "a_w"), (DEFLECTION, "deflection"), (TYRE, "tyre load"))
 
 
+#: The other identified model of the same physical damper, for the package's models of it.
+OTHER_MODEL = {"anfis": "lugre", "lugre": "anfis", "lugre-paper": "anfis"}
+
+
 def cases(damper: Any, vehicle: Any) -> dict[str, dict[str, Any]]:
     """{case name: environment options changed from the design model} for the design damper
-    and vehicle (names or instances)."""
-    other = "anfis" if damper == "lugre" else "lugre"
+    and vehicle (names or instances). The damper case is there only for a damper of
+    :data:`OTHER_MODEL`: the linear damper and a user's parameter file have no other model of
+    the same damper in the package."""
     car = make_vehicle(vehicle)
     heavier = dataclasses.replace(car, sprung_mass=(1 + LOAD) * car.sprung_mass)
     lighter = dataclasses.replace(car, sprung_mass=(1 - LOAD) * car.sprung_mass)
+    other = OTHER_MODEL.get(damper) if isinstance(damper, str) else None
     return {
         "design": {},
-        f"damper {other}": {"damper": other},
+        **({f"damper {other}": {"damper": other}} if other else {}),
         f"sprung mass +{100 * LOAD:g} %": {"vehicle": heavier},
         f"sprung mass -{100 * LOAD:g} %": {"vehicle": lighter},
         "randomised car": {"randomise": RANDOMISED_CAR},

@@ -91,6 +91,16 @@ def env_config(env: Any) -> EnvConfig:
     return config
 
 
+def episode_starts(episode_start: Any, cars: int) -> np.ndarray:
+    """``predict``'s ``episode_start`` as booleans (cars,), or a ValueError if it does not
+    have one entry per car."""
+    starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+    if starts.size != cars:
+        raise ValueError(f"episode_start needs one entry per observation ({cars}); got shape "
+                         f"{np.shape(episode_start)}")  # fmt: skip
+    return starts
+
+
 def as_action(current: FloatArray, current_range: tuple[float, float], mode: str) -> np.ndarray:
     """Coil currents [A], clipped to ``current_range``, as float32 actions of the action
     ``mode`` ("normalized": -1 at the least current, +1 at the largest; "physical": A)."""
@@ -177,7 +187,7 @@ class Controller:
         if not np.all(np.isfinite(obs)):
             raise ValueError("observations must be finite")
         if episode_start is not None:
-            self._restart(np.asarray(episode_start, dtype=bool).reshape(-1))
+            self._restart(episode_starts(episode_start, obs.shape[0]))
         current = self.current(Readings(obs, self.names, self.scales))
         action = as_action(current, self.damper.current_range, self.config.action_mode)
         action = action.reshape(-1, 1)

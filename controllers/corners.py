@@ -27,10 +27,11 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from mr_suspension_env.controllers.base import Controller, as_action
+from mr_suspension_env.controllers.base import Controller, as_action, episode_starts
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.inverse import compiled_force, current_for_force
 from mr_suspension_env.envs.body_spec import BodyCarConfig, corner_config, observation_names
+from mr_suspension_env.envs.spec import EnvConfig
 from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS
 from mr_suspension_env.vehicle import body
 from mr_suspension_env.weighting import WeightingStates, weighting_state_space
@@ -46,11 +47,14 @@ def body_config(env: Any) -> BodyCarConfig:
     vector, or the configuration itself."""
     if isinstance(env, BodyCarConfig):
         return env
-    config = getattr(getattr(env, "unwrapped", env), "config", None)
+    inner = getattr(env, "unwrapped", env)  # the environment, not its outermost wrapper
+    config = getattr(inner, "config", None)
     if not isinstance(config, BodyCarConfig):
+        quarter = " (on the quarter car the laws themselves: Skyhook(env), LQR(env), MPC(env))"
         raise TypeError(
             "expected a half or full car environment (gym.make or gym.make_vec of "
-            f"'MRHalfCar-v0' or 'MRFullCar-v0') or its BodyCarConfig; got {type(env).__name__}"
+            f"'MRHalfCar-v0' or 'MRFullCar-v0') or its BodyCarConfig; got "
+            f"{type(inner).__name__}{quarter if isinstance(config, EnvConfig) else ''}"
         )
     return config
 
@@ -325,7 +329,7 @@ class BodyLQR:
                               for j in range(self.to_signals.shape[0])]  # fmt: skip
         elif episode_start is not None:
             for states in self._weighted:
-                states.reset(np.asarray(episode_start, dtype=bool).reshape(-1))
+                states.reset(episode_starts(episode_start, values.shape[0]))
         signals = values[:, self.acceleration_columns] @ self.to_signals.T
         return np.hstack([x, *(states.update(signals[:, j])
                                for j, states in enumerate(self._weighted))])  # fmt: skip
@@ -346,6 +350,8 @@ class BodyLQR:
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
         obs, single = _batch(observation, self.size, type(self).__name__)
+        if episode_start is not None:
+            episode_starts(episode_start, obs.shape[0])  # one a car, or a ValueError
         values = obs * self.scales
         wanted = self.desired_force(values, episode_start)
         d, v = self.damper_motion(values)

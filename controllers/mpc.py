@@ -173,6 +173,10 @@ def period_velocities(spec, dt: float, steps: int) -> FloatArray:
     return np.diff(at_edges.T, axis=0) / dt
 
 
+#: The largest linear term or finite bound the MPC hands OSQP (its infinity is 1e30).
+LARGEST = 1e20
+
+
 class BoxQP:
     """The horizon's QP of a batch of cars as one OSQP problem: for each car the least
     u' H u / 2 + q' u over lo <= u <= hi, the cars' problems one block-diagonal problem, set up
@@ -195,6 +199,14 @@ class BoxQP:
         """The minimisers (cars, v) for each car's linear term q and box [lo, hi] (cars, v)."""
         cars = q.shape[0]
         q, lo, hi = q.ravel(), lo.ravel(), hi.ravel()
+        # OSQP takes 1e30 for infinity and refuses crossed bounds with a bare exception: data
+        # this large come only from observations far outside what a car does
+        bounds = np.abs(np.concatenate([lo, hi]))
+        largest = max(np.max(np.abs(q)), np.max(bounds[np.isfinite(bounds)], initial=0.0))
+        if not (largest < LARGEST and np.all(lo <= hi)):  # an infinite bound is no bound
+            raise ValueError(f"the MPC's problem for these observations has data of {largest:.3g} "
+                             f"(at most {LARGEST:g}): the observations are far outside what the "
+                             "car does")  # fmt: skip
         if self._solver is None or self._cars != cars:
             hessian = sparse.kron(sparse.identity(cars), sparse.csc_matrix(self.hessian))
             solver = self._osqp.OSQP()

@@ -14,6 +14,7 @@ torch (``pip install torch==2.13.0`` or the ``rl`` extra).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -70,7 +71,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:  # no command: say which there are
         parser.print_help(sys.stderr)
         return 2
-    return args.run(args)
+    try:
+        return args.run(args)
+    except (ValueError, FloatingPointError) as error:
+        # what a command did not catch before its work began (a damper that fails mid-ride,
+        # a file that turns out damaged): one line; the environment variable shows where
+        if os.environ.get("MR_SUSPENSION_TRACEBACK"):
+            raise
+        print(f"error: {error} (MR_SUSPENSION_TRACEBACK=1 shows where)", file=sys.stderr)
+        return 1
 
 
 def fit_anfis(args: argparse.Namespace) -> int:

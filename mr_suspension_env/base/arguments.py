@@ -4,6 +4,7 @@ that names the option and what it takes."""
 from __future__ import annotations
 
 import argparse
+import inspect
 from pathlib import Path
 
 
@@ -56,3 +57,15 @@ def output_folder(text: str, option: str = "--out") -> Path:
     except OSError as error:
         raise ValueError(f"{option} {text}: cannot be written there ({error})") from None
     return folder
+
+
+def check_keywords(function, kwargs, what: str) -> None:
+    """A TypeError naming ``what`` (the environment a user asked for) and the options it
+    takes if ``kwargs`` holds one ``function`` does not take: Python's own message names the
+    function, which the user never called."""
+    parameters = inspect.signature(function).parameters
+    unknown = [name for name in kwargs if name not in parameters]
+    if unknown:
+        options = [n for n, p in parameters.items() if p.default is not inspect.Parameter.empty]
+        raise TypeError(f"{what} takes no argument {', '.join(map(repr, unknown))}; its "
+                        f"arguments are {', '.join(options)}")  # fmt: skip

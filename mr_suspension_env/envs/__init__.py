@@ -9,9 +9,9 @@ from mr_suspension_env.envs.body_car import (
     MRHalfCarEnv,
     MRHalfCarVectorEnv,
 )
-from mr_suspension_env.envs.body_spec import make_body_config
+from mr_suspension_env.envs.body_spec import body_config_of
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
-from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.envs.spec import config_of
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
 #: The native vector environment of each vehicle: the ``car`` of a scenario or a training run
@@ -28,9 +28,9 @@ def check_env_kwargs(env_kwargs: dict[str, Any]) -> None:
     if car not in VECTOR_ENVS:
         raise ValueError(f"unknown car {car!r}; choose one of {list(VECTOR_ENVS)}")
     if car == "quarter":
-        make_config(**kwargs)
+        config_of(kwargs)
     else:
-        make_body_config(car, **kwargs)
+        body_config_of(car, kwargs)
 
 
 __all__ = [

@@ -11,7 +11,7 @@ from typing import Any, ClassVar
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine import body_records as bp
 from mr_suspension_env.envs.body_batch import BodyCarBatch
-from mr_suspension_env.envs.body_spec import body_spaces, make_body_config
+from mr_suspension_env.envs.body_spec import body_config_of, body_spaces
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
 from mr_suspension_env.envs.vector import MRQuarterCarVectorEnv
 
@@ -113,7 +113,7 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     kind: ClassVar[str] = "full"
 
     def _build(self, kwargs: dict[str, Any]) -> None:
-        self.config = make_body_config(self.kind, **kwargs)
+        self.config = body_config_of(self.kind, kwargs)
         self.observation_space, self.action_space = body_spaces(self.config)
         self.action_shapes = (self.action_space.shape,)
         self.batch = BodyCarBatch(self.config, 1)
@@ -141,7 +141,7 @@ class MRBodyCarVectorEnv(MRQuarterCarVectorEnv):
     kind: ClassVar[str] = "full"
 
     def _build(self, kwargs: dict[str, Any]) -> None:
-        self.config = make_body_config(self.kind, **kwargs)
+        self.config = body_config_of(self.kind, kwargs)
         self.single_observation_space, self.single_action_space = body_spaces(self.config)
         self.batch = BodyCarBatch(self.config, self.num_envs)
         self.observation_names = self.batch.observation_names

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from mr_suspension_env.base.arguments import check_keywords
 from mr_suspension_env.dampers import DamperModel, make_damper
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine import body_records as bp
@@ -163,6 +164,13 @@ def _tracks(kind, road, road_class, speed, road_kwargs, tracks) -> TrackRoad:
     if tracks == "identical":
         return SameTracks(road)
     return SidedTracks(road, None) if tracks == "left" else SidedTracks(None, road)
+
+
+def body_config_of(kind: str, kwargs: Mapping[str, Any]) -> BodyCarConfig:
+    """``make_body_config(kind, **kwargs)`` for the environments: an unknown argument is a
+    TypeError that names the environment and the arguments it takes."""
+    check_keywords(make_body_config, kwargs, f"the {kind} car (MR{kind.title()}Car-v0)")
+    return make_body_config(kind, **kwargs)
 
 
 def make_body_config(

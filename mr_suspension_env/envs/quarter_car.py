@@ -11,7 +11,7 @@ from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs import render as rendering
 from mr_suspension_env.envs.batch import QuarterCarBatch
-from mr_suspension_env.envs.spec import check_action, make_config, single_spaces
+from mr_suspension_env.envs.spec import check_action, config_of, single_spaces
 
 
 class MRQuarterCarEnv(gym.Env):
@@ -145,7 +145,7 @@ class MRQuarterCarEnv(gym.Env):
     def _build(self, kwargs: dict[str, Any]) -> None:
         """The configuration, the spaces and the batch of the one car (a vehicle's environment
         overrides it)."""
-        self.config = make_config(**kwargs)
+        self.config = config_of(kwargs)
         self.observation_space, self.action_space = single_spaces(self.config)
         self.batch = QuarterCarBatch(self.config, 1)
         self._layout = self.batch.layout

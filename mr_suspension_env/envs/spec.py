@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from mr_suspension_env.base.arguments import check_keywords
 from mr_suspension_env.dampers import AnfisDamper, DamperModel, compiled_form, make_damper
 from mr_suspension_env.engine.outputs import (
     ESTIMATED_OBSERVATIONS,
@@ -60,6 +61,13 @@ class EnvConfig:
     @property
     def max_steps(self) -> int:
         return round(self.episode_length / self.control_period)
+
+
+def config_of(kwargs: Mapping[str, Any]) -> EnvConfig:
+    """``make_config(**kwargs)`` for the environments: an unknown argument is a TypeError that
+    names the environment and the arguments it takes."""
+    check_keywords(make_config, kwargs, "the quarter car (MRQuarterCar-v0)")
+    return make_config(**kwargs)
 
 
 def make_config(

@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs import randomisation
 from mr_suspension_env.envs.batch import QuarterCarBatch
-from mr_suspension_env.envs.spec import check_action, make_config, single_spaces
+from mr_suspension_env.envs.spec import check_action, config_of, single_spaces
 
 
 class MRQuarterCarVectorEnv(VectorEnv):
@@ -46,7 +46,7 @@ class MRQuarterCarVectorEnv(VectorEnv):
     def _build(self, kwargs: dict[str, Any]) -> None:
         """The configuration, the single car's spaces and the batch of the cars (a vehicle's
         vector environment overrides it)."""
-        self.config = make_config(**kwargs)
+        self.config = config_of(kwargs)
         self.single_observation_space, self.single_action_space = single_spaces(self.config)
         self.batch = QuarterCarBatch(self.config, self.num_envs)
 
