@@ -44,6 +44,7 @@ from mr_suspension_env.agents.train import _versions, check_training_seeds
 from mr_suspension_env.benchmark.protocol import COMFORT, DEFLECTION, TYRE
 from mr_suspension_env.controllers import NMPC
 from mr_suspension_env.envs import VECTOR_ENVS
+from mr_suspension_env.fingerprint import provenance
 
 #: The environment the demonstrations and the agent run in (compare --preview's quarter car).
 ENV_KWARGS: dict[str, Any] = {"observation": "kalman-wk", "preview": True}
@@ -214,6 +215,7 @@ def imitate(
         "training_seeds": [seed, seed + roads - 1],
         "validation_seeds": [validation[0], validation[-1]],
         "versions": _versions(),
+        **provenance("quarter"),
         "command": command or "mr-suspension " + " ".join(sys.argv[1:]),
     }
     (out / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))

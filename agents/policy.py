@@ -121,5 +121,6 @@ def agent_policy(path: str | Path, name: str | None = None) -> Policy:
             "run": str(run),
             "timesteps": config["timesteps"],
             "env_kwargs": config.get("env_kwargs", {}),
+            "fingerprint": config.get("fingerprint"),
         },
     )

@@ -56,6 +56,7 @@ from mr_suspension_env.agents.evaluation import (
     benchmark_eval_callback,
     learning_curve,
 )
+from mr_suspension_env.fingerprint import provenance
 
 
 def algorithm_class(algo: str):
@@ -191,6 +192,7 @@ def train(
         "eval_freq": eval_freq,
         "checkpoint_freq": checkpoint_freq,
         "versions": _versions(),
+        **provenance(env_kwargs.get("car", "quarter")),
         "command": command,
     }
     run.mkdir(parents=True, exist_ok=True)
@@ -412,7 +414,7 @@ def _has_progress_bar() -> bool:
     return True
 
 
-def _versions() -> dict[str, str]:
+def _versions() -> dict[str, str]:  # the libraries'; the package's is in provenance()
     import gymnasium
     import stable_baselines3
     import torch

@@ -5,16 +5,18 @@ for one scenario and episode length, the optimised commands of both problems
 (:data:`~mr_suspension_env.benchmark.bound.GOALS`) for each road seed, and what they were
 computed for: the scenario, the damper (a built-in name, or a parameter file by the SHA-256 of
 its content, so that a moved file matches and an edited one does not), the vehicle, the
-control period and the optimiser's iterations, and the 0 A figures of every road in the
+control period, the optimiser's iterations and the engine's physics fingerprint
+(:mod:`mr_suspension_env.fingerprint`), and the 0 A figures of every road in the
 environment. The bounds of the default scenarios are recorded in the package
 (:data:`RECORDED`), for the default run and for ``--quick``.
 
 ``compare`` replays them (:class:`Replay`) as the rows ``bound [clairvoyant, comfort]`` and
 ``bound [clairvoyant, deflection]`` when a folder holds a bound of every scenario of the run
 for its seeds and settings. Before the run it checks what a replay relies on: the file is the
-scenario's (not another's under its name), its commands are finite and within the coil's
-range, and the 0 A ride of each road in today's environment gives the 0 A figures the file
-recorded (to 1e-9 relative: a file of another engine or damper fails here). A file that fails
+scenario's (not another's under its name), it was computed on this engine's fingerprint, its
+commands are finite and within the coil's range, and the 0 A ride of each road in today's
+environment gives the 0 A figures the file recorded (to 1e-9 relative: a file of another
+engine or damper fails here). A file that fails
 a check is an error; one of other settings or seeds is a note, and the run goes on without
 bound rows.
 """
@@ -38,6 +40,7 @@ from mr_suspension_env.controllers.evaluate import Policy, run_policies
 from mr_suspension_env.dampers.base import COIL_RANGE
 from mr_suspension_env.dampers.forms import BUILT_IN
 from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.fingerprint import car_fingerprint
 
 #: The bounds recorded with the package.
 RECORDED = Path(__file__).with_name("bounds")
@@ -46,7 +49,15 @@ GOALS = tuple(bound.GOALS)
 #: The version of the file layout this module writes and reads.
 FORMAT = 2
 #: What a bound file was computed for; a file's seeds share them.
-KEYS = ("scenario", "episode_length_s", "damper", "vehicle", "control_period", "iterations")
+KEYS = (
+    "scenario",
+    "episode_length_s",
+    "damper",
+    "vehicle",
+    "control_period",
+    "iterations",
+    "fingerprint",
+)
 #: How closely today's 0 A ride must give a file's 0 A figures: the same engine gives them
 #: bit for bit; the margin allows a summation in another order.
 PASSIVE_RTOL = 1e-9
@@ -81,6 +92,7 @@ def settings(scenario: Scenario, damper: str, vehicle: str, iterations: int) -> 
         "vehicle": vehicle,
         "control_period": config.control_period,
         "iterations": iterations,
+        "fingerprint": car_fingerprint("quarter"),
     }
 
 
@@ -163,6 +175,12 @@ def find(
                          f"({meta['episode_length_s']:g} s), not of {scenario.name} "
                          f"({scenario.episode_length:g} s)")  # fmt: skip
     wanted = settings(scenario, damper, vehicle, meta["iterations"])
+    if meta["fingerprint"] != wanted["fingerprint"]:
+        raise ValueError(
+            f"{path} was computed on the engine of fingerprint {meta['fingerprint']}, not on "
+            f"this one's ({wanted['fingerprint']}): recompute it with mr-suspension bound "
+            f"--scenarios {scenario.name}"
+        )
     for key in KEYS:
         if meta[key] != wanted[key]:
             return (f"the bound of {scenario.name} in {path} is for {key}={meta[key]!r}, "

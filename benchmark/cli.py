@@ -45,6 +45,7 @@ from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_poli
 from mr_suspension_env.envs import VECTOR_ENVS
 from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.fingerprint import provenance
 
 #: Frequencies [Hz] of the transmissibility: log-spaced over 0.5-20 Hz.
 LOWEST, HIGHEST = 0.5, 20.0
@@ -144,7 +145,8 @@ def add_compare(commands: argparse._SubParsersAction) -> None:
     cmp.add_argument(
         "--allow-mismatch",
         action="store_true",
-        help="run agents trained on another damper or vehicle too (their names say which)",
+        help="run agents trained on another damper, vehicle or engine (physics fingerprint) too "
+        "(their names say which)",
     )
     cmp.add_argument(
         "--frequencies",
@@ -363,6 +365,7 @@ def compare(args: argparse.Namespace) -> int:
         "car": car,
         "preview": args.preview,
         "episode_length_s": args.episode_length,
+        **provenance(car),
         **result.settings,
         "seconds": round(time.perf_counter() - start, 1),
     }

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from mr_suspension_env.benchmark.aggregate import sweep_groups
+from mr_suspension_env.fingerprint import car_fingerprint
 
 #: The damper, vehicle, preview sensor and car of an agent whose configuration names none of
 #: them: the environment's.
@@ -50,13 +51,16 @@ def agent_policies(
         trained = {key: agent.parameters["env_kwargs"].get(key, TRAINED_DEFAULTS[key])
                    for key in TRAINED_DEFAULTS}  # fmt: skip
         run_has = {key: env_kwargs.get(key, default) for key, default in TRAINED_DEFAULTS.items()}
+        # the engine: an agent of another (or an unrecorded) fingerprint learnt other physics
+        trained["engine"] = agent.parameters.get("fingerprint") or "unrecorded"
+        run_has["engine"] = car_fingerprint(run_has["car"])
         wrong = [key for key in trained if trained[key] != run_has[key]]
         runs = not wrong or (allow_mismatch and not set(SIZES) & set(wrong))
         name = agent.name
         if name in taken:  # two run folders of one name: the parent folder tells them apart
             name = f"agent:{run.parent.name}/{run.name}"
         if wrong and runs:
-            name += " [trained on " + ", ".join(str(trained[key]) for key in wrong) + "]"
+            name += " [trained on " + ", ".join(_shown(key, trained[key]) for key in wrong) + "]"
         agent = dataclasses.replace(agent, name=name)
         taken[agent.name] = run
         if runs:
@@ -79,6 +83,10 @@ def agent_policies(
             hint += "; compare --preview gives every car the sensor"
         raise ValueError(f"{path} was trained with {what}; compare runs {ran} ({hint})")
     return agents
+
+
+def _shown(key: str, value) -> str:
+    return f"engine {value}" if key == "engine" else str(value)
 
 
 def sweep_agent_policies(

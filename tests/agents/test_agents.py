@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -15,13 +16,14 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+import yaml
 
 pytest.importorskip("stable_baselines3")
 
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecCheckNan
 
-import mr_suspension_env  # noqa: F401
+import mr_suspension_env
 from mr_suspension_env.agents import policy as agent_policy
 from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.agents.config import load_hyperparams
@@ -29,6 +31,7 @@ from mr_suspension_env.agents.train import train
 from mr_suspension_env.agents.vec_env import NativeVecEnv
 from mr_suspension_env.benchmark.trained import agent_policies as _agents
 from mr_suspension_env.cli import main
+from mr_suspension_env.fingerprint import car_fingerprint
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = {"episode_length": 0.05}  # 5 steps: episodes end inside the tests
@@ -415,6 +418,8 @@ def test_a_resume_keeps_the_runs_intervals_and_a_refused_seed_leaves_no_folder(t
     train("ppo", 256, resume=run, n_eval=2, progress_bar=False)
     config = yaml.safe_load((run / "config.yaml").read_text())
     assert (config["eval_freq"], config["checkpoint_freq"]) == (64, 64)
+    assert config["fingerprint"] == car_fingerprint("quarter")  # what it was trained on
+    assert config["package_version"] == mr_suspension_env.__version__
     assert (run / "checkpoints" / "rl_model_256_steps.zip").exists()  # the run's own interval
     with pytest.raises(ValueError, match="training seeds"):
         train("ppo", 64, 899_999, out=tmp_path / "refused", overrides=TINY["ppo"])
@@ -426,6 +431,27 @@ def test_a_mismatch_runs_only_when_asked_and_says_so():
     lugre = {"damper": "lugre", "vehicle": "suv", "preview": False}
     (agent,) = _agents(shipped, lugre, {}, shipped=True, allow_mismatch=True)
     assert agent.name == "agent:ppo-kalman [trained on anfis]"
+
+
+@pytest.mark.parametrize("recorded, shown", [("0123456789ab", "0123456789ab"),
+                                              (None, "unrecorded")])  # fmt: skip
+def test_an_agent_of_another_engine_runs_only_when_asked(tmp_path, recorded, shown):
+    run = tmp_path / "ppo-kalman"
+    shutil.copytree(ROOT / "agents" / "shipped" / "ppo-kalman", run)
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    config.pop("fingerprint")
+    if recorded:
+        config["fingerprint"] = recorded
+    (run / "config.yaml").write_text(yaml.safe_dump(config))
+    suv = {"damper": "anfis", "vehicle": "suv", "preview": False}
+    with pytest.raises(
+        ValueError,
+        match=rf"engine='{shown}'; compare runs "
+        rf"engine='{car_fingerprint()}' \(--allow-mismatch",
+    ):
+        _agents([run], suv, {})
+    (agent,) = _agents([run], suv, {}, allow_mismatch=True)
+    assert agent.name == f"agent:ppo-kalman [trained on engine {shown}]"
 
 
 def test_an_agent_trains_on_the_full_car_and_enters_its_benchmark_only(tmp_path, capsys):

@@ -4,14 +4,18 @@ bounds in compare's tables and a tiny run of ``mr-suspension bound``."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
+import mr_suspension_env
 from mr_suspension_env.benchmark import bound, bounds
 from mr_suspension_env.benchmark.protocol import EVALUATION_SEEDS_FROM, parse_scenario
 from mr_suspension_env.cli import main
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
 from mr_suspension_env.envs.spec import make_config
+from mr_suspension_env.fingerprint import car_fingerprint
 
 SEEDS = [EVALUATION_SEEDS_FROM, EVALUATION_SEEDS_FROM + 1]
 ROAD = {"road": "iso8608", "road_class": "C", "speed": 20.0}
@@ -121,6 +125,11 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
                  "--no-progress", "--out", str(out)]) == 0  # fmt: skip
     table = (out / "results.md").read_text()
     assert "bound [clairvoyant, comfort]" in table and "a_w RMS: share of bound" in table
+    # the results know what produced them
+    settings = json.loads((out / "results.json").read_text())["settings"]
+    assert settings["fingerprint"] == car_fingerprint("quarter")
+    assert settings["env_id"] == "MRQuarterCar-v0"
+    assert settings["package_version"] == mr_suspension_env.__version__
     # the bound's own share of itself is whole
     row = next(line for line in table.splitlines() if "bound [clairvoyant, comfort]" in line)
     assert row.split("|")[-3].strip() == "100 %"

@@ -94,6 +94,14 @@ def test_a_bound_of_another_engine_fails_on_its_0_A_rides(made, tmp_path, capsys
     assert "mr-suspension bound --scenarios C@20" in err
 
 
+def test_a_bound_of_another_fingerprint_is_refused(made, tmp_path, capsys):
+    folder, path = _copy(made, tmp_path)
+    _rewrite(path, lambda meta: meta.update(fingerprint="0123456789ab"))
+    code, err = _compare(folder, tmp_path, capsys)
+    assert code == 2 and "computed on the engine of fingerprint 0123456789ab" in err
+    assert "recompute it with mr-suspension bound --scenarios C@20" in err
+
+
 @pytest.mark.parametrize("meta_change, message", [
     (lambda m: m.update(control_period=0), "0 < period <= length"),
     (lambda m: m.update(format=1), "its format is 1, not 2"),

@@ -39,4 +39,7 @@ versions:
   torch: 2.13.0+cpu
   gymnasium: 1.4.0
   numpy: 2.4.6
+package_version: 0.1.0
+env_id: MRQuarterCar-v0
+fingerprint: 66b7cd259a1d
 command: mr-suspension imitate --out agents/shipped/nmpc-imitation

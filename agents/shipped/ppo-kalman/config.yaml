@@ -33,6 +33,9 @@ versions:
   torch: 2.13.0+cpu
   gymnasium: 1.4.0
   numpy: 2.4.6
+package_version: 0.1.0
+env_id: MRQuarterCar-v0
+fingerprint: 66b7cd259a1d
 command: 'mr-suspension train --algo ppo --timesteps 4000000 --seed 0 --env-kwargs
   {"observation": "kalman", "reward_weights": {"rattle": 0.45}} --eval-freq 200000
   --checkpoint-freq 1000000 --out runs/new-b --no-progress'
