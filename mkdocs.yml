@@ -26,3 +26,4 @@ nav:
   - The benchmark: benchmark.md
   - Performance: performance.md
   - Architecture: architecture.md
+  - Versions, API and citing: api.md

@@ -20,3 +20,6 @@ def shipped_agents() -> list[Path]:
         print("note: the shipped agents need Stable-Baselines3 (the rl extra)", file=sys.stderr)
         return []
     return sorted(model.parent for model in SHIPPED.glob("*/model.zip"))
+
+
+__all__ = ["ALGOS", "SHIPPED", "shipped_agents"]

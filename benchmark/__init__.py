@@ -10,3 +10,24 @@
   :mod:`~mr_suspension_env.benchmark.figures` the figures.
 * :mod:`~mr_suspension_env.benchmark.cli`: ``mr-suspension compare``.
 """
+
+from mr_suspension_env.benchmark.protocol import (
+    EVALUATION_SEEDS_FROM,
+    PASSIVE_CURRENTS,
+    SCENARIOS,
+    Scenario,
+    parse_scenario,
+)
+from mr_suspension_env.benchmark.runner import compare
+from mr_suspension_env.benchmark.stats import frontier_gains, paired_change
+
+__all__ = [
+    "EVALUATION_SEEDS_FROM",
+    "PASSIVE_CURRENTS",
+    "SCENARIOS",
+    "Scenario",
+    "compare",
+    "frontier_gains",
+    "paired_change",
+    "parse_scenario",
+]

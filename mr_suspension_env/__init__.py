@@ -1,8 +1,12 @@
 """mr-suspension-env: a benchmark for semi-active suspension control with an MR damper.
 
-Importing the package registers ``MRQuarterCar-v0`` with Gymnasium (single and vector entry
-points). The damper models of Imaduddin et al. (2017) live in :mod:`mr_suspension_env.dampers`.
+Importing the package registers ``MRQuarterCar-v0``, ``MRHalfCar-v0`` and ``MRFullCar-v0``
+with Gymnasium (single and vector entry points); :mod:`mr_suspension_env.fingerprint` holds
+the physics fingerprint of each. The damper models of Imaduddin et al. (2017) live in
+:mod:`mr_suspension_env.dampers`.
 """
+
+from importlib.metadata import PackageNotFoundError, version
 
 from gymnasium.envs.registration import register, registry
 
@@ -17,7 +21,10 @@ from mr_suspension_env.engine.rig import drive
 from mr_suspension_env.roads import ISO8608Road, make_road
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 
-__version__ = "0.1.0"
+try:  # one source of the version: the package's metadata (pyproject.toml)
+    __version__ = version("mr-suspension-env")
+except PackageNotFoundError:  # the sources on the path without an install
+    __version__ = "unknown"
 
 ENV_ID = "MRQuarterCar-v0"
 if ENV_ID not in registry:
@@ -46,6 +53,7 @@ __all__ = [
     "LinearDamper",
     "LuGreDamper",
     "QuarterCarParams",
+    "__version__",
     "drive",
     "linear_state_space",
     "make_damper",

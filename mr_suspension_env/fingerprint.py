@@ -159,5 +159,8 @@ def main() -> None:
               f"from the golden rides {worst:.2g} (tolerance {RTOL:g})")  # fmt: skip
 
 
+__all__ = ["CAR_IDS", "IDS", "RTOL", "car_fingerprint", "differences", "fingerprint", "golden",
+           "provenance", "ride"]  # fmt: skip
+
 if __name__ == "__main__":
     main()

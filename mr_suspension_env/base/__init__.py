@@ -7,3 +7,6 @@
 * :mod:`~mr_suspension_env.base.resolver`: components by short name or as instances.
 * :mod:`~mr_suspension_env.base.arguments`: argparse types of the command-line tools.
 """
+
+#: Internal: the modules here may change in any release; nothing is public.
+__all__: list[str] = []

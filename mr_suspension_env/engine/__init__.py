@@ -17,3 +17,6 @@ period the environments step, and runs their compiled functions for the numpy in
 * :mod:`~mr_suspension_env.engine.rig`: a damper along a prescribed motion (the test machine).
 * :mod:`~mr_suspension_env.engine.inverse`: the coil current that gives a desired force.
 """
+
+#: Internal: the environments, controllers and the rig are the public ways into the engine.
+__all__: list[str] = []
