@@ -6,10 +6,9 @@ the physics fingerprint of each. The damper models of Imaduddin et al. (2017) li
 :mod:`mr_suspension_env.dampers`.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from gymnasium.envs.registration import register, registry
 
+from mr_suspension_env.base.version import package_version
 from mr_suspension_env.dampers import (
     AnfisDamper,
     DamperModel,
@@ -21,10 +20,7 @@ from mr_suspension_env.engine.rig import drive
 from mr_suspension_env.roads import ISO8608Road, make_road
 from mr_suspension_env.vehicle import QuarterCarParams, linear_state_space
 
-try:  # one source of the version: the package's metadata (pyproject.toml)
-    __version__ = version("mr-suspension-env")
-except PackageNotFoundError:  # the sources on the path without an install
-    __version__ = "unknown"
+__version__ = package_version()  # one source: the package's metadata (pyproject.toml)
 
 ENV_ID = "MRQuarterCar-v0"
 if ENV_ID not in registry:

@@ -29,8 +29,14 @@ from typing import Any
 
 import numpy as np
 
+from mr_suspension_env.base.version import package_version
+from mr_suspension_env.envs import MRFullCarEnv, MRHalfCarEnv, MRQuarterCarEnv
+
 #: The registered environments and their actions per step (one coil per damper).
 IDS = {"MRQuarterCar-v0": 1, "MRHalfCar-v0": 2, "MRFullCar-v0": 4}
+#: The class each ID makes (the registered entry points; gym.make's wrappers change no number).
+ENVS = {"MRQuarterCar-v0": MRQuarterCarEnv, "MRHalfCar-v0": MRHalfCarEnv,
+        "MRFullCar-v0": MRFullCarEnv}  # fmt: skip
 #: The environment of each car.
 CAR_IDS = {"quarter": "MRQuarterCar-v0", "half": "MRHalfCar-v0", "full": "MRFullCar-v0"}
 #: The damper models of the golden rides.
@@ -61,11 +67,7 @@ def ride(env_id: str, damper: str, **env_kwargs: Any) -> dict[str, Any]:
     """The golden ride of ``env_id`` with ``damper``: observations (steps + 1, k), rewards
     (steps,) and the episode metrics of the last step (``env_kwargs``: other environment
     arguments, to see what moves the ride)."""
-    import gymnasium as gym
-
-    import mr_suspension_env  # noqa: F401 - registers the IDs
-
-    env = gym.make(env_id, damper=damper, episode_length=LENGTH, **env_kwargs)
+    env = ENVS[env_id](damper=damper, episode_length=LENGTH, **env_kwargs)
     obs, _ = env.reset(seed=SEED)
     observations, rewards = [obs], []
     for action in commands(round(LENGTH / 0.01), IDS[env_id]):
@@ -109,9 +111,7 @@ def car_fingerprint(car: str = "quarter") -> str:
 def provenance(car: str = "quarter") -> dict[str, str]:
     """What a results file records of what produced it: the package version, the environment
     ID and its fingerprint."""
-    from mr_suspension_env import __version__
-
-    return {"package_version": __version__, "env_id": CAR_IDS[car],
+    return {"package_version": package_version(), "env_id": CAR_IDS[car],
             "fingerprint": car_fingerprint(car)}  # fmt: skip
 
 

@@ -32,7 +32,7 @@ LAYERS = (
     ("mr_suspension_env.engine",),
     ("mr_suspension_env.estimation", "mr_suspension_env.body_estimation"),
     ("mr_suspension_env.envs",),
-    ("mr_suspension_env.frequency", "mr_suspension_env.wrappers"),
+    ("mr_suspension_env.frequency", "mr_suspension_env.wrappers", "mr_suspension_env.fingerprint"),
     ("mr_suspension_env.controllers",),
     ("mr_suspension_env.benchmark",),
     ("mr_suspension_env.agents",),
