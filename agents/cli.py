@@ -24,7 +24,8 @@ from mr_suspension_env.envs.spec import make_config
 DESIGN = ("damper", "vehicle", "preview")
 
 TRAIN_HELP = """\
-Train a Stable-Baselines3 agent on the MR quarter car with the hyper-parameters of
+Train a Stable-Baselines3 agent on the MR quarter, half or full car ("car" in --env-kwargs)
+with the hyper-parameters of
 agents/hyperparams/<algo>.yml (rl-zoo3's format), collecting through the native vector
 environment; evaluates on validation road seeds (from 900,000) during training, writes
 checkpoints, TensorBoard logs and a run folder <out>/<algo>-seed<seed>/ (config.yaml,

@@ -106,6 +106,21 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
     return AgentPredictor(model, normalizer), config
 
 
+def shown_path(run: Path) -> str:
+    """A run folder as a results file records it: a shipped agent by its folder in the
+    package (the same on every machine), another relative to the working folder where it lies
+    below it, else absolute."""
+    from mr_suspension_env.agents import SHIPPED
+
+    run = run.resolve()
+    if run.parent == SHIPPED.resolve():
+        return f"mr_suspension_env/agents/shipped/{run.name}"
+    try:
+        return str(run.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(run)
+
+
 def agent_policy(path: str | Path, name: str | None = None) -> Policy:
     """The benchmark policy of a trained agent, named ``agent:<run folder>`` by default."""
     predictor, config = load(path)
@@ -118,7 +133,7 @@ def agent_policy(path: str | Path, name: str | None = None) -> Policy:
         kind="agent",
         parameters={
             "algo": config["algo"],
-            "run": str(run),
+            "run": shown_path(run),
             "timesteps": config["timesteps"],
             "env_kwargs": config.get("env_kwargs", {}),
             "fingerprint": config.get("fingerprint"),

@@ -284,5 +284,7 @@ def print_results(results: list[dict[str, Any]]) -> None:
             continue
         rate = metrics.get("steps_per_second", float("nan"))
         a_w = metrics.get("benchmark_a_w_change_pct", float("nan"))
-        print(f"{name}: a_w {a_w:+.2f} % against 0 A on the benchmark roads; {rate:.0f} steps/s",
+        # the aggregate's convention: the comfort gain, the change of a_w with its sign turned
+        print(f"{name}: comfort gain {-a_w:+.2f} % (a_w {a_w:+.2f} % against 0 A on the benchmark "
+              f"roads; a positive gain is more comfortable); {rate:.0f} steps/s",
               file=sys.stderr)  # fmt: skip

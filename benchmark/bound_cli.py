@@ -61,7 +61,8 @@ def add_bound(commands: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     cmd.add_argument("--scenarios", default=",".join(SCENARIOS),
-                     help="ROAD@SPEED, comma-separated (the quarter car's)")  # fmt: skip
+                     help="ROAD@SPEED, comma-separated, the quarter car's (default "
+                          f"{','.join(SCENARIOS)})")  # fmt: skip
     cmd.add_argument("--seeds", type=count("--seeds", 1, MOST_SEEDS), default=16,
                      help=f"road seeds, 1 to {MOST_SEEDS} (16)")  # fmt: skip
     cmd.add_argument(

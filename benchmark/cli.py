@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -19,6 +21,7 @@ from tqdm import tqdm
 
 from mr_suspension_env.agents import shipped_agents
 from mr_suspension_env.base.arguments import count, names, output_folder, positive
+from mr_suspension_env.base.jit import COMPILED_SECONDS
 from mr_suspension_env.benchmark.aggregate import PROFILES, aggregate, profile_figure
 from mr_suspension_env.benchmark.aggregate import markdown as aggregate_markdown
 from mr_suspension_env.benchmark.bounds import RECORDED, bound_policies
@@ -40,9 +43,8 @@ from mr_suspension_env.benchmark.report import text, write
 from mr_suspension_env.benchmark.robustness import OTHER_MODEL, robustness
 from mr_suspension_env.benchmark.robustness import markdown as robustness_markdown
 from mr_suspension_env.benchmark.runner import compare as run_compare
-from mr_suspension_env.benchmark.runner import work
+from mr_suspension_env.benchmark.runner import compile_first, work
 from mr_suspension_env.benchmark.trained import agent_policies, sweep_agent_policies
-from mr_suspension_env.envs import VECTOR_ENVS
 from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.fingerprint import provenance
@@ -201,22 +203,6 @@ FULL = {"seeds": 16, "episode_length": 20.0, "frequencies": 10}
 QUICK = {"seeds": 4, "episode_length": 4.0, "frequencies": 0}
 
 
-def _compile_first(env_kwargs: dict[str, str], car: str, cars: int) -> None:
-    """One step of ``cars`` cars, the run's batch (the quarter car with the Kalman
-    observation): whatever kernels the run needs and the cache lacks compile now, announced on
-    lines of their own, not under the progress bar (whose first estimate of the time left
-    would count the compilation)."""
-    mode = "kalman" if car == "quarter" else "privileged"
-    try:  # the damper of a parameter file is first built and driven here
-        env = VECTOR_ENVS[car](num_envs=cars, observation=mode, **env_kwargs)  # its kernel
-        env.reset(seed=EVALUATION_SEEDS_FROM)
-        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
-    except (ValueError, FloatingPointError) as error:
-        raise ValueError(
-            f"the car of this run (--damper {env_kwargs.get('damper')}) cannot be driven: {error}"
-        ) from None
-
-
 def _one_car(scenarios: list) -> str:
     """The one vehicle of the scenarios (a run compares policies on one vehicle)."""
     cars = sorted({scenario.car for scenario in scenarios})
@@ -296,6 +282,8 @@ def _body_car_policies(
 
 
 def compare(args: argparse.Namespace) -> int:
+    started, cpu_started, load = time.perf_counter(), time.process_time(), os.getloadavg()[0]
+    compiled = COMPILED_SECONDS[0]
     try:
         preset = QUICK if args.quick else FULL
         for key, value in preset.items():  # what the user gave explicitly stays
@@ -315,7 +303,7 @@ def compare(args: argparse.Namespace) -> int:
             policies, env_kwargs, groups = _body_car_policies(args, scenarios, car)
         out = output_folder(args.out)
         seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-        _compile_first(env_kwargs, car, len(seeds))
+        compile_first(env_kwargs, car, len(seeds))
     except (ValueError, TypeError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -337,7 +325,6 @@ def compare(args: argparse.Namespace) -> int:
         frequencies = [LOWEST]
     per_scenario = len(next(iter(bounds.values()), []))
     steps = work(scenarios, policies, seeds, frequencies, bounds=per_scenario)
-    start = time.perf_counter()
     with tqdm(
         total=steps,
         unit=" car-steps",
@@ -356,19 +343,6 @@ def compare(args: argparse.Namespace) -> int:
             bounds=bounds,
             **env_kwargs,
         )
-    result.settings = {
-        "command": "mr-suspension compare " + " ".join(sys.argv[2:])
-        if sys.argv[1:2] == ["compare"]
-        else "mr-suspension compare",
-        "damper": args.damper,
-        "vehicle": args.vehicle,
-        "car": car,
-        "preview": args.preview,
-        "episode_length_s": args.episode_length,
-        **provenance(car),
-        **result.settings,
-        "seconds": round(time.perf_counter() - start, 1),
-    }
     extra = {}
     if args.robustness:
         if args.damper not in OTHER_MODEL:
@@ -382,6 +356,23 @@ def compare(args: argparse.Namespace) -> int:
         summary = aggregate(result, groups)
         extra["aggregate.md"] = aggregate_markdown(summary)
         extra["aggregate.json"] = json.dumps(summary, indent=1)
+    typed = sys.argv[1:2] == ["compare"]  # from the command line, not called from Python
+    command = shlex.join(["mr-suspension", *sys.argv[1:]]) if typed else "mr-suspension compare"
+    result.settings = {
+        "command": command,
+        "damper": args.damper,
+        "vehicle": args.vehicle,
+        "car": car,
+        "preview": args.preview,
+        "episode_length_s": args.episode_length,
+        **provenance(car),
+        **result.settings,
+        # the whole command: start-up checks, compiles and the run (the machine's load beside)
+        "wall_s": round(time.perf_counter() - started, 1),
+        "cpu_s": round(time.process_time() - cpu_started, 1),
+        "compile_s": round(COMPILED_SECONDS[0] - compiled, 1),
+        "load_average_at_start": round(load, 2),
+    }
     paths = write(result, out, extra)
     if groups:
         paths["profiles"] = profile_figure(summary, Path(out) / PROFILES)
@@ -389,8 +380,8 @@ def compare(args: argparse.Namespace) -> int:
     for name in ("robustness.md", "aggregate.md"):
         if name in extra:
             print(extra[name])
-    print(
-        f"took {result.settings['seconds']:.0f} s; wrote "
-        + ", ".join(str(p) for p in paths.values())
-    )
+    compiling = result.settings["compile_s"]
+    note = f", {compiling:.0f} s of it compiling" if compiling else ""
+    print(f"took {time.perf_counter() - started:.0f} s{note}; wrote "
+          + ", ".join(str(p) for p in paths.values()))  # fmt: skip
     return 0

@@ -17,6 +17,7 @@ from mr_suspension_env.benchmark.protocol import (
 )
 from mr_suspension_env.benchmark.results import Result
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
+from mr_suspension_env.envs import VECTOR_ENVS
 from mr_suspension_env.frequency import sine_schedule, transmissibility_at
 from mr_suspension_env.roads import Road, make_road
 
@@ -179,3 +180,19 @@ def work(
         longest = max(sine_schedule(f, control_period, *SINE_SCHEDULE)[0] for f in frequencies)
         steps += longest * len(frequencies) * len(policies)
     return steps
+
+
+def compile_first(env_kwargs: dict[str, str], car: str, cars: int) -> None:
+    """One step of ``cars`` cars, the run's batch (the quarter car with the Kalman
+    observation): whatever kernels the run needs and the cache lacks compile now, announced on
+    lines of their own, not under the progress bar (whose first estimate of the time left
+    would count the compilation)."""
+    mode = "kalman" if car == "quarter" else "privileged"
+    try:  # the damper of a parameter file is first built and driven here
+        env = VECTOR_ENVS[car](num_envs=cars, observation=mode, **env_kwargs)  # its kernel
+        env.reset(seed=EVALUATION_SEEDS_FROM)
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    except (ValueError, FloatingPointError) as error:
+        raise ValueError(
+            f"the car of this run (--damper {env_kwargs.get('damper')}) cannot be driven: {error}"
+        ) from None

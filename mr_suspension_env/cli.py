@@ -22,6 +22,7 @@ from collections.abc import Sequence
 from mr_suspension_env.agents.cli import add_sweep, add_train
 from mr_suspension_env.agents.imitation_cli import add_imitate
 from mr_suspension_env.base.arguments import count
+from mr_suspension_env.base.version import package_version
 from mr_suspension_env.benchmark.bound_cli import add_bound
 from mr_suspension_env.benchmark.cli import add_compare
 
@@ -40,26 +41,47 @@ def _mf_counts(text: str) -> tuple[int, ...]:
     return counts
 
 
+FIT_HELP = """\
+Train an ANFIS damper model on damper test data and write a parameter file that
+AnfisDamper.from_file loads and gym.make("MRQuarterCar-v0", damper=FILE) uses. The CSV's
+columns: time [s], displacement_mm or displacement_m, optionally velocity_mm_s or
+velocity_m_s, current_a, force_kn or force_n, optionally test (docs/dampers.md). Needs
+torch (pip install torch==2.13.0, or the rl extra).
+"""
+
+
 def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
     """Add the ``fit-anfis`` command to a sub-command parser."""
     fit = commands.add_parser("fit-anfis", help="train an ANFIS damper model on test data",
-                              description=__doc__,
+                              description=FIT_HELP,
                               formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     fit.add_argument("data", help="CSV of damper test data")
     fit.add_argument("--out", required=True, help="parameter file to write (JSON)")
-    fit.add_argument("--mfs", type=_mf_counts, default=(5, 6, 3), help="MFs per input (5,6,3)")
-    fit.add_argument("--epochs", type=count("--epochs", 1), default=3500)
-    fit.add_argument("--method", choices=("hybrid", "gradient"), default="hybrid")
-    fit.add_argument("--learning-rate", type=float, default=0.01)
-    fit.add_argument("--seed", type=int, default=0)
-    fit.add_argument("--velocity-cutoff", type=float, default=10.0, help="Hz, when differentiating")
-    fit.add_argument("--quiet", action="store_true")
+    fit.add_argument("--mfs", type=_mf_counts, default=(5, 6, 3),
+                     help="membership functions of displacement, velocity and current "
+                          "(default 5,6,3: the paper's)")  # fmt: skip
+    fit.add_argument("--epochs", type=count("--epochs", 1), default=3500,
+                     help="training epochs (default 3500)")  # fmt: skip
+    fit.add_argument("--method", choices=("hybrid", "gradient"), default="hybrid",
+                     help="hybrid: least squares for the consequents, Adam for the "
+                          "memberships (Jang's rule); gradient: Adam for all (default "
+                          "hybrid)")  # fmt: skip
+    fit.add_argument("--learning-rate", type=float, default=0.01,
+                     help="Adam's step size (default 0.01)")  # fmt: skip
+    fit.add_argument("--seed", type=int, default=0, help="torch's seed: the initial "
+                     "consequents of the gradient method (default 0)")  # fmt: skip
+    fit.add_argument("--velocity-cutoff", type=float, default=10.0,
+                     help="low-pass cutoff [Hz] when the velocity is differentiated from the "
+                          "displacement (a CSV without a velocity column; default 10)")  # fmt: skip
+    fit.add_argument("--quiet", action="store_true", help="no progress lines")
     fit.set_defaults(run=fit_anfis)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``mr-suspension`` command with ``argv`` (default: the process's arguments)."""
     parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
+    parser.add_argument("--version", action="version", help="the package version and exit",
+                        version=f"mr-suspension-env {package_version()}")  # fmt: skip
     commands = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND")
     add_compare(commands)
     add_bound(commands)

@@ -45,3 +45,12 @@ def test_the_version_is_the_package_metadata():
     from importlib.metadata import version
 
     assert mr_suspension_env.__version__ == version("mr-suspension-env")
+
+
+def test_the_command_line_says_its_version(capsys):
+    from mr_suspension_env.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == f"mr-suspension-env {mr_suspension_env.__version__}"

@@ -41,6 +41,8 @@ def called(function):
 
 #: Kernels known to be compiled in this process (cheaper to look up than numba's signatures).
 _READY: set = set()
+#: Wall time [s] this process spent compiling announced kernels (what a command reports).
+COMPILED_SECONDS = [0.0]
 
 
 def compile_announced(kernel, *args):
@@ -68,7 +70,9 @@ def compile_announced(kernel, *args):
     start = time.perf_counter()
     result = kernel(*args)
     _READY.add(kernel)
-    print(f"mr_suspension_env: compiled in {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    seconds = time.perf_counter() - start
+    COMPILED_SECONDS[0] += seconds
+    print(f"mr_suspension_env: compiled in {seconds:.0f} s", file=sys.stderr)
     return result
 
 

@@ -127,13 +127,16 @@ class MRQuarterCarEnv(gym.Env):
     * v0: initial release.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
+    #: ``render_fps`` is the control rate (100 at the default period): each instance sets its
+    #: own, one frame a step.
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 100}
 
     #: The action shapes step() takes (a vehicle's environment overrides it).
     action_shapes: ClassVar[tuple[tuple[int, ...], ...]] = ((1,), ())
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         self._build(kwargs)
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.control_period)}
         modes = (None, *self.metadata["render_modes"])
         if render_mode not in modes:
             raise ValueError(f"render_mode must be one of {modes}; got {render_mode!r}")

@@ -426,6 +426,17 @@ def test_a_resume_keeps_the_runs_intervals_and_a_refused_seed_leaves_no_folder(t
     assert not (tmp_path / "refused").exists()
 
 
+def test_results_name_a_shipped_agent_by_its_folder_in_the_package(tmp_path, monkeypatch):
+    from mr_suspension_env.agents import SHIPPED
+
+    assert agent_policy.shown_path(SHIPPED / "ppo-kalman") == (
+        "mr_suspension_env/agents/shipped/ppo-kalman"
+    )
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs" / "a").mkdir(parents=True)
+    assert agent_policy.shown_path(tmp_path / "runs" / "a") == "runs/a"
+
+
 def test_a_mismatch_runs_only_when_asked_and_says_so():
     shipped = shipped_agents()
     lugre = {"damper": "lugre", "vehicle": "suv", "preview": False}

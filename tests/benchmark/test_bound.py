@@ -130,6 +130,9 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
     assert settings["fingerprint"] == car_fingerprint("quarter")
     assert settings["env_id"] == "MRQuarterCar-v0"
     assert settings["package_version"] == mr_suspension_env.__version__
+    # the whole command's wall and CPU time, its compiles and the machine's load at the start
+    assert settings["wall_s"] > 0 and settings["cpu_s"] > 0 and settings["compile_s"] >= 0
+    assert settings["load_average_at_start"] >= 0
     # the bound's own share of itself is whole
     row = next(line for line in table.splitlines() if "bound [clairvoyant, comfort]" in line)
     assert row.split("|")[-3].strip() == "100 %"

@@ -285,3 +285,9 @@ def test_numpy_numbers_are_numbers() -> None:
     env = gym.make("MRQuarterCar-v0", sensor_noise={"body_noise": np.float32(0.02)},
                    substeps=np.int64(5))  # fmt: skip
     assert env.unwrapped.config.sensors.body_noise == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize("period", [0.01, 0.02])
+def test_render_fps_is_the_control_rate(period):
+    env = gym.make("MRQuarterCar-v0", control_period=period, render_mode="rgb_array")
+    assert env.metadata["render_fps"] == round(1 / period)
