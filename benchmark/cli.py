@@ -13,6 +13,7 @@ import json
 import os
 import shlex
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -39,7 +40,7 @@ from mr_suspension_env.benchmark.protocol import (
     parse_scenario,
     passive_policies,
 )
-from mr_suspension_env.benchmark.report import text, write
+from mr_suspension_env.benchmark.report import COLUMNS, text, write
 from mr_suspension_env.benchmark.robustness import OTHER_MODEL, robustness
 from mr_suspension_env.benchmark.robustness import markdown as robustness_markdown
 from mr_suspension_env.benchmark.runner import compare as run_compare
@@ -382,6 +383,9 @@ def compare(args: argparse.Namespace) -> int:
             print(extra[name])
     compiling = result.settings["compile_s"]
     note = f", {compiling:.0f} s of it compiling" if compiling else ""
-    print(f"took {time.perf_counter() - started:.0f} s{note}; wrote "
-          + ", ".join(str(p) for p in paths.values()))  # fmt: skip
+    written = sorted({Path(p).parent for p in paths.values()})
+    files = ", ".join(Path(p).name for p in paths.values())
+    where = str(written[0]) if len(written) == 1 else ", ".join(map(str, written))
+    print(textwrap.fill(f"took {time.perf_counter() - started:.0f} s{note}; wrote {files} "
+                        f"in {where}", COLUMNS))  # fmt: skip
     return 0

@@ -10,6 +10,7 @@ import json
 import math
 import os
 import tempfile
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -34,18 +35,6 @@ from mr_suspension_env.benchmark.results import Result
 from mr_suspension_env.controllers.evaluate import Policy
 from mr_suspension_env.envs.body_spec import make_body_config
 from mr_suspension_env.envs.spec import make_config
-
-#: The columns of the terminal summary (the Markdown file has every metric).
-SUMMARY = (
-    "weighted_rms",
-    "vibration_total_value",  # the half and full car's
-    "deflection_rms",
-    "dynamic_tyre_load_rms",
-    "deflection_max",
-    "coil_power_mean",
-    "peak_body_acceleration",
-    "settling_time",
-)
 
 
 def _cell(row: dict[str, Any], factor: float, reference: bool) -> str:
@@ -152,17 +141,69 @@ def _markdown_row(cells: list[str]) -> str:
     return "| " + " | ".join(cell.replace("|", r"\|") for cell in cells) + " |"
 
 
+#: The terminal's width the summary keeps to.
+COLUMNS = 100
+#: The headline figures of the terminal summary: (metric, column title, unit, factor).
+HEADLINE = ((COMFORT, "a_w", "m/s²", 1.0), (DEFLECTION, "deflection", "mm", 1e3),
+            (TYRE, "tyre load", "% static", 100.0))  # fmt: skip
+#: The share-of-bound columns' titles.
+SHARES = {COMFORT: "share a_w", DEFLECTION: "share defl."}
+
+
 def text(result: Result) -> str:
-    """The summary for a terminal: the main metrics of every scenario and the frontier gains,
-    in aligned columns."""
-    lines = [f"{len(result.seeds)} road seeds from {result.seeds[0]}; {_preamble(result)}", ""]
-    for title, body in tables(result, SUMMARY):
-        widths = [max(len(row[k]) for row in body) for k in range(len(body[0]))]
-        lines.append(title)
-        for row in body:
-            lines.append("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)))
-        lines.append("")
-    return "\n".join(lines)
+    """The summary for a terminal, at most :data:`COLUMNS` wide: per scenario the paired
+    change of the headline figures against 0 A (0 A's own means in its row) and the share of
+    the bound, then the frontier gains; every table in full is in results.md."""
+    lines = textwrap.wrap(
+        f"{len(result.seeds)} road seeds from {result.seeds[0]}. Per scenario: the paired change "
+        "against 0 A on the same roads, % of 0 A's mean ± its 95 % interval (0 A's row: its "
+        "means); share of bound: the change as a share of the clairvoyant bound's. The full "
+        "tables, intervals of every figure and the metrics beside these are in results.md.",
+        COLUMNS,
+    )
+    for scenario in result.scenarios:
+        figures = [h for h in HEADLINE if h[0] in result.metric_names(scenario)]
+        body = [["policy", *(f"{label} %" for _, label, _, _ in figures),
+                 *(SHARES[figure] for figure in result.bounds)]]  # fmt: skip
+        for policy in result.policies:
+            row = [policy.name]
+            for metric, _, unit, factor in figures:
+                change, half, base = result.change(scenario.name, policy.name, metric)
+                if policy.name == result.reference:
+                    row.append(f"{factor * base:.3g} {unit}")
+                else:
+                    row.append(f"{100 * change / base:+.1f} ± {100 * half / base:.1f}")
+            shares = result.share(scenario.name, policy.name).values()
+            row += [f"{round(100 * s)} %" if np.isfinite(s) else "-" for s in shares]
+            body.append(row)
+        lines += ["", f"{scenario.label} ({scenario.name}, {scenario.episode_length:g} s)"]
+        lines += _aligned(body)
+    gains = result.frontier()
+    if gains:
+        lines += ["", f"Beyond passive on {result.headline.label}: frontier gains, % (deflection "
+                  "and tyre load at the same a_w, a_w at the same deflection; * outside the "
+                  "frontier's range, see results.md)"]  # fmt: skip
+        body = [["policy", "deflection", "tyre load", "a_w", "better than 0 A on"]]
+        for policy in result.policies:
+            g = gains[policy.name]
+            mark = "*" if g["outside"] else ""
+            keys = ("deflection_gain", "tyre_load_gain", "comfort_gain")
+            better = ", ".join(_beats_reference(result, policy.name)) or "nothing"
+            body.append([policy.name + mark, *(f"{100 * g[k]:+.1f}" for k in keys), better])
+        lines += _aligned(body)
+    return "\n".join(textwrap.fill(line, COLUMNS) if len(line) > COLUMNS else line
+                     for line in lines)  # fmt: skip
+
+
+def _aligned(body: list[list[str]]) -> list[str]:
+    """The rows in columns two spaces apart: the names and the last column (words) to the
+    left, the numbers between to the right."""
+    widths = [max(len(row[k]) for row in body) for k in range(len(body[0]))]
+    last = len(widths) - 1
+    words = {0} | ({last} if body[1][last][:1] not in "+-0123456789" else set())
+    return ["  ".join(cell.ljust(w) if k in words else cell.rjust(w)
+                      for k, (cell, w) in enumerate(zip(row, widths, strict=True))).rstrip()
+            for row in body]  # fmt: skip
 
 
 def _beats_reference(result: Result, name: str) -> list[str]:

@@ -120,6 +120,7 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
         tmp_path / "b", parse_scenario("B@30", 0.5), SEEDS, "anfis", "suv"
     )
     out = tmp_path / "cmp"
+    capsys.readouterr()
     assert main(["compare", *args, "--controllers", "skyhook", "--no-reference", "--no-shipped",
                  "--currents", "0,0.8", "--frequencies", "0", "--bounds", str(tmp_path / "b"),
                  "--no-progress", "--out", str(out)]) == 0  # fmt: skip
@@ -136,7 +137,11 @@ def test_a_tiny_bound_run_is_read_by_compare(tmp_path, capsys):
     # the bound's own share of itself is whole
     row = next(line for line in table.splitlines() if "bound [clairvoyant, comfort]" in line)
     assert row.split("|")[-3].strip() == "100 %"
-    capsys.readouterr()
+    # the terminal's summary fits 100 columns, the share of the bound in it
+    printed = capsys.readouterr().out.splitlines()
+    assert max(len(line) for line in printed) <= 100
+    summary = next(line for line in printed if line.startswith("bound [clairvoyant, comfort]"))
+    assert "100 %" in summary
     assert main(["compare", *args, "--controllers", "none", "--no-reference", "--no-shipped",
                  "--currents", "0,0.8", "--frequencies", "0", "--bounds", str(tmp_path),
                  "--no-progress", "--out", str(out)]) == 0  # fmt: skip

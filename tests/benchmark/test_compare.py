@@ -23,7 +23,7 @@ from mr_suspension_env.benchmark.protocol import (
     parse_scenario,
     passive_policies,
 )
-from mr_suspension_env.benchmark.report import SUMMARY
+from mr_suspension_env.benchmark.report import HEADLINE
 from mr_suspension_env.benchmark.runner import compare as run_compare
 from mr_suspension_env.benchmark.runner import ride, transmissibility
 from mr_suspension_env.benchmark.stats import frontier_gains, interval, paired_change
@@ -232,7 +232,7 @@ def test_the_tables_show_episode_figures() -> None:
     """Every metric a table shows is an episode figure of the metrics, or one of the bump's,
     or one of the half and full car's."""
     assert set(METRICS) <= set(FIGURES)
-    assert set(SUMMARY) <= set(METRICS) | set(BUMP_METRICS) | set(BODY_METRICS)
+    assert {h[0] for h in HEADLINE} <= set(METRICS) | set(BUMP_METRICS) | set(BODY_METRICS)
 
 
 @pytest.mark.parametrize(
