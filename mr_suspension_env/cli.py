@@ -18,6 +18,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 from mr_suspension_env.agents.cli import add_sweep, add_train
 from mr_suspension_env.agents.imitation_cli import add_imitate
@@ -55,7 +56,8 @@ def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
     fit = commands.add_parser("fit-anfis", help="train an ANFIS damper model on test data",
                               description=FIT_HELP,
                               formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    fit.add_argument("data", help="CSV of damper test data")
+    fit.add_argument("data", help="CSV of damper test data, or 'sample': the package's sample "
+                     "(the paper's protocol on its published network, 4,500 rows)")  # fmt: skip
     fit.add_argument("--out", required=True, help="parameter file to write (JSON)")
     fit.add_argument("--mfs", type=_mf_counts, default=(5, 6, 3),
                      help="membership functions of displacement, velocity and current "
@@ -110,8 +112,11 @@ def fit_anfis(args: argparse.Namespace) -> int:
     except ImportError as error:  # torch missing
         print(f"fit-anfis needs torch: pip install torch==2.13.0 ({error})", file=sys.stderr)
         return 2
+    from mr_suspension_env.dampers.anfis_data import SAMPLE_DATA
+
+    path = Path(str(SAMPLE_DATA)) if args.data == "sample" else args.data
     try:
-        data = anfis_training.read_test_data(args.data, args.velocity_cutoff)
+        data = anfis_training.read_test_data(path, args.velocity_cutoff)
     except anfis_training.DamperDataError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -31,11 +31,17 @@ import csv
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy import signal
+
+#: A small sample of test data in this format, shipped with the package
+#: (``experiments/make_sample_data.py``: the paper's protocol on its published network, with
+#: noise); ``mr-suspension fit-anfis sample`` trains on it.
+SAMPLE_DATA = resources.files("mr_suspension_env.dampers") / "data" / "sample_tests.csv"
 
 UNIT_COLUMNS = {
     "displacement": {"displacement_mm": 1.0, "displacement_m": 1e3},  # -> mm
