@@ -246,10 +246,11 @@ RESULT_FILES = (
     "results.csv",
     "results.md",
     "results.json",
-    "bars.png",
-    "frontier.png",
-    "transmissibility.png",
-    "bump.png",
+    *(
+        f"{figure}.{kind}"
+        for figure in ("bars", "frontier", "transmissibility", "bump")
+        for kind in ("png", "pdf")
+    ),
 )
 #: The files of some runs only: --robustness, --agents-from.
 OPTIONAL_FILES = ("robustness.md", "aggregate.md", "aggregate.json", "aggregate_profiles.png")

@@ -176,10 +176,11 @@ def test_a_tiny_compare_writes_tables_and_figures(tiny):
         "results.csv",
         "results.md",
         "results.json",
-        "frontier.png",
-        "bars.png",
-        "transmissibility.png",
-        "bump.png",
+        *(
+            f"{figure}.{kind}"
+            for figure in ("frontier", "bars", "transmissibility", "bump")
+            for kind in ("png", "pdf")
+        ),
     ):
         assert (tiny / name).stat().st_size > 0
     first = json.loads((tiny / "results.json").read_text())
@@ -318,11 +319,12 @@ def test_a_folder_holds_the_files_of_one_run(tmp_path):
         writer.join()
     names = {p.name for p in out.iterdir()}
     every = {*report.RESULT_FILES, "notes.txt"}
-    assert names in (every, every - {"transmissibility.png"})
+    sines = {"transmissibility.png", "transmissibility.pdf"}
+    assert names in (every, every - sines)
     recorded = json.loads((out / "results.json").read_text())
     assert bool(recorded["frequencies"]) == ("transmissibility.png" in names)
     report.write(without, out)
-    assert {p.name for p in out.iterdir()} == every - {"transmissibility.png"}
+    assert {p.name for p in out.iterdir()} == every - sines
     assert (out / "notes.txt").read_text() == "mine"
 
 
@@ -365,3 +367,23 @@ def test_a_compare_with_preview_adds_the_nmpc_rows_and_rides_the_same_roads(tmp_
     for name in ("0.0 A", "0.8 A", "lqr", "lqr [privileged]"):
         assert plain[name] == seen[name], name
     assert seen["nmpc-preview"]["weighted_rms"] != seen["nmpc"]["weighted_rms"]  # both ran
+
+
+def test_the_frontier_holds_every_point_it_draws_and_the_figures_come_in_two_formats(tmp_path):
+    """The top row of the frontier shows the whole passive frontier and every policy with its
+    interval; the bottom row zooms on the policies; each figure is a PNG and a PDF."""
+    from mr_suspension_env.benchmark import figures
+
+    scenarios = [parse_scenario("C@20", 0.3), parse_scenario("bump@10")]
+    policies = passive_policies([0.0, 0.4, 0.8]) + controller_policies(["skyhook", "add"])
+    result = run_compare(scenarios, policies, SEEDS, [])
+    fig = figures.frontier_figure(result)
+    for ax in fig.axes[:2]:  # the top row
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        for line in ax.get_lines():  # the frontier, the markers and the interval caps
+            xs, ys = line.get_xdata(), line.get_ydata()
+            assert np.all((x0 <= xs) & (xs <= x1)) and np.all((y0 <= ys) & (ys <= y1))
+    paths = figures.draw_all(result, tmp_path)
+    assert set(paths) == {f"{n}{k}" for n in ("bars", "frontier", "bump") for k in ("", "-pdf")}
+    assert all(path.stat().st_size > 1000 for path in paths.values())
+    assert (tmp_path / "frontier.pdf").read_bytes()[:5] == b"%PDF-"
