@@ -15,6 +15,8 @@ markdown_extensions:
 exclude_docs: |
   tables.py
   __pycache__/
+  results/**
+  !results/**/*.png
 nav:
   - Overview: index.md
   - The environment: environment.md
