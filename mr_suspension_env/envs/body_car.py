@@ -8,8 +8,12 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import gymnasium as gym
+import numpy as np
+
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine import body_records as bp
+from mr_suspension_env.envs import render as rendering
 from mr_suspension_env.envs.body_batch import BodyCarBatch
 from mr_suspension_env.envs.body_spec import body_config_of, body_spaces
 from mr_suspension_env.envs.quarter_car import MRQuarterCarEnv
@@ -67,6 +71,11 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     roll rates (0.2 rad/s), heave (5 m/s^2), pitch and roll (5 rad/s^2) accelerations (no roll
     on the half car). True values, for reference controllers.
 
+    ``render_mode="rgb_array"``: a side view (heave and pitch over the left wheels) and on the
+    full car a rear view (heave and roll), the motions three times larger, each damper's
+    current as a bar (:func:`~mr_suspension_env.envs.render.draw_body`); ``render_fps`` is the
+    control rate.
+
     With ``preview`` (True, a :class:`~mr_suspension_env.sensors.PreviewSpec` or a dict of its
     fields) the road-preview sensor's readings follow, corner by corner: the road elevation
     ahead of each wheel at the spec's times (``<corner>_road_ahead_<j>``, 0.05 m), with white
@@ -109,7 +118,7 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     * v0: initial release.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 100}
     kind: ClassVar[str] = "full"
 
     def _build(self, kwargs: dict[str, Any]) -> None:
@@ -118,9 +127,24 @@ class MRBodyCarEnv(MRQuarterCarEnv):
         self.action_shapes = (self.action_space.shape,)
         self.batch = BodyCarBatch(self.config, 1)
         self.observation_names = self.batch.observation_names
+        self._shown = (np.zeros(self.config.corners), 0.0)  # the currents and time drawn
 
     def _outputs(self, row: FloatArray) -> tuple[float, dict[str, Any]]:
-        return float(row[bp.BQ.reward]), self.batch.info(row)
+        info = self.batch.info(row)
+        self._shown = (np.asarray(info["current"], dtype=float), float(info["time"]))
+        return float(row[bp.BQ.reward]), info
+
+    def reset(self, *args: Any, **kwargs: Any) -> tuple[FloatArray, dict[str, Any]]:
+        self._shown = (np.zeros(self.config.corners), 0.0)
+        return super().reset(*args, **kwargs)
+
+    def render(self) -> np.ndarray | None:
+        """The car as an RGB array (:func:`~mr_suspension_env.envs.render.draw_body`)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode='rgb_array'; nothing drawn")
+            return None
+        currents, t = self._shown
+        return rendering.draw_body(self.config, self.batch.x[0], currents, t)
 
 
 class MRHalfCarEnv(MRBodyCarEnv):

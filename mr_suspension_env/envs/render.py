@@ -46,3 +46,64 @@ def draw(
     canvas.draw()
     image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     return image
+
+
+def draw_body(config, x: np.ndarray, currents: np.ndarray, t: float,
+              size: tuple[int, int] = (800, 400)) -> np.ndarray:  # fmt: skip
+    """A half or full car as an RGB array: a side view (the body's heave and pitch over the
+    left wheels) and, on the full car, a rear view (heave and roll over the rear wheels), the
+    motions :data:`EXAGGERATION` times larger than life; each damper's coil current as a bar.
+    ``x`` is the car's state (:attr:`~mr_suspension_env.envs.body_batch.BodyCarBatch.x`)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle, Polygon, Rectangle
+
+    levers = config.levers  # (corners, coordinates): 1, -x_c, (y_c)
+    along, across = -levers[:, 1], levers[:, 2] if levers.shape[1] > 2 else np.zeros(len(levers))
+    heave, pitch = x[0], x[1]
+    roll = x[2] if config.kind == "full" else 0.0
+    wheels = x[3 : 3 + config.corners]
+    # on the screen: the side view with the front to the right; the rear view seen from
+    # behind, the car's left (y > 0) to the left
+    views = [("side", along)]
+    if config.kind == "full":
+        views.append(("rear", -across))
+    fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    for k, (view, position) in enumerate(views):
+        ax = fig.add_axes((k / len(views), 0.0, 1 / len(views), 0.85))
+        span = 1.4 * max(np.max(np.abs(position)), 0.5)
+        ax.set_xlim(-span, span)
+        ax.set_ylim(-0.3, 1.6)
+        ax.set_aspect("equal")
+        ax.axis("off")
+        ax.fill_between([-span, span], -0.3, 0.0, color="0.55")
+        ends = np.array([-span * 0.9, span * 0.9])  # the body's outline over the view
+        tilt = -pitch * ends if view == "side" else -roll * ends
+        top = 1.0 + EXAGGERATION * (heave + tilt)
+        ax.add_patch(Polygon([(ends[0], top[0]), (ends[1], top[1]), (ends[1], top[1] + 0.3),
+                              (ends[0], top[0] + 0.3)], color="tab:blue"))  # fmt: skip
+        for c in range(config.corners):
+            if view == "side" and across[c] < 0 and config.kind == "full":
+                continue  # the side view shows the left wheels
+            if view == "rear" and along[c] >= 0:
+                continue  # the rear view shows the rear wheels
+            p = position[c]
+            wheel = 0.3 + EXAGGERATION * wheels[c]
+            body_at = 1.0 + EXAGGERATION * (heave + (-pitch if view == "side" else -roll) * p)
+            if view == "side":
+                ax.add_patch(Circle((p, wheel), 0.28, color="0.15"))
+            else:  # a tyre seen from behind
+                ax.add_patch(Rectangle((p - 0.11, wheel - 0.28), 0.22, 0.56, color="0.15"))
+            ax.plot([p, p], [wheel + 0.12, body_at], color="k", lw=2)
+            share = currents[c] / config.damper.current_range[1]
+            ax.add_patch(Rectangle((p - 0.06, wheel + 0.3), 0.12, 0.45 * share,
+                                   color="tab:red"))  # fmt: skip
+            ax.text(p, -0.22, f"{config.corner_names[c]}\n{currents[c]:.2f} A", ha="center",
+                    fontsize=7, color="w")  # fmt: skip
+        ax.text(-span, 1.5, "side: heave, pitch" if view == "side" else "rear: heave, roll",
+                fontsize=9)  # fmt: skip
+    fig.text(0.01, 0.94, f"{config.kind} car   t = {t:5.2f} s   (motions x{EXAGGERATION:g})",
+             fontsize=10)  # fmt: skip
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()

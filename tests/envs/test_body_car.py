@@ -320,3 +320,16 @@ def test_a_car_with_the_preview_sensor_rides_the_road_of_one_without():
             *_, done, info = env.step(np.zeros(4, dtype=np.float32))
         rides.append(info["episode_metrics"]["weighted_rms"])
     assert rides[0] == rides[1]
+
+
+@pytest.mark.parametrize("env_id", ["MRHalfCar-v0", "MRFullCar-v0"])
+def test_the_body_cars_render_their_motion(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", road="bump", speed=10.0)
+    assert env.metadata["render_fps"] == 100  # one frame a control period
+    env.reset(seed=0)
+    still = env.render()
+    for _ in range(55):  # onto the bump
+        env.step(np.full(env.action_space.shape, 0.5, dtype=np.float32))
+    moving = env.render()
+    assert still.shape == moving.shape == (400, 800, 3) and still.dtype == np.uint8
+    assert np.mean(still != moving) > 0.001  # the body and wheels moved, the bars rose
