@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from mr_suspension_env.agents import SHIPPED
 from mr_suspension_env.controllers.evaluate import Policy
 
 
@@ -110,8 +111,6 @@ def shown_path(run: Path) -> str:
     """A run folder as a results file records it: a shipped agent by its folder in the
     package (the same on every machine), another relative to the working folder where it lies
     below it, else absolute."""
-    from mr_suspension_env.agents import SHIPPED
-
     run = run.resolve()
     if run.parent == SHIPPED.resolve():
         return f"mr_suspension_env/agents/shipped/{run.name}"
