@@ -141,7 +141,7 @@ def run_trial(config: dict[str, Any]) -> None:
             settings["timesteps"],
             trial["seed"],
             env_kwargs,
-            settings["hyperparams"],
+            None if resume else settings["hyperparams"],  # a resume keeps the trial's own
             run.parent,
             resume,
             settings["eval_freq"],

@@ -56,7 +56,7 @@ from mr_suspension_env.agents.evaluation import (
     benchmark_eval_callback,
     learning_curve,
 )
-from mr_suspension_env.fingerprint import provenance
+from mr_suspension_env.fingerprint import car_fingerprint, provenance
 
 
 def algorithm_class(algo: str):
@@ -142,14 +142,15 @@ def train(
     folder's name under ``out`` (default ``<algo>-seed<seed>``).
 
     A resume continues the run as it was begun: its seed, environment and hyper-parameters
-    are the run's, and a ``seed``, ``env_kwargs`` or ``hyperparams`` given that differ from
-    them are refused (None, the default, takes the run's); ``timesteps`` is the new total
-    budget, which must exceed the steps already trained. The seed of a new run defaults to 0."""
+    are the run's: a ``seed`` or ``env_kwargs`` that differs from the run's, any
+    ``hyperparams`` file, and a run trained on another engine's fingerprint are refused (None,
+    the default, takes the run's); ``timesteps`` is the new total budget, which may not be
+    below the steps already trained. The seed of a new run defaults to 0."""
     import torch
 
     if threads is not None:
         torch.set_num_threads(threads)
-    intervals = dict(INTERVALS)
+    intervals, requested = dict(INTERVALS), timesteps
     if resume is not None:
         run, config = Path(resume), _resumed(Path(resume), algo)
         _check_unchanged(run, config, seed, env_kwargs, hyperparams)
@@ -204,12 +205,12 @@ def train(
         )
     train_env, eval_env = make_envs(n_envs, seed, env_kwargs, normalize, n_eval, checkpoint[1])
     model = _model(algo, policy, params, train_env, seed, run, checkpoint, noise)
-    if resume is not None and timesteps <= model.num_timesteps:
+    if resume is not None and requested is not None and requested < model.num_timesteps:
         train_env.close()
         eval_env.close()
         raise ValueError(f"{run} has trained {model.num_timesteps} steps: --timesteps is the "
-                         f"run's total budget, and {timesteps} does not continue it (give more "
-                         f"than {model.num_timesteps})")  # fmt: skip
+                         f"run's total budget, and {requested} is below it (give at least "
+                         f"{model.num_timesteps})")  # fmt: skip
     if resume is None:
         (run / "config.yaml").write_text(yaml.safe_dump(saved, sort_keys=False))
     else:
@@ -325,6 +326,13 @@ def _check_unchanged(run: Path, config: dict, seed, env_kwargs, hyperparams) -> 
         changed.append(f"--env-kwargs {dict(env_kwargs)} (the run's: {config['env_kwargs']})")
     if hyperparams is not None:
         changed.append(f"--hyperparams {hyperparams} (the run keeps its own)")
+    engine, today = (
+        config.get("fingerprint"),
+        car_fingerprint(config["env_kwargs"].get("car", "quarter")),
+    )
+    if engine is not None and engine != today:
+        raise ValueError(f"{run} was trained on the engine of fingerprint {engine}, not on this "
+                         f"one's ({today}): start a new run (--out)")  # fmt: skip
     if changed:
         raise ValueError(f"--resume {run} continues the run as it began; leave out "
                          f"{', '.join(changed)}, or start a new run with --out")  # fmt: skip

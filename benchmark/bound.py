@@ -12,10 +12,10 @@ rides and their gradients come from the engine (through
 :mod:`mr_suspension_env.controllers.commanded`: the environment's own period run forward,
 then its discrete adjoint), the Wk filter and its transpose from scipy; L-BFGS-B (scipy)
 optimises within the current range. The constraints enter as a quadratic penalty on their
-relative excess, in rounds of rising weight (:data:`PENALTIES`), each starting from the last;
-the roads of a scenario are optimised together (the objective is the sum of their separate
-problems). It is a local optimum: a lower bound on what the damper allows, not a proof of the
-least a_w.
+relative excess, in rounds of rising weight (:data:`PENALTIES`), each starting from the last.
+:func:`optimise` takes several roads as one problem (the sum of their separate problems);
+``mr-suspension bound`` gives it one road at a time, so that each road is written when done.
+It is a local optimum: a lower bound on what the damper allows, not a proof of the least a_w.
 
 ``compare`` replays the recorded commands (:class:`Replay`) in the environment with the other
 policies, on the same roads, so the bound's figures in its tables are the environment's.

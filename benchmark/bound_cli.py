@@ -134,10 +134,12 @@ def _held(path: Path, wanted: dict) -> tuple[dict, dict[str, np.ndarray]]:
     empty file of them (saying so when it replaces one)."""
     if path.is_file():
         meta, commands = load(path)
-        if all(meta[key] == wanted[key] for key in KEYS):
+        # a file of all roads in one problem (the recorded bounds before format 2 came this
+        # way) is not extended with roads optimised one at a time
+        if "optimised" not in meta and all(meta[key] == wanted[key] for key in KEYS):
             return meta, commands
-        print(f"note: {path} holds a bound of other settings; it will be replaced",
-              file=sys.stderr)  # fmt: skip
+        print(f"note: {path} holds a bound of other settings (or of all its roads in one "
+              "problem); it will be replaced", file=sys.stderr)  # fmt: skip
     periods = round(wanted["episode_length_s"] / wanted["control_period"])
     empty = {goal: np.zeros((0, periods), dtype=np.float32) for goal in GOALS}
     meta = {"format": FORMAT, **wanted, "seeds": [], "passive": [],

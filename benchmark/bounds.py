@@ -142,8 +142,8 @@ def load(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             raise ValueError(f"its control period {period} s and episode length {length} s "
                              "are not 0 < period <= length")  # fmt: skip
         seeds = meta["seeds"]
-        if len(set(seeds)) != len(seeds) or not all(isinstance(s, int) for s in seeds):
-            raise ValueError("its seeds are not distinct integers")
+        if not all(isinstance(s, int) for s in seeds) or seeds != sorted(set(seeds)):
+            raise ValueError("its seeds are not distinct integers in ascending order")
         if np.shape(meta["passive"]) != (len(seeds), len(bound.FIGURES)):
             raise ValueError("its 0 A figures are not one triple a seed")
         shape = (len(seeds), round(length / period))
@@ -175,16 +175,17 @@ def find(
                          f"({meta['episode_length_s']:g} s), not of {scenario.name} "
                          f"({scenario.episode_length:g} s)")  # fmt: skip
     wanted = settings(scenario, damper, vehicle, meta["iterations"])
-    if meta["fingerprint"] != wanted["fingerprint"]:
-        raise ValueError(
-            f"{path} was computed on the engine of fingerprint {meta['fingerprint']}, not on "
-            f"this one's ({wanted['fingerprint']}): recompute it with mr-suspension bound "
-            f"--scenarios {scenario.name}"
-        )
-    for key in KEYS:
+    for key in ("damper", "vehicle", "control_period"):  # another car's bound: no rows
         if meta[key] != wanted[key]:
             return (f"the bound of {scenario.name} in {path} is for {key}={meta[key]!r}, "
                     f"not {wanted[key]!r}")  # fmt: skip
+    again = (f"mr-suspension bound --scenarios {scenario.name} --episode-length "
+             f"{scenario.episode_length:g} --first-seed {min(seeds)} --seeds {len(seeds)} "
+             f"--damper {damper} --vehicle {vehicle} --out {folder}")  # fmt: skip
+    if meta["fingerprint"] != wanted["fingerprint"]:
+        raise ValueError(f"{path} was computed on the engine of fingerprint "
+                         f"{meta['fingerprint']}, not on this one's ({wanted['fingerprint']}): "
+                         f"recompute it with {again}")  # fmt: skip
     rows = {seed: k for k, seed in enumerate(meta["seeds"])}
     missing = [s for s in seeds if s not in rows]
     if missing:
@@ -197,8 +198,7 @@ def find(
         worst = float(np.max(np.abs(today / recorded - 1.0)))
         raise ValueError(f"{path}: the 0 A rides of its roads differ from the figures it "
                          f"recorded (by up to {worst:.2g} relative): it was computed with "
-                         f"another engine or damper; recompute it with mr-suspension bound "
-                         f"--scenarios {scenario.name}")  # fmt: skip
+                         f"another engine or damper; recompute it with {again}")  # fmt: skip
     return {goal: c[chosen] for goal, c in commands.items()}
 
 

@@ -283,7 +283,8 @@ def _body_car_policies(
 
 
 def compare(args: argparse.Namespace) -> int:
-    started, cpu_started, load = time.perf_counter(), time.process_time(), os.getloadavg()[0]
+    started, cpu_started = time.perf_counter(), time.process_time()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None  # not on Windows
     compiled = COMPILED_SECONDS[0]
     try:
         preset = QUICK if args.quick else FULL
@@ -372,7 +373,7 @@ def compare(args: argparse.Namespace) -> int:
         "wall_s": round(time.perf_counter() - started, 1),
         "cpu_s": round(time.process_time() - cpu_started, 1),
         "compile_s": round(COMPILED_SECONDS[0] - compiled, 1),
-        "load_average_at_start": round(load, 2),
+        "load_average_at_start": None if load is None else round(load, 2),
     }
     paths = write(result, out, extra)
     if groups:

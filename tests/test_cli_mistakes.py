@@ -39,13 +39,16 @@ def _files(folder):
     }  # fmt: skip
     for name, document in documents.items():
         (folder / name).write_text(json.dumps(document))
-    for name in ("run", "sac", "yaml", "zip", "lacking"):
+    for name in ("run", "sac", "yaml", "zip", "lacking", "engine"):
         shutil.copytree(SHIPPED, folder / name)
     sac = folder / "sac" / "config.yaml"
     sac.write_text(sac.read_text().replace("algo: ppo", "algo: sac"))
     (folder / "yaml" / "config.yaml").write_text("algo: [ppo\n")
     (folder / "zip" / "model.zip").write_bytes(b"PK\x03\x04 not a model")
     (folder / "lacking" / "config.yaml").unlink()
+    engine = folder / "engine" / "config.yaml"
+    engine.write_text(engine.read_text().replace("fingerprint: 66b7cd259a1d",
+                                                 "fingerprint: 0123456789ab"))  # fmt: skip
 
 
 CASES = {
@@ -67,6 +70,10 @@ CASES = {
                           "leave out --env-kwargs"),
     "resume, fewer steps": (["train", "--resume", "{dir}/run", "--timesteps", "8192"],
                             "--timesteps is the run's total budget"),
+    "resume, other engine": (["train", "--resume", "{dir}/engine"],
+                             "trained on the engine of fingerprint 0123456789ab"),
+    "resume, hyperparameters": (["train", "--resume", "{dir}/run", "--hyperparams", "x.yml"],
+                                "leave out --hyperparams x.yml"),
     "sweep without variants": (["sweep", "--variants", "", "--out", "{dir}/s"],
                                "at least one variant"),
     "sweep into ''": (["sweep", "--out", ""], "--out needs a folder name"),

@@ -64,8 +64,9 @@ def check_keywords(function, kwargs, what: str) -> None:
     takes if ``kwargs`` holds one ``function`` does not take: Python's own message names the
     function, which the user never called."""
     parameters = inspect.signature(function).parameters
-    unknown = [name for name in kwargs if name not in parameters]
+    empty = inspect.Parameter.empty  # a parameter without a default is the function's own
+    unknown = [n for n in kwargs if n not in parameters or parameters[n].default is empty]
     if unknown:
-        options = [n for n, p in parameters.items() if p.default is not inspect.Parameter.empty]
+        options = [n for n, p in parameters.items() if p.default is not empty]
         raise TypeError(f"{what} takes no argument {', '.join(map(repr, unknown))}; its "
                         f"arguments are {', '.join(options)}")  # fmt: skip

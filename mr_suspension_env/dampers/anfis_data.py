@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from mr_suspension_env.dampers.base import COIL_RANGE
+
 #: A small sample of test data in this format, shipped with the package
 #: (``experiments/make_sample_data.py``: the paper's protocol on its published network, with
 #: noise); ``mr-suspension fit-anfis sample`` trains on it.
@@ -85,8 +87,23 @@ class DamperTestData:
         return {
             "amplitude_mm": amplitude,
             "frequency_hz": [min(peaks) * to_hz, max(peaks) * to_hz],
-            "current_a": [float(self.current.min()), float(self.current.max())],
+            "current_a": coil_range(float(self.current.min()), float(self.current.max())),
         }
+
+
+#: How close [A] a test's least and greatest current must come to the coil's range to stand
+#: for it (a rig's 0.7999 A is the coil's 0.8 A).
+CURRENT_TOLERANCE = 0.01
+
+
+def coil_range(lo: float, hi: float) -> list[float]:
+    """The currents a data set spans: the coil's range where its ends are within
+    :data:`CURRENT_TOLERANCE` of it, else as measured."""
+    ends = [lo, hi]
+    for k, end in enumerate(COIL_RANGE):
+        if abs(ends[k] - end) <= CURRENT_TOLERANCE:
+            ends[k] = end
+    return ends
 
 
 def read_test_data(path: str | Path, velocity_cutoff_hz: float = 10.0) -> DamperTestData:

@@ -34,11 +34,13 @@ import torch
 
 from mr_suspension_env.dampers.anfis import DAMPER_INPUTS, AnfisDamper, AnfisInput, AnfisNetwork
 from mr_suspension_env.dampers.anfis_data import (
+    CURRENT_TOLERANCE,
     DamperDataError,
     DamperTestData,
     differentiate,
     read_test_data,
 )
+from mr_suspension_env.dampers.base import COIL_RANGE
 
 DTYPE = torch.float64
 
@@ -237,6 +239,12 @@ def fit_damper(
         raise DamperDataError(
             f"the data hold one current only ({lo:g} A); a damper model needs tests at two or "
             "more currents (the paper: 0-0.8 A)"
+        )
+    if (lo, hi) != COIL_RANGE:  # what make_damper would refuse, found before the training
+        raise DamperDataError(
+            f"the data's currents span {lo:g}-{hi:g} A; a damper of this package covers the "
+            f"coil's {COIL_RANGE[0]:g}-{COIL_RANGE[1]:g} A (the action space): test at both "
+            f"ends (within {CURRENT_TOLERANCE:g} A)"
         )
     f_lo, f_hi = domain["frequency_hz"]
     if f_hi < 1.05 * f_lo:  # records at one frequency differ by the estimate's scatter only

@@ -175,6 +175,16 @@ def test_sigterm_keeps_the_finished_roads_and_says_how_to_continue(tmp_path, mon
     assert bounds.load(tmp_path / "b" / "C@20-0.5s.npz")[0]["seeds"] == [EVALUATION_SEEDS_FROM]
 
 
+def test_a_file_of_all_roads_in_one_problem_is_replaced_not_extended(made, tmp_path, capsys):
+    """The recorded bounds before format 2 optimised all roads together; a run on more seeds
+    recomputes the file rather than mix the two methods."""
+    folder, path = _copy(made, tmp_path)
+    _rewrite(path, lambda meta: meta.update(optimised="all roads in one problem"))
+    assert main(["bound", *TINY, "--out", str(folder)]) == 0
+    assert "it will be replaced" in capsys.readouterr().err
+    assert path.read_bytes() == (made / "C@20-0.5s.npz").read_bytes()
+
+
 def test_a_rerun_skips_the_roads_done(made, tmp_path, monkeypatch):
     folder, path = _copy(made, tmp_path)
     before = path.read_bytes()

@@ -36,3 +36,21 @@ def test_fit_anfis_trains_on_the_sample(tmp_path):
     assert main(["fit-anfis", "sample", "--out", str(out), "--epochs", "3", "--quiet"]) == 0
     fitted = AnfisDamper.from_file(out)
     assert fitted.current_range == (0.0, 0.8)
+
+
+def test_a_data_set_must_span_the_coil_range_before_training():
+    """A rig's 0.7999 A stands for the coil's 0.8 A; data up to 0.5 A only are refused before
+    any training (make_damper would refuse the file it made)."""
+    from mr_suspension_env.dampers.anfis_data import DamperDataError, coil_range
+
+    assert coil_range(0.0004, 0.7999) == [0.0, 0.8]
+    assert coil_range(0.0, 0.5) == [0.0, 0.5]
+    pytest.importorskip("torch")
+    from mr_suspension_env.dampers.anfis_training import fit_damper
+
+    data = read_test_data(str(SAMPLE_DATA))
+    low = data.current <= 0.5
+    for name in ("time", "displacement", "velocity", "current", "force", "record"):
+        setattr(data, name, getattr(data, name)[low])
+    with pytest.raises(DamperDataError, match=r"currents span 0-0.5 A; .* coil's 0-0.8 A"):
+        fit_damper(data, epochs=1)
