@@ -8,7 +8,8 @@ interrupted by Ctrl-C or SIGTERM keeps every finished road and exits 130, and th
 command run again skips the roads its files already hold for the same settings
 (:data:`~mr_suspension_env.benchmark.bounds.KEYS`), so an interrupted run resumed gives the
 same files, byte for byte, as one run straight through. A file of other settings in the
-folder is replaced (the run says so first).
+folder is replaced (the run says so first). One run per folder: two runs into one folder at
+once would each write the roads they know of, and the last one's file stands.
 """
 
 from __future__ import annotations

@@ -113,14 +113,17 @@ def write(path: Path, meta: dict[str, Any], commands: dict[str, np.ndarray]) -> 
     """Write a bound file atomically (a temporary file renamed over ``path``) and
     reproducibly: the same content gives the same bytes (the archive's entries carry a fixed
     date, where ``numpy.savez`` stamps the time of writing)."""
-    partial = path.with_name(path.name + ".partial")
+    partial = path.with_name(f"{path.name}.{os.getpid()}.partial")  # this process's own
     arrays = {"meta": np.array(json.dumps(meta)), **commands}
-    with zipfile.ZipFile(partial, "w") as archive:
-        for name, array in arrays.items():
-            entry = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            entry.compress_type = zipfile.ZIP_DEFLATED
-            with archive.open(entry, "w") as stream:
-                np.lib.format.write_array(stream, np.asarray(array), allow_pickle=False)
+    with partial.open("wb") as handle:
+        with zipfile.ZipFile(handle, "w") as archive:
+            for name, array in arrays.items():
+                entry = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                entry.compress_type = zipfile.ZIP_DEFLATED
+                with archive.open(entry, "w") as stream:
+                    np.lib.format.write_array(stream, np.asarray(array), allow_pickle=False)
+        handle.flush()
+        os.fsync(handle.fileno())  # on the disk before it replaces the file it updates
     os.replace(partial, path)
 
 
