@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
@@ -71,10 +70,10 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     roll rates (0.2 rad/s), heave (5 m/s^2), pitch and roll (5 rad/s^2) accelerations (no roll
     on the half car). True values, for reference controllers.
 
-    ``render_mode="rgb_array"``: a side view (heave and pitch over the left wheels) and on the
-    full car a rear view (heave and roll), the motions three times larger, each damper's
-    current as a bar (:func:`~mr_suspension_env.envs.render.draw_body`); ``render_fps`` is the
-    control rate.
+    ``render_mode="rgb_array"`` (or ``"human"``, the same in a window): a side view (heave and
+    pitch over the left wheels) and on the full car a rear view (heave and roll), the motions
+    three times larger, each damper's current as a bar
+    (:func:`~mr_suspension_env.envs.render.draw_body`); ``render_fps`` is the control rate.
 
     With ``preview`` (True, a :class:`~mr_suspension_env.sensors.PreviewSpec` or a dict of its
     fields) the road-preview sensor's readings follow, corner by corner: the road elevation
@@ -118,7 +117,8 @@ class MRBodyCarEnv(MRQuarterCarEnv):
     * v0: initial release.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 100}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"],
+                                          "render_fps": 100}  # fmt: skip
     kind: ClassVar[str] = "full"
 
     def _build(self, kwargs: dict[str, Any]) -> None:
@@ -135,14 +135,11 @@ class MRBodyCarEnv(MRQuarterCarEnv):
         return float(row[bp.BQ.reward]), info
 
     def reset(self, *args: Any, **kwargs: Any) -> tuple[FloatArray, dict[str, Any]]:
-        self._shown = (np.zeros(self.config.corners), 0.0)
+        self._shown = (np.zeros(self.config.corners), 0.0)  # before the reset's human frame
         return super().reset(*args, **kwargs)
 
-    def render(self) -> np.ndarray | None:
+    def _frame(self) -> np.ndarray:
         """The car as an RGB array (:func:`~mr_suspension_env.envs.render.draw_body`)."""
-        if self.render_mode is None:
-            gym.logger.warn("render() called without render_mode='rgb_array'; nothing drawn")
-            return None
         currents, t = self._shown
         return rendering.draw_body(self.config, self.batch.x[0], currents, t)
 

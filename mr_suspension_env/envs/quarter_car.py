@@ -129,7 +129,8 @@ class MRQuarterCarEnv(gym.Env):
 
     #: ``render_fps`` is the control rate (100 at the default period): each instance sets its
     #: own, one frame a step.
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 100}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"],
+                                          "render_fps": 100}  # fmt: skip
 
     #: The action shapes step() takes (a vehicle's environment overrides it).
     action_shapes: ClassVar[tuple[tuple[int, ...], ...]] = ((1,), ())
@@ -169,6 +170,8 @@ class MRQuarterCarEnv(gym.Env):
         drawn = getattr(self.batch, "drawn", [None])[0]  # the domain randomisation's draws
         if drawn is not None:
             info.update(randomisation.info(drawn))
+        if self.render_mode == "human":
+            self.render()
         return self.batch.observation_at_rest(0), info
 
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
@@ -185,6 +188,8 @@ class MRQuarterCarEnv(gym.Env):
         if truncated:
             info["episode_metrics"] = self.batch.episode_metrics(0)
             self._needs_reset = True
+        if self.render_mode == "human":
+            self.render()
         return self.batch.observations()[0], reward, False, truncated, info
 
     def episode_metrics(self) -> dict[str, Any]:
@@ -193,7 +198,24 @@ class MRQuarterCarEnv(gym.Env):
         return self.batch.episode_metrics(0)
 
     def render(self) -> np.ndarray | None:
+        """``rgb_array``: the frame; ``human``: the frame shown in a window (which ``step`` and
+        ``reset`` also do, as Gymnasium's human mode does), nothing returned."""
         if self.render_mode is None:
-            gym.logger.warn("render() called without render_mode='rgb_array'; nothing drawn")
+            gym.logger.warn("render() called without a render_mode ('rgb_array' or 'human'); "
+                            "nothing drawn")  # fmt: skip
             return None
+        frame = self._frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        self._window = rendering.show(frame, getattr(self, "_window", None),
+                                      self.metadata["render_fps"])  # fmt: skip
+        return None
+
+    def _frame(self) -> np.ndarray:
+        """The car drawn as an RGB array (a vehicle's environment overrides it)."""
         return rendering.draw(self.config, self.batch, 0)
+
+    def close(self) -> None:
+        rendering.close(getattr(self, "_window", None))
+        self._window = None
+        super().close()

@@ -107,3 +107,29 @@ def draw_body(config, x: np.ndarray, currents: np.ndarray, t: float,
              fontsize=10)  # fmt: skip
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def show(frame: np.ndarray, window, fps: float):
+    """``render_mode="human"``: ``frame`` in a matplotlib window, held for one control period
+    (``1 / fps``); returns the window's image, which the next call updates. On a backend
+    without windows (Agg, a machine without a display) matplotlib says so and only waits."""
+    import matplotlib.pyplot as plt
+
+    if window is None or not plt.fignum_exists(window.figure.number):
+        fig = plt.figure(figsize=(frame.shape[1] / 100, frame.shape[0] / 100))
+        ax = fig.add_axes((0, 0, 1, 1))
+        ax.axis("off")
+        window = ax.imshow(frame)
+        plt.show(block=False)
+    else:
+        window.set_data(frame)
+    plt.pause(1.0 / fps)
+    return window
+
+
+def close(window) -> None:
+    """Close a window of :func:`show`."""
+    if window is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(window.figure)
