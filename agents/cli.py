@@ -41,7 +41,8 @@ def add_train(commands: argparse._SubParsersAction) -> None:
         description=TRAIN_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    run.add_argument("--algo", choices=ALGOS, default="ppo")
+    run.add_argument("--algo", choices=ALGOS, default="ppo",
+                     help="the Stable-Baselines3 algorithm (default ppo)")  # fmt: skip
     run.add_argument(
         "--seed",
         type=count("--seed", 0),
@@ -62,7 +63,7 @@ def add_train(commands: argparse._SubParsersAction) -> None:
         default=1,
         help="torch threads (default 1: faster than two on a two-core machine)",
     )
-    run.add_argument("--no-progress", action="store_true")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(run=train_command)
 
 

@@ -80,8 +80,8 @@ def add_fit_anfis(commands: argparse._SubParsersAction) -> None:
     fit.set_defaults(run=fit_anfis)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``mr-suspension`` command with ``argv`` (default: the process's arguments)."""
+def build_parser() -> argparse.ArgumentParser:
+    """The ``mr-suspension`` command's parser, every sub-command on it."""
     parser = argparse.ArgumentParser(prog="mr-suspension", description="mr-suspension-env tools")
     parser.add_argument("--version", action="version", help="the package version and exit",
                         version=f"mr-suspension-env {package_version()}")  # fmt: skip
@@ -92,6 +92,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_sweep(commands)
     add_imitate(commands)
     add_fit_anfis(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``mr-suspension`` command with ``argv`` (default: the process's arguments)."""
+    parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:  # no command: say which there are
         parser.print_help(sys.stderr)

@@ -54,3 +54,16 @@ def test_the_command_line_says_its_version(capsys):
         main(["--version"])
     assert stop.value.code == 0
     assert capsys.readouterr().out.strip() == f"mr-suspension-env {mr_suspension_env.__version__}"
+
+
+def test_every_option_of_every_command_has_help():
+    import argparse
+
+    from mr_suspension_env.cli import build_parser
+
+    commands = next(a for a in build_parser()._actions
+                    if isinstance(a, argparse._SubParsersAction))  # fmt: skip
+    lacking = [f"{name} {' '.join(action.option_strings) or action.dest}"
+               for name, sub in commands.choices.items() for action in sub._actions
+               if not action.help]  # fmt: skip
+    assert not lacking
