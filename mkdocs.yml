@@ -17,6 +17,8 @@ exclude_docs: |
   __pycache__/
   results/**
   !results/**/*.png
+  shipped/**
+  !shipped/**/*.png
 nav:
   - Overview: index.md
   - The environment: environment.md
