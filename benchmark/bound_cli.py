@@ -41,7 +41,7 @@ from mr_suspension_env.benchmark.protocol import (
     MOST_SEEDS,
     SCENARIOS,
     Scenario,
-    parse_scenario,
+    parse_scenarios,
 )
 from mr_suspension_env.envs.spec import make_config
 
@@ -102,12 +102,7 @@ def _stop(signum: int, frame: Any) -> None:
 def _plan(args: argparse.Namespace) -> tuple[Path, list[tuple[Scenario, dict, Path]]]:
     """The output folder (probed) and, per scenario, its settings and file; every check that
     can fail is made here, before any road is optimised."""
-    scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
-    if not scenarios:
-        raise ValueError("--scenarios needs at least one ROAD@SPEED")
-    doubled = sorted({s.name for s in scenarios if [t.name for t in scenarios].count(s.name) > 1})
-    if doubled:
-        raise ValueError(f"--scenarios names {', '.join(doubled)} more than once")
+    scenarios = parse_scenarios(names(args.scenarios), args.episode_length)
     body = [s.name for s in scenarios if s.car != "quarter"]
     if body:
         raise ValueError(f"the clairvoyant bound is the quarter car's; {', '.join(body)} is "

@@ -37,7 +37,7 @@ from mr_suspension_env.benchmark.protocol import (
     SCENARIOS,
     body_controller_policies,
     controller_policies,
-    parse_scenario,
+    parse_scenarios,
     passive_policies,
 )
 from mr_suspension_env.benchmark.report import COLUMNS, text, write
@@ -291,13 +291,7 @@ def compare(args: argparse.Namespace) -> int:
         for key, value in preset.items():  # what the user gave explicitly stays
             if getattr(args, key) is None:
                 setattr(args, key, value)
-        scenarios = [parse_scenario(s, args.episode_length) for s in names(args.scenarios)]
-        if not scenarios:
-            raise ValueError("--scenarios needs at least one ROAD@SPEED")
-        named = [s.name for s in scenarios]
-        if len(set(named)) < len(named):
-            doubled = sorted({name for name in named if named.count(name) > 1})
-            raise ValueError(f"--scenarios names {', '.join(doubled)} more than once")
+        scenarios = parse_scenarios(names(args.scenarios), args.episode_length)
         car = _one_car(scenarios)
         if car == "quarter":
             policies, env_kwargs, groups = _quarter_car_policies(args, scenarios)

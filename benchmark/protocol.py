@@ -193,6 +193,18 @@ def parse_scenario(text: str, episode_length: float = 20.0) -> Scenario:
     )
 
 
+def parse_scenarios(names: list[str], episode_length: float = 20.0) -> list[Scenario]:
+    """The scenarios named (:func:`parse_scenario`), at least one and each once."""
+    scenarios = [parse_scenario(name, episode_length) for name in names]
+    if not scenarios:
+        raise ValueError("--scenarios needs at least one ROAD@SPEED")
+    named = [s.name for s in scenarios]
+    doubled = sorted({name for name in named if named.count(name) > 1})
+    if doubled:
+        raise ValueError(f"--scenarios names {', '.join(doubled)} more than once")
+    return scenarios
+
+
 #: The default scenarios; the first is the headline.
 SCENARIOS = ("C@20", "B@30", "D@10", "bump@10")
 
