@@ -15,6 +15,7 @@ once would each write the roads they know of, and the last one's file stands.
 from __future__ import annotations
 
 import argparse
+import shlex
 import signal
 import sys
 import time
@@ -163,7 +164,7 @@ def _command(args: argparse.Namespace) -> str:
     options = ("scenarios", "seeds", "first_seed", "episode_length", "damper", "vehicle",
                "iterations", "out")  # fmt: skip
     return "mr-suspension bound " + " ".join(
-        f"--{name.replace('_', '-')} {getattr(args, name)}" for name in options
+        f"--{name.replace('_', '-')} {shlex.quote(str(getattr(args, name)))}" for name in options
     )
 
 
@@ -195,7 +196,8 @@ def run_bound(args: argparse.Namespace) -> int:
                 write(path, meta, commands)
                 bar.update()
     except (KeyboardInterrupt, Stopped):
-        done = sum(len(meta["seeds"]) for meta, _ in files.values())
+        # what is on the disk (a road interrupted while it was written is not)
+        done = sum(len(load(path)[0]["seeds"]) for path in files if path.is_file())
         print(f"\ninterrupted: the {done} roads finished are in {out}; the same command "
               f"continues:\n  {_command(args)}", file=sys.stderr)  # fmt: skip
         return 130
