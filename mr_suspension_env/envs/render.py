@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from mr_suspension_env.envs.batch import QuarterCarBatch
+from mr_suspension_env.vehicle.body import Q
 
 EXAGGERATION = 3.0  # vertical motions are drawn three times larger than life
 
@@ -60,17 +61,21 @@ def draw_body(config, x: np.ndarray, currents: np.ndarray, t: float,
 
     levers = config.levers  # (corners, coordinates): 1, -x_c, (y_c)
     along, across = -levers[:, 1], levers[:, 2] if levers.shape[1] > 2 else np.zeros(len(levers))
-    heave, pitch = x[0], x[1]
-    roll = x[2] if config.kind == "full" else 0.0
-    wheels = x[3 : 3 + config.corners]
-    # on the screen: the side view with the front to the right; the rear view seen from
-    # behind, the car's left (y > 0) to the left
-    views = [("side", along)]
+    heave, pitch, roll = x[Q.heave], x[Q.pitch], x[Q.roll]  # no roll on the half car: 0
+    wheels = x[Q.wheel : Q.wheel + config.corners]
+    # on the screen: the side view with the front to the right (the body rises by -pitch per
+    # metre forward); the rear view seen from behind, the car's left (y > 0) to the left (the
+    # body rises by roll per metre to the left, -roll per metre on the screen)
+    views = [("side", along, -pitch)]
     if config.kind == "full":
-        views.append(("rear", -across))
+        views.append(("rear", -across, -roll))
     fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100)
     canvas = FigureCanvasAgg(fig)
-    for k, (view, position) in enumerate(views):
+    for k, (view, position, slope) in enumerate(views):
+
+        def body_at(p, slope=slope):  # the body's underside [drawing units] at screen p
+            return 1.0 + EXAGGERATION * (heave + slope * p)
+
         ax = fig.add_axes((k / len(views), 0.0, 1 / len(views), 0.85))
         span = 1.4 * max(np.max(np.abs(position)), 0.5)
         ax.set_xlim(-span, span)
@@ -78,11 +83,10 @@ def draw_body(config, x: np.ndarray, currents: np.ndarray, t: float,
         ax.set_aspect("equal")
         ax.axis("off")
         ax.fill_between([-span, span], -0.3, 0.0, color="0.55")
-        ends = np.array([-span * 0.9, span * 0.9])  # the body's outline over the view
-        tilt = -pitch * ends if view == "side" else -roll * ends
-        top = 1.0 + EXAGGERATION * (heave + tilt)
-        ax.add_patch(Polygon([(ends[0], top[0]), (ends[1], top[1]), (ends[1], top[1] + 0.3),
-                              (ends[0], top[0] + 0.3)], color="tab:blue"))  # fmt: skip
+        left, right = -span * 0.9, span * 0.9  # the body's outline over the view
+        ax.add_patch(Polygon([(left, body_at(left)), (right, body_at(right)),
+                              (right, body_at(right) + 0.3), (left, body_at(left) + 0.3)],
+                             color="tab:blue"))  # fmt: skip
         for c in range(config.corners):
             if view == "side" and across[c] < 0 and config.kind == "full":
                 continue  # the side view shows the left wheels
@@ -90,12 +94,11 @@ def draw_body(config, x: np.ndarray, currents: np.ndarray, t: float,
                 continue  # the rear view shows the rear wheels
             p = position[c]
             wheel = 0.3 + EXAGGERATION * wheels[c]
-            body_at = 1.0 + EXAGGERATION * (heave + (-pitch if view == "side" else -roll) * p)
             if view == "side":
                 ax.add_patch(Circle((p, wheel), 0.28, color="0.15"))
             else:  # a tyre seen from behind
                 ax.add_patch(Rectangle((p - 0.11, wheel - 0.28), 0.22, 0.56, color="0.15"))
-            ax.plot([p, p], [wheel + 0.12, body_at], color="k", lw=2)
+            ax.plot([p, p], [wheel + 0.12, body_at(p)], color="k", lw=2)
             share = currents[c] / config.damper.current_range[1]
             ax.add_patch(Rectangle((p - 0.06, wheel + 0.3), 0.12, 0.45 * share,
                                    color="tab:red"))  # fmt: skip
