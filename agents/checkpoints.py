@@ -1,5 +1,5 @@
 """A training run's saved models: the checkpoints and the final model, found by their step
-counts, and a checkpoint saved on demand (an interruption)."""
+counts, loaded, and a checkpoint saved on demand (an interruption)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,21 @@ import json
 import re
 import zipfile
 from pathlib import Path
+
+#: What Stable-Baselines3 raises loading a damaged model file, or one of another algorithm.
+LOAD_ERRORS = (OSError, ValueError, KeyError, EOFError, RuntimeError, AttributeError,
+               zipfile.BadZipFile)  # fmt: skip
+
+
+def load_model(cls, path: Path, what: str = "", hint: str = "", **kwargs):
+    """``cls.load(path, **kwargs)`` (a Stable-Baselines3 algorithm's class), or a ValueError:
+    "``path`` cannot be loaded ``what`` (the error) ``hint``"."""
+    try:
+        return cls.load(path, **kwargs)
+    except LOAD_ERRORS as error:
+        raise ValueError(
+            f"{path} cannot be loaded{what} ({type(error).__name__}: {error}){hint}"
+        ) from None
 
 
 def saved_steps(model: Path) -> int:

@@ -9,7 +9,6 @@ and acts deterministically.
 from __future__ import annotations
 
 import pickle
-import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +16,7 @@ import numpy as np
 import yaml
 
 from mr_suspension_env.agents import SHIPPED
+from mr_suspension_env.agents.checkpoints import load_model
 from mr_suspension_env.controllers.evaluate import Policy
 
 
@@ -79,15 +79,9 @@ def load(path: str | Path) -> tuple[AgentPredictor, dict[str, Any]]:
         raise ValueError(
             f"{config_file} is not a run configuration with an algo ({error})"
         ) from None
-    try:
-        model = algorithm_class(algo).load(model_file, device="cpu")
-    except (OSError, ValueError, KeyError, EOFError, RuntimeError, AttributeError,
-            zipfile.BadZipFile) as error:  # fmt: skip
-        # a model of another algorithm than config.yaml names fails here too
-        raise ValueError(
-            f"{model_file} cannot be loaded as the {algo} model {config_file.name} names "
-            f"({type(error).__name__}: {error})"
-        ) from None
+    # a model of another algorithm than config.yaml names fails here too
+    named = f" as the {algo} model {config_file.name} names"
+    model = load_model(algorithm_class(algo), model_file, what=named, device="cpu")
     normalizer = None
     stats = run / "vecnormalize.pkl"
     if (config.get("hyperparams") or {}).get("normalize") is not None and not stats.exists():

@@ -35,7 +35,6 @@ import platform
 import signal
 import sys
 import threading
-import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -43,7 +42,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from mr_suspension_env.agents.checkpoints import has_model, latest_checkpoint, save_checkpoint
+from mr_suspension_env.agents.checkpoints import (
+    has_model,
+    latest_checkpoint,
+    load_model,
+    save_checkpoint,
+)
 from mr_suspension_env.agents.config import (
     action_noise,
     load_hyperparams,
@@ -56,7 +60,8 @@ from mr_suspension_env.agents.evaluation import (
     benchmark_eval_callback,
     learning_curve,
 )
-from mr_suspension_env.fingerprint import car_fingerprint, provenance
+from mr_suspension_env.agents.resume import check_unchanged, resumed_config
+from mr_suspension_env.fingerprint import provenance
 
 
 def algorithm_class(algo: str):
@@ -152,8 +157,8 @@ def train(
         torch.set_num_threads(threads)
     intervals, requested = dict(INTERVALS), timesteps
     if resume is not None:
-        run, config = Path(resume), _resumed(Path(resume), algo)
-        _check_unchanged(run, config, seed, env_kwargs, hyperparams)
+        run, config = Path(resume), resumed_config(Path(resume), algo)
+        check_unchanged(run, config, seed, env_kwargs, hyperparams)
         params = dict(config["hyperparams"])
         params["policy_kwargs"] = read_expression("policy_kwargs", params.get("policy_kwargs"))
         env_kwargs, seed = config["env_kwargs"], config["seed"]
@@ -284,58 +289,14 @@ def _model(algo, policy, params, train_env, seed, run, checkpoint, noise):
             params["action_noise"] = noise
         return cls(policy, train_env, seed=seed, verbose=0, tensorboard_log=tensorboard,
                    device="cpu", **read_schedules(params))  # fmt: skip
-    try:
-        model = cls.load(model_path, env=train_env, tensorboard_log=tensorboard, device="cpu")
-    except (OSError, ValueError, KeyError, EOFError, RuntimeError, AttributeError,
-            zipfile.BadZipFile) as error:  # fmt: skip
-        raise ValueError(
-            f"{model_path} cannot be loaded ({type(error).__name__}: {error}); it is damaged: "
-            "delete it to resume from an earlier checkpoint"
-        ) from None
+    model = load_model(cls, model_path, hint="; it is damaged: delete it to resume from an "
+                       "earlier checkpoint", env=train_env, tensorboard_log=tensorboard,
+                       device="cpu")  # fmt: skip
     if buffer is not None:
         model.load_replay_buffer(buffer)
     elif algo != "ppo":
         print(f"resuming {run} without a saved replay buffer: it starts empty", file=sys.stderr)
     return model
-
-
-def _resumed(run: Path, algo: str) -> dict[str, Any]:
-    """The configuration of the run to resume, checked."""
-    if not (run / "config.yaml").is_file():
-        raise FileNotFoundError(f"--resume {run}: not a run folder of mr-suspension train")
-    try:
-        config = yaml.safe_load((run / "config.yaml").read_text())
-    except yaml.YAMLError as error:
-        raise ValueError(f"{run}/config.yaml cannot be read ({error})") from None
-    lacking = [key for key in ("algo", "timesteps", "seed", "env_kwargs", "hyperparams")
-               if not isinstance(config, dict) or key not in config]  # fmt: skip
-    if lacking:
-        raise ValueError(f"{run}/config.yaml is not a run's configuration: it lacks {lacking}")
-    if config["algo"] != algo:
-        raise ValueError(f"{run} was trained with {config['algo']}, not {algo}")
-    return config
-
-
-def _check_unchanged(run: Path, config: dict, seed, env_kwargs, hyperparams) -> None:
-    """Refuse what a resume cannot change: a seed or environment other than the run's, and
-    another hyper-parameter file."""
-    changed = []
-    if seed is not None and seed != config["seed"]:
-        changed.append(f"--seed {seed} (the run's: {config['seed']})")
-    if env_kwargs is not None and dict(env_kwargs) != dict(config["env_kwargs"]):
-        changed.append(f"--env-kwargs {dict(env_kwargs)} (the run's: {config['env_kwargs']})")
-    if hyperparams is not None:
-        changed.append(f"--hyperparams {hyperparams} (the run keeps its own)")
-    engine, today = (
-        config.get("fingerprint"),
-        car_fingerprint(config["env_kwargs"].get("car", "quarter")),
-    )
-    if engine is not None and engine != today:
-        raise ValueError(f"{run} was trained on the engine of fingerprint {engine}, not on this "
-                         f"one's ({today}): start a new run (--out)")  # fmt: skip
-    if changed:
-        raise ValueError(f"--resume {run} continues the run as it began; leave out "
-                         f"{', '.join(changed)}, or start a new run with --out")  # fmt: skip
 
 
 def _callbacks(run, eval_env, cars, eval_freq, n_eval, checkpoint_freq, save_replay_buffer,

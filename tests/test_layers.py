@@ -51,6 +51,7 @@ OPTIONAL = (
     "mr_suspension_env.dampers.anfis_training",
     "mr_suspension_env.agents.config",
     "mr_suspension_env.agents.train",
+    "mr_suspension_env.agents.resume",
     "mr_suspension_env.agents.policy",
     "mr_suspension_env.agents.vec_env",
     "mr_suspension_env.agents.sweep",
