@@ -70,9 +70,10 @@ def quiet_and_loaded(
     return out
 
 
-def compare_quick(folder: str) -> list[str]:
-    return [sys.executable, "-m", "mr_suspension_env.cli", "compare", "--quick", "--out",
-            os.path.join(folder, "out")]  # fmt: skip
+def compare_command(folder: str, quick: bool = True) -> list[str]:
+    """``mr-suspension compare`` (``--quick``) into ``folder``/out, in a fresh interpreter."""
+    return [sys.executable, "-m", "mr_suspension_env.cli", "compare", "--out",
+            os.path.join(folder, "out"), *(["--quick"] if quick else [])]  # fmt: skip
 
 
 def main() -> None:
@@ -86,7 +87,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
-        command = args.command or compare_quick(folder)
+        command = args.command or compare_command(folder)
         print(json.dumps(quiet_and_loaded(command, args.busy, args.repeats), indent=1))
 
 

@@ -47,7 +47,7 @@ import gymnasium as gym
 import numpy as np
 
 import mr_suspension_env  # noqa: F401
-from speed.loaded import compare_quick, quiet_and_loaded
+from speed.loaded import compare_command, quiet_and_loaded, timed
 
 
 def spread(values: list[float]) -> dict[str, float]:
@@ -197,11 +197,7 @@ def compare_wall(quick: bool, cold: bool) -> float:
     with tempfile.TemporaryDirectory() as folder:
         if cold:
             env["MR_SUSPENSION_ENV_CACHE"] = str(Path(folder) / "cache")
-        command = [sys.executable, "-m", "mr_suspension_env.cli", "compare", "--out",
-                   str(Path(folder) / "out"), *(["--quick"] if quick else [])]  # fmt: skip
-        start = time.perf_counter()
-        subprocess.run(command, env=env, capture_output=True, check=True)
-        return time.perf_counter() - start
+        return timed(compare_command(folder, quick), env)["wall [s]"]
 
 
 def compare_times(quick_only: bool, repeats: int) -> dict:
@@ -315,7 +311,7 @@ def main() -> None:
         ),
     }
     with tempfile.TemporaryDirectory() as folder:  # after the rest: nothing else running
-        report["loaded"] = quiet_and_loaded(compare_quick(folder), busy=4)
+        report["loaded"] = quiet_and_loaded(compare_command(folder), busy=4)
     if not quick:
         from speed.compile import cold_compile
 
