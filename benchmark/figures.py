@@ -216,10 +216,9 @@ def transmissibility(result: Result, path: Path) -> dict[str, Path]:
     return _save(fig, path)
 
 
-def highlighted(result: Result) -> list[str]:
+def highlighted(result: Result, scenario: Any) -> list[str]:
     """The bump's highlighted policies: the best classical law and the best MPC (the least
-    peak body acceleration over the bump), every agent and the bound of comfort."""
-    scenario = next(s for s in result.scenarios if not s.random)
+    peak body acceleration over the event ``scenario``), every agent and the comfort bound."""
     table = result.metrics[scenario.name]
     out = []
     for group in ("classical", "MPC"):
@@ -236,7 +235,8 @@ def bump(result: Result, path: Path) -> dict[str, Path]:
     the event, 0 A and the :func:`highlighted` policies in colour, the rest faint."""
     plt = _pyplot()
     times, series = result.bump
-    look, bold = styles(result), highlighted(result)
+    scenario = next(s for s in result.scenarios if not s.random)
+    look, bold = styles(result), highlighted(result, scenario)
     with plt.rc_context(STYLE):
         fig, (whole, zoom) = plt.subplots(1, 2, figsize=(12, 4.4), width_ratios=(3, 2))
         for p in _ends_and_others(result):
@@ -252,7 +252,6 @@ def bump(result: Result, path: Path) -> dict[str, Path]:
                 ax.plot(times, series[p.name], label=p.name if p.kind == "passive" or
                         p.name in bold else None, **style)  # fmt: skip
         zoom.plot([], [], color="0.75", lw=0.8, label="the other policies")
-        scenario = next(s for s in result.scenarios if not s.random)
         reference = np.abs(series[result.reference])
         loud = np.flatnonzero(reference > 0.05 * reference.max())
         start = times[loud[0]] if loud.size else times[0]
