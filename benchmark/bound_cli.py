@@ -20,7 +20,7 @@ import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from tqdm import tqdm
@@ -100,9 +100,19 @@ def _stop(signum: int, frame: Any) -> None:
     raise Stopped
 
 
-def _plan(args: argparse.Namespace) -> tuple[Path, list[tuple[Scenario, dict, Path]]]:
-    """The output folder (probed) and, per scenario, its settings and file; every check that
-    can fail is made here, before any road is optimised."""
+class Planned(NamedTuple):
+    """A scenario of the run: its configuration, its file and the file's content so far."""
+
+    scenario: Scenario
+    config: Any
+    path: Path
+    meta: dict
+    commands: dict[str, np.ndarray]
+
+
+def _plan(args: argparse.Namespace) -> tuple[Path, list[Planned]]:
+    """The output folder (probed) and every scenario's plan; every check that can fail is
+    made here, before any road is optimised."""
     scenarios = parse_scenarios(names(args.scenarios), args.episode_length)
     body = [s.name for s in scenarios if s.car != "quarter"]
     if body:
@@ -114,23 +124,21 @@ def _plan(args: argparse.Namespace) -> tuple[Path, list[tuple[Scenario, dict, Pa
         config = make_config(damper=args.damper, vehicle=args.vehicle, **scenario.env_kwargs())
         bound.Ride.check(config)
         path = out / file_name(scenario)
-        if path.exists():
-            if not path.is_file():
-                raise ValueError(f"{path} is in the way of the bound file: move it")
-            try:
-                load(path)
-            except ValueError as error:
-                raise ValueError(f"{error}: move it or choose another --out") from None
-        plan.append((scenario, settings(scenario, args.damper, args.vehicle, args.iterations),
-                     path))  # fmt: skip
+        if path.exists() and not path.is_file():
+            raise ValueError(f"{path} is in the way of the bound file: move it")
+        wanted = settings(scenario, args.damper, args.vehicle, args.iterations)
+        plan.append(Planned(scenario, config, path, *_held(path, wanted)))
     return out, plan
 
 
 def _held(path: Path, wanted: dict) -> tuple[dict, dict[str, np.ndarray]]:
     """The file's settings and commands if it holds roads of the ``wanted`` settings, else an
-    empty file of them (saying so when it replaces one)."""
+    empty file of them (saying so when it replaces one); a damaged file is a ValueError."""
     if path.is_file():
-        meta, commands = load(path)
+        try:
+            meta, commands = load(path)
+        except ValueError as error:
+            raise ValueError(f"{error}: move it or choose another --out") from None
         # a file of all roads in one problem (the recorded bounds before format 2 came this
         # way) is not extended with roads optimised one at a time
         if "optimised" not in meta and all(meta[key] == wanted[key] for key in KEYS):
@@ -175,36 +183,33 @@ def run_bound(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    files = {path: _held(path, wanted) for _, wanted, path in plan}
-    todo = [(scenario, path, seed) for scenario, _, path in plan for seed in seeds
-            if seed not in files[path][0]["seeds"]]  # fmt: skip
+    todo = [(planned, seed) for planned in plan for seed in seeds
+            if seed not in planned.meta["seeds"]]  # fmt: skip
     previous = signal.signal(signal.SIGTERM, _stop)
     started = time.perf_counter()
     try:
         with tqdm(total=len(todo), unit=" roads", desc="bound", file=sys.stderr,
                   disable=args.no_progress) as bar:  # fmt: skip
-            for scenario, path, seed in todo:
+            for planned, seed in todo:
+                scenario, config = planned.scenario, planned.config
                 bar.set_postfix_str(f"{scenario.name}, seed {seed}")
-                config = make_config(damper=args.damper, vehicle=args.vehicle,
-                                     **scenario.env_kwargs())  # fmt: skip
                 ride = bound.Ride(config, [seed])
                 found = {g: bound.optimise(config, [seed], g, args.iterations, ride=ride)
                          for g in GOALS}  # fmt: skip
                 passive = passive_figures(scenario, [seed], args.damper, args.vehicle)[0]
-                meta, commands = files[path]
-                _add_road(meta, commands, seed, passive, found)
-                write(path, meta, commands)
+                _add_road(planned.meta, planned.commands, seed, passive, found)
+                write(planned.path, planned.meta, planned.commands)
                 bar.update()
     except (KeyboardInterrupt, Stopped):
         # what is on the disk (a road interrupted while it was written is not)
-        done = sum(len(load(path)[0]["seeds"]) for path in files if path.is_file())
+        done = sum(len(load(p.path)[0]["seeds"]) for p in plan if p.path.is_file())
         print(f"\ninterrupted: the {done} roads finished are in {out}; the same command "
               f"continues:\n  {_command(args)}", file=sys.stderr)  # fmt: skip
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
-    for scenario, _, path in plan:
-        meta = files[path][0]
+    for planned in plan:
+        meta = planned.meta
         rows = [meta["seeds"].index(s) for s in seeds]
         parts = []
         for goal in GOALS:
@@ -212,6 +217,6 @@ def run_bound(args: argparse.Namespace) -> int:
             means = [np.mean(np.asarray(change[f])[rows]) for f in bound.FIGURES]
             parts.append(f"{goal}: a_w {means[0]:+.1f} %, deflection {means[1]:+.1f} %, "
                          f"tyre load {means[2]:+.1f} %")  # fmt: skip
-        print(f"{scenario.name}: {'; '.join(parts)} -> {path}")
+        print(f"{planned.scenario.name}: {'; '.join(parts)} -> {planned.path}")
     print(f"took {time.perf_counter() - started:.0f} s")
     return 0
