@@ -26,7 +26,6 @@ from mr_suspension_env.base.arguments import count
 from mr_suspension_env.base.version import package_version
 from mr_suspension_env.benchmark.bound_cli import add_bound
 from mr_suspension_env.benchmark.cli import add_compare
-from mr_suspension_env.dampers.anfis_data import SAMPLE_DATA
 
 
 def _mf_counts(text: str) -> tuple[int, ...]:
@@ -119,7 +118,7 @@ def fit_anfis(args: argparse.Namespace) -> int:
     except ImportError as error:  # torch missing
         print(f"fit-anfis needs torch: pip install torch==2.13.0 ({error})", file=sys.stderr)
         return 2
-    path = Path(str(SAMPLE_DATA)) if args.data == "sample" else args.data
+    path = Path(str(anfis_training.SAMPLE_DATA)) if args.data == "sample" else args.data
     try:
         data = anfis_training.read_test_data(path, args.velocity_cutoff)
     except anfis_training.DamperDataError as error:

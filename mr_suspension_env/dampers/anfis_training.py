@@ -35,6 +35,7 @@ import torch
 from mr_suspension_env.dampers.anfis import DAMPER_INPUTS, AnfisDamper, AnfisInput, AnfisNetwork
 from mr_suspension_env.dampers.anfis_data import (
     CURRENT_TOLERANCE,
+    SAMPLE_DATA,
     DamperDataError,
     DamperTestData,
     differentiate,
@@ -298,6 +299,7 @@ def check_writable(path: str | Path) -> None:
 
 
 __all__ = [
+    "SAMPLE_DATA",
     "DamperDataError",
     "DamperTestData",
     "TorchAnfis",
