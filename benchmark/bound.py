@@ -19,6 +19,11 @@ It is a local optimum: a lower bound on what the damper allows, not a proof of t
 
 ``compare`` replays the recorded commands (:class:`Replay`) in the environment with the other
 policies, on the same roads, so the bound's figures in its tables are the environment's.
+On the half and full car (:class:`BodyRide`) the commands are every damper's, and the problems
+hold more figures: ``comfort`` minimises a_w at the seat with the pitch and roll (We-weighted
+RMS) and each corner's deflection and tyre load no worse than at 0 A; ``deflection`` minimises
+the RMS deflection over the corners with a_w, pitch, roll and each corner's tyre load no worse.
+
 Dampers without internal states only (the ANFIS and the linear model).
 """
 
@@ -31,9 +36,11 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium.utils import seeding
 
+from mr_suspension_env.controllers.body_commanded import BodyCommandedRide
 from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
+from mr_suspension_env.engine.body_adjoint import DEFLECTION, PITCH, ROLL, SEAT, TYRE
 from mr_suspension_env.envs.spec import EnvConfig
-from mr_suspension_env.metrics import weighted_acceleration
+from mr_suspension_env.metrics import we_filter, weighted_acceleration, wk_filter
 
 #: The problems: the figure each minimises; the other two are held at 0 A's.
 GOALS = {"comfort": "weighted_rms", "deflection": "deflection_rms"}
@@ -49,6 +56,9 @@ class Ride:
     """The episode figures of command sequences on the known roads of ``seeds`` (the roads
     cars of an environment of ``config`` reset with those seeds drive), and their gradient
     with respect to the commands."""
+
+    #: the figures of :meth:`figures`, in order
+    names = FIGURES
 
     def __init__(self, config: EnvConfig, seeds: Sequence[int]) -> None:
         self.check(config)
@@ -66,6 +76,10 @@ class Ride:
     def shape(self) -> tuple[int, int]:
         """(roads, periods): the shape of a command array."""
         return len(self.seeds), self.config.max_steps
+
+    def held(self, goal: str) -> np.ndarray:
+        """Which figures problem ``goal`` holds at 0 A's (all but its own)."""
+        return np.array([name != GOALS[goal] for name in self.names])
 
     def run(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The samples (roads, 3, steps: a_s, deflection, tyre load) and the stage derivatives
@@ -109,6 +123,105 @@ class Ride:
         return value, self.ride.gradient(jac, weights)
 
 
+class BodyRide:
+    """:class:`Ride` for a half or full car: the figures (:attr:`names`) and gradients of
+    every damper's command sequences (roads, periods, corners) on the known roads of
+    ``seeds``."""
+
+    def __init__(self, config, seeds: Sequence[int]) -> None:
+        self.check(config)
+        self.config, self.seeds = config, [int(s) for s in seeds]
+        self.ride = BodyCommandedRide(config)
+        self.corners = config.corners
+        self.road_z, self.road_v = self.ride.road_stages(self.seeds)
+        self._start = np.zeros((len(self.seeds), self.ride.start_size))  # at rest, coils off
+        h = self.ride.h
+        self._wk, self._we = wk_filter(1.0 / h), we_filter(1.0 / h)
+        rotations = ("pitch_weighted_rms", "roll_weighted_rms")[: 2 if self.corners == 4 else 1]
+        #: the headline figures, the rotations (a half car has no roll), then each corner's
+        #: deflection and tyre load RMS
+        self.names = (*FIGURES, *rotations,
+                      *(f"deflection_rms_{c}" for c in config.corner_names),
+                      *(f"dynamic_tyre_load_rms_{c}" for c in config.corner_names))  # fmt: skip
+
+    @staticmethod
+    def check(config) -> None:
+        CommandedRide.check(config, "the clairvoyant bound")
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(roads, periods, corners): the shape of a command array."""
+        return len(self.seeds), self.config.max_steps, self.corners
+
+    def held(self, goal: str) -> np.ndarray:
+        """Which figures problem ``goal`` holds at 0 A's: the rotations and each corner's
+        deflection and tyre load for comfort; a_w, the rotations and each corner's tyre load
+        for the deflection."""
+        if goal == "comfort":
+            return np.array([n not in FIGURES for n in self.names])
+        kept = ("weighted_rms", "pitch", "roll", "dynamic_tyre_load_rms_")
+        return np.array([n.startswith(kept) for n in self.names])
+
+    def run(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if np.shape(commands) != self.shape:
+            raise ValueError(f"commands must have shape {self.shape}; got {np.shape(commands)}")
+        return self.ride.run(commands, self._start, self.road_z, self.road_v)
+
+    def figures(self, commands: np.ndarray) -> np.ndarray:
+        """(roads, len(names)): :attr:`names` of each road under ``commands``."""
+        return self._figures(self.run(commands)[0])[0]
+
+    def _signals(self, samples: np.ndarray) -> list[tuple[np.ndarray, str]]:
+        """The signals whose RMS are the figures after the first three: the weighted seat,
+        pitch (and roll) accelerations, each corner's deflection and dynamic tyre load."""
+        from scipy import signal
+
+        c, static = self.corners, self.ride.static_load[None, :, None]
+        out = [(signal.sosfilt(self._wk, samples[:, SEAT], axis=-1), "wk"),
+               (signal.sosfilt(self._we, samples[:, PITCH], axis=-1), "we")]  # fmt: skip
+        if c == 4:
+            out.append((signal.sosfilt(self._we, samples[:, ROLL], axis=-1), "we"))
+        return (
+            out,
+            samples[:, DEFLECTION : DEFLECTION + c],
+            (samples[:, TYRE : TYRE + c] - static) / static,
+        )
+
+    def _figures(self, samples: np.ndarray):
+        weighted, deflection, tyre = self._signals(samples)
+        rms = lambda x: np.sqrt(np.mean(x**2, axis=-1))  # noqa: E731
+        d_c, t_c = rms(deflection), rms(tyre)  # (roads, corners)
+        figures = np.column_stack([rms(weighted[0][0]), np.sqrt(np.mean(d_c**2, axis=1)),
+                                   np.sqrt(np.mean(t_c**2, axis=1)),
+                                   *(rms(w) for w, _ in weighted[1:]), d_c, t_c])  # fmt: skip
+        return figures, (weighted, deflection, tyre)
+
+    def value_and_gradient(self, commands: np.ndarray, objective):
+        """``objective(figures)`` -> (value, d value / d figures) and the gradient of the value
+        with respect to ``commands`` (roads, periods, corners)."""
+        from scipy import signal
+
+        samples, jac = self.run(commands)
+        figures, (weighted, deflection, tyre) = self._figures(samples)
+        value, g = objective(figures)
+        count, c = samples.shape[2], self.corners
+        weights = np.zeros(samples.shape)
+        filters = {"wk": self._wk, "we": self._we}
+        columns = [0, *range(3, 3 + len(weighted) - 1)]  # a_w, then the rotations
+        for (w, kind), col, row in zip(weighted, columns, (SEAT, PITCH, ROLL), strict=False):
+            # the transpose of the causal filter is the filter run backwards
+            back = signal.sosfilt(filters[kind], w[:, ::-1], axis=-1)[:, ::-1]
+            weights[:, row] = g[:, col : col + 1] * back / (count * figures[:, col : col + 1])
+        first = 3 + len(weighted) - 1
+        d_c, t_c = figures[:, first : first + c], figures[:, first + c : first + 2 * c]
+        per_d = g[:, first : first + c] / d_c + g[:, 1:2] / (c * figures[:, 1:2])
+        per_t = g[:, first + c : first + 2 * c] / t_c + g[:, 2:3] / (c * figures[:, 2:3])
+        weights[:, DEFLECTION : DEFLECTION + c] = per_d[..., None] * deflection / count
+        static = self.ride.static_load[None, :, None]
+        weights[:, TYRE : TYRE + c] = per_t[..., None] * tyre / (count * static)
+        return value, self.ride.gradient(jac, weights)
+
+
 def road_stages(
     config: EnvConfig, offsets: np.ndarray, seeds: Sequence[int]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -139,6 +252,7 @@ class Bound:
     passive: np.ndarray  # (roads, 3), at 0 A
     evaluations: int
     seconds: float
+    names: tuple[str, ...] = FIGURES  # the figures' names
 
     def change(self) -> np.ndarray:
         """(roads, 3): each figure's relative change against 0 A."""
@@ -150,22 +264,27 @@ class Bound:
         return {
             "evaluations": self.evaluations,
             "seconds": round(self.seconds, 1),
-            "change_pct": {f: [round(c, 3) for c in change[:, k]] for k, f in enumerate(FIGURES)},
+            "change_pct": {
+                f: [round(c, 3) for c in change[:, k]] for k, f in enumerate(self.names)
+            },
         }
 
 
-def objective(goal: str, passive: np.ndarray, penalty: float):
-    """The penalised problem ``goal`` as a function of the figures (roads, 3): the sum over
-    roads of the goal's figure relative to 0 A's, plus ``penalty`` times the squared relative
-    excess of each held figure over 0 A's; returns (value, d value / d figures)."""
+def objective(goal: str, passive: np.ndarray, penalty: float, held: np.ndarray | None = None,
+              names: Sequence[str] = FIGURES):  # fmt: skip
+    """The penalised problem ``goal`` as a function of the figures (roads, len(names)): the sum
+    over roads of the goal's figure relative to 0 A's, plus ``penalty`` times the squared
+    relative excess of each ``held`` figure (default: all but the goal's) over 0 A's; returns
+    (value, d value / d figures)."""
     if goal not in GOALS:
         raise ValueError(f"unknown goal {goal!r}; choose from {list(GOALS)}")
-    target = FIGURES.index(GOALS[goal])
+    target = list(names).index(GOALS[goal])
+    if held is None:
+        held = np.arange(len(names)) != target
 
     def value(figures: np.ndarray) -> tuple[float, np.ndarray]:
         ratio = figures / passive
-        excess = np.maximum(ratio - 1.0, 0.0)
-        excess[:, target] = 0.0
+        excess = np.where(held, np.maximum(ratio - 1.0, 0.0), 0.0)
         total = ratio[:, target].sum() + penalty * np.sum(excess**2)
         grad = 2.0 * penalty * excess / passive
         grad[:, target] = 1.0 / passive[:, target]
@@ -180,21 +299,23 @@ def optimise(
     goal: str,
     iterations: int = ITERATIONS,
     penalties: Sequence[float] = PENALTIES,
-    ride: Ride | None = None,
+    ride: Ride | BodyRide | None = None,
 ) -> Bound:
     """The clairvoyant commands of problem ``goal`` (:data:`GOALS`) on the roads of ``seeds``:
     L-BFGS-B from the least current (0 A), one round of at most ``iterations`` per penalty
-    weight; the held figures are those of the least current."""
+    weight; the held figures are those of the least current. ``ride`` (default: the quarter
+    car's :class:`Ride`, or a :class:`BodyRide` for a half or full car's configuration) may be
+    given to share its roads between the problems."""
     from scipy import optimize
 
     started = time.perf_counter()
-    ride = ride or Ride(config, seeds)
+    ride = ride or (BodyRide if hasattr(config, "corners") else Ride)(config, seeds)
     lo, hi = config.damper.current_range
     commands = np.full(ride.shape, float(lo))
     passive = ride.figures(commands)
     evaluations = 0
     for penalty in penalties:
-        problem = objective(goal, passive, penalty)
+        problem = objective(goal, passive, penalty, ride.held(goal), ride.names)
 
         def fun(flat: np.ndarray, problem=problem) -> tuple[float, np.ndarray]:
             value, grad = ride.value_and_gradient(flat.reshape(ride.shape), problem)
@@ -219,4 +340,5 @@ def optimise(
         passive,
         evaluations,
         time.perf_counter() - started,
+        tuple(ride.names),
     )

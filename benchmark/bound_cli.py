@@ -1,9 +1,12 @@
 """``mr-suspension bound``: compute the clairvoyant bounds that ``compare`` replays.
 
     mr-suspension bound [--scenarios C@20,B@30,D@10,bump@10] [--seeds 16] [--out DIR] ...
+    mr-suspension bound --scenarios full:C@20,half:C@20 --address --cpus 2
 
 Each road seed is optimised on its own (its problem does not share anything with the other
-roads') and written into its scenario's file as soon as it is done, atomically; a run
+roads'), here one after another or, with ``--address``, as Ray tasks (a Ray started on this
+machine with ``--cpus`` CPUs, or the cluster at ``--address auto`` or ``HOST:PORT``, as
+``sweep`` runs), and written into its scenario's file as soon as it is done, atomically; a run
 interrupted by Ctrl-C or SIGTERM keeps every finished road and exits 130, and the same
 command run again skips the roads its files already hold for the same settings
 (:data:`~mr_suspension_env.benchmark.bounds.KEYS`), so an interrupted run resumed gives the
@@ -15,6 +18,7 @@ once would each write the roads they know of, and the last one's file stands.
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import signal
 import sys
@@ -31,9 +35,11 @@ from mr_suspension_env.benchmark.bounds import (
     FORMAT,
     GOALS,
     KEYS,
+    commands_shape,
     file_name,
     load,
     passive_figures,
+    scenario_config,
     settings,
     write,
 )
@@ -44,7 +50,9 @@ from mr_suspension_env.benchmark.protocol import (
     Scenario,
     parse_scenarios,
 )
-from mr_suspension_env.envs.spec import make_config
+
+#: ``--address`` without a value: a Ray started on this machine.
+LOCAL = "local"
 
 BOUND_HELP = """\
 Compute the clairvoyant bound of each scenario: for every road seed the command sequence that
@@ -63,8 +71,8 @@ def add_bound(commands: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     cmd.add_argument("--scenarios", default=",".join(SCENARIOS),
-                     help="ROAD@SPEED, comma-separated, the quarter car's (default "
-                          f"{','.join(SCENARIOS)})")  # fmt: skip
+                     help="ROAD@SPEED, comma-separated; half: or full: before the road puts it "
+                          f"on the half or full car (default {','.join(SCENARIOS)})")  # fmt: skip
     cmd.add_argument("--seeds", type=count("--seeds", 1, MOST_SEEDS), default=16,
                      help=f"road seeds, 1 to {MOST_SEEDS} (16)")  # fmt: skip
     cmd.add_argument(
@@ -88,6 +96,12 @@ def add_bound(commands: argparse._SubParsersAction) -> None:
         help=f"L-BFGS-B iterations per penalty round ({bound.ITERATIONS})",
     )
     cmd.add_argument("--out", default="bounds", help="output folder (default ./bounds)")
+    cmd.add_argument("--address", nargs="?", const=LOCAL, default=None,
+                     help="the roads as Ray tasks: alone, on a Ray started on this machine "
+                          "(--cpus); with auto or HOST:PORT, on that Ray cluster (every node "
+                          "needs the package; the files are written here)")  # fmt: skip
+    cmd.add_argument("--cpus", type=count("--cpus", 1), default=None,
+                     help="CPUs of the local Ray of --address (default: all)")  # fmt: skip
     cmd.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmd.set_defaults(run=run_bound)
 
@@ -114,14 +128,10 @@ def _plan(args: argparse.Namespace) -> tuple[Path, list[Planned]]:
     """The output folder (probed) and every scenario's plan; every check that can fail is
     made here, before any road is optimised."""
     scenarios = parse_scenarios(names(args.scenarios), args.episode_length)
-    body = [s.name for s in scenarios if s.car != "quarter"]
-    if body:
-        raise ValueError(f"the clairvoyant bound is the quarter car's; {', '.join(body)} is "
-                         "not (name its road without the car)")  # fmt: skip
     out = output_folder(args.out)
     plan = []
     for scenario in scenarios:
-        config = make_config(damper=args.damper, vehicle=args.vehicle, **scenario.env_kwargs())
+        config = scenario_config(scenario, args.damper, args.vehicle)
         bound.Ride.check(config)
         path = out / file_name(scenario)
         if path.exists() and not path.is_file():
@@ -146,7 +156,8 @@ def _held(path: Path, wanted: dict) -> tuple[dict, dict[str, np.ndarray]]:
         print(f"note: {path} holds a bound of other settings (or of all its roads in one "
               "problem); it will be replaced", file=sys.stderr)  # fmt: skip
     periods = round(wanted["episode_length_s"] / wanted["control_period"])
-    empty = {goal: np.zeros((0, periods), dtype=np.float32) for goal in GOALS}
+    shape = commands_shape(wanted["scenario"], 0, periods)
+    empty = {goal: np.zeros(shape, dtype=np.float32) for goal in GOALS}
     meta = {"format": FORMAT, **wanted, "seeds": [], "passive": [],
             "goals": {goal: {"evaluations": [], "change_pct": {}} for goal in GOALS}}  # fmt: skip
     return meta, empty
@@ -162,7 +173,7 @@ def _add_road(meta: dict, commands: dict, seed: int, passive: np.ndarray, found:
         commands[goal] = np.insert(commands[goal], at, result.commands[0], axis=0)
         summary = meta["goals"][goal]
         summary["evaluations"].insert(at, result.evaluations)
-        for k, figure in enumerate(bound.FIGURES):
+        for k, figure in enumerate(result.names):
             change = round(float(100 * result.change()[0, k]), 3)
             summary["change_pct"].setdefault(figure, []).insert(at, change)
 
@@ -171,9 +182,48 @@ def _command(args: argparse.Namespace) -> str:
     """The command line of this run, every option spelled out."""
     options = ("scenarios", "seeds", "first_seed", "episode_length", "damper", "vehicle",
                "iterations", "out")  # fmt: skip
-    return "mr-suspension bound " + " ".join(
-        f"--{name.replace('_', '-')} {shlex.quote(str(getattr(args, name)))}" for name in options
-    )
+    words = [f"--{name.replace('_', '-')} {shlex.quote(str(getattr(args, name)))}"
+             for name in options]  # fmt: skip
+    if args.address is not None:
+        words.append("--address" + ("" if args.address == LOCAL else f" {args.address}"))
+    if args.cpus is not None:
+        words.append(f"--cpus {args.cpus}")
+    return "mr-suspension bound " + " ".join(words)
+
+
+def solve_road(scenario: Scenario, damper: str, vehicle: str, iterations: int,
+               seed: int) -> tuple[Scenario, int, np.ndarray, dict[str, bound.Bound]]:  # fmt: skip
+    """One road's bound: both problems optimised on the road of ``seed`` and its 0 A figures
+    in the environment (a Ray task with ``--address``: it depends on its arguments only)."""
+    config = scenario_config(scenario, damper, vehicle)
+    ride = (bound.Ride if scenario.car == "quarter" else bound.BodyRide)(config, [seed])
+    found = {g: bound.optimise(config, [seed], g, iterations, ride=ride) for g in GOALS}
+    return scenario, seed, passive_figures(scenario, [seed], damper, vehicle)[0], found
+
+
+def _solved(args: argparse.Namespace, todo: list[tuple[Planned, int]]):
+    """Each road's :func:`solve_road`, as it is done: one after another here, or as Ray tasks
+    (``--address``) in the order they finish."""
+    options = (args.damper, args.vehicle, args.iterations)
+    if args.address is None:
+        for planned, seed in todo:
+            yield solve_road(planned.scenario, *options, seed)
+        return
+    import ray
+
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    if args.address == LOCAL:
+        ray.init(num_cpus=args.cpus, include_dashboard=False, configure_logging=False)
+    else:
+        ray.init(address=args.address, configure_logging=False)
+    try:
+        task = ray.remote(num_cpus=1)(solve_road)
+        pending = [task.remote(planned.scenario, *options, seed) for planned, seed in todo]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        ray.shutdown()  # a task still running is stopped with its Ray
 
 
 def run_bound(args: argparse.Namespace) -> int:
@@ -185,18 +235,15 @@ def run_bound(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     todo = [(planned, seed) for planned in plan for seed in seeds
             if seed not in planned.meta["seeds"]]  # fmt: skip
+    by_name = {planned.scenario.name: planned for planned in plan}
     previous = signal.signal(signal.SIGTERM, _stop)
     started = time.perf_counter()
     try:
         with tqdm(total=len(todo), unit=" roads", desc="bound", file=sys.stderr,
                   disable=args.no_progress) as bar:  # fmt: skip
-            for planned, seed in todo:
-                scenario, config = planned.scenario, planned.config
+            for scenario, seed, passive, found in _solved(args, todo):
+                planned = by_name[scenario.name]
                 bar.set_postfix_str(f"{scenario.name}, seed {seed}")
-                ride = bound.Ride(config, [seed])
-                found = {g: bound.optimise(config, [seed], g, args.iterations, ride=ride)
-                         for g in GOALS}  # fmt: skip
-                passive = passive_figures(scenario, [seed], args.damper, args.vehicle)[0]
                 _add_road(planned.meta, planned.commands, seed, passive, found)
                 write(planned.path, planned.meta, planned.commands)
                 bar.update()

@@ -35,10 +35,12 @@ import numpy as np
 
 from mr_suspension_env.benchmark import bound
 from mr_suspension_env.benchmark.protocol import Scenario
-from mr_suspension_env.controllers.base import Controller, Readings
+from mr_suspension_env.controllers.base import Controller, Readings, as_action
+from mr_suspension_env.controllers.corners import body_config
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
 from mr_suspension_env.dampers.base import COIL_RANGE
 from mr_suspension_env.dampers.forms import BUILT_IN
+from mr_suspension_env.envs.body_spec import KINDS, make_body_config
 from mr_suspension_env.envs.spec import make_config
 from mr_suspension_env.fingerprint import car_fingerprint
 
@@ -82,9 +84,29 @@ def damper_identity(damper: str) -> str:
         raise ValueError(f"cannot read the damper parameter file {damper}: {error}") from None
 
 
+def scenario_config(scenario: Scenario, damper: str, vehicle: str):
+    """The configuration of the environment ``scenario`` runs in: the quarter car's
+    (EnvConfig) or the half or full car's (BodyCarConfig: the SUV's only)."""
+    if scenario.car == "quarter":
+        return make_config(damper=damper, vehicle=vehicle, **scenario.env_kwargs())
+    if vehicle != "suv":
+        raise ValueError(f"the half and full car are the SUV's; {scenario.name} takes no "
+                         f"--vehicle {vehicle}")  # fmt: skip
+    return make_body_config(scenario.car, damper=damper, **scenario.env_kwargs())
+
+
+def commands_shape(scenario_name: str, seeds: int, periods: int) -> tuple[int, ...]:
+    """The shape of a bound's commands: (seeds, periods) on the quarter car, (seeds, periods,
+    corners) on the half and full car (``half:`` or ``full:`` before the scenario's road)."""
+    car, colon, _ = scenario_name.partition(":")
+    if not colon:
+        return seeds, periods
+    return seeds, periods, len(KINDS[car][1])
+
+
 def settings(scenario: Scenario, damper: str, vehicle: str, iterations: int) -> dict[str, Any]:
     """The :data:`KEYS` of a bound of ``scenario`` for these options."""
-    config = make_config(damper=damper, vehicle=vehicle, **scenario.env_kwargs())
+    config = scenario_config(scenario, damper, vehicle)
     return {
         "scenario": scenario.name,
         "episode_length_s": scenario.episode_length,
@@ -92,7 +114,7 @@ def settings(scenario: Scenario, damper: str, vehicle: str, iterations: int) -> 
         "vehicle": vehicle,
         "control_period": config.control_period,
         "iterations": iterations,
-        "fingerprint": car_fingerprint("quarter"),
+        "fingerprint": car_fingerprint(scenario.car),
     }
 
 
@@ -101,10 +123,12 @@ def passive_figures(
 ) -> np.ndarray:
     """(seeds, 3): :data:`~mr_suspension_env.benchmark.bound.FIGURES` of every road at 0 A,
     driven by the environment as compare drives it."""
-    config = make_config(damper=damper, vehicle=vehicle, **scenario.env_kwargs())
-    zeros = np.zeros((len(seeds), config.max_steps))
-    policy = Policy("0 A", lambda env: Replay(env, zeros), observation=None)
-    metrics = run_policies([policy], seeds, damper=damper, vehicle=vehicle,
+    config = scenario_config(scenario, damper, vehicle)
+    shape = commands_shape(scenario.name, len(seeds), config.max_steps)
+    policy = replay_policy("0 A", scenario, np.zeros(shape), observation=None)
+    cars = {} if scenario.car == "quarter" else {"car": scenario.car}
+    options = {"vehicle": vehicle} if scenario.car == "quarter" else {}
+    metrics = run_policies([policy], seeds, damper=damper, **cars, **options,
                            **scenario.env_kwargs())[0]["0 A"]  # fmt: skip
     return np.stack([metrics[f] for f in bound.FIGURES], axis=1)
 
@@ -149,7 +173,7 @@ def load(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             raise ValueError("its seeds are not distinct integers in ascending order")
         if np.shape(meta["passive"]) != (len(seeds), len(bound.FIGURES)):
             raise ValueError("its 0 A figures are not one triple a seed")
-        shape = (len(seeds), round(length / period))
+        shape = commands_shape(str(meta["scenario"]), len(seeds), round(length / period))
         lo, hi = COIL_RANGE
         for goal, c in commands.items():
             if c.shape != shape:
@@ -207,7 +231,8 @@ def find(
 
 class Replay(Controller):
     """Open loop: car k of the batch plays ``commands[k]`` [A], one command per step (the
-    clairvoyant commands recorded for the road of its seed); it reads no observation."""
+    clairvoyant commands recorded for the road of its seed); it reads no observation. On the
+    half and full car, :class:`BodyReplay`."""
 
     def __init__(self, env: Any, commands: np.ndarray) -> None:
         super().__init__(env)
@@ -228,6 +253,39 @@ class Replay(Controller):
         return self.commands[:, self.step - 1]
 
 
+class BodyReplay:
+    """:class:`Replay` on a half or full car: car k plays ``commands[k]`` (periods, corners)
+    [A], every damper's command of each step."""
+
+    def __init__(self, env: Any, commands: np.ndarray) -> None:
+        self.config = body_config(env)
+        self.commands = np.asarray(commands, dtype=float)
+        self.step = 0
+
+    def reset(self) -> None:
+        self.step = 0
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        cars = np.shape(observation)[0]
+        if cars != self.commands.shape[0] or self.step >= self.commands.shape[1]:
+            raise ValueError(f"the replay holds {self.commands.shape[1]} steps of "
+                             f"{self.commands.shape[0]} cars; asked for step {self.step} of "
+                             f"{cars}")  # fmt: skip
+        self.step += 1
+        current = self.commands[:, self.step - 1]
+        return as_action(current, self.config.damper.current_range, self.config.action_mode), state
+
+
+def replay_policy(name: str, scenario: Scenario, commands: np.ndarray, **options: Any) -> Policy:
+    """The policy ``name`` that replays ``commands`` on the car of ``scenario`` (``options``:
+    the Policy's; on the half and full car it reads the sensors, the cheapest mode)."""
+    if scenario.car == "quarter":
+        return Policy(name, lambda env: Replay(env, commands), **options)
+    options["observation"] = "sensors"
+    return Policy(name, lambda env: BodyReplay(env, commands), **options)
+
+
 def bound_policies(
     folder: Path, scenarios: Sequence[Scenario], seeds: Sequence[int], damper: str, vehicle: str
 ) -> tuple[dict[str, list[Policy]], list[str]]:
@@ -238,11 +296,10 @@ def bound_policies(
     missing = [why for why in found.values() if isinstance(why, str)]
     if missing:
         return {}, missing
+    by_name = {s.name: s for s in scenarios}
     policies = {
-        name: [
-            Policy(bound_name(goal), lambda e, c=commands[goal]: Replay(e, c), kind="bound")
-            for goal in GOALS
-        ]
+        name: [replay_policy(bound_name(goal), by_name[name], commands[goal], kind="bound")
+               for goal in GOALS]
         for name, commands in found.items()
-    }
+    }  # fmt: skip
     return policies, []

@@ -14,6 +14,7 @@ from mr_suspension_env.base.records import M, P, S
 # the damper form:
 from mr_suspension_env.dampers.linear import force, prepare, sliding, stiffness
 from mr_suspension_env.engine import adjoint as _adjoint
+from mr_suspension_env.engine import body_adjoint as _body_adjoint
 from mr_suspension_env.engine import body_period as _body
 from mr_suspension_env.engine import inverse as _inverse
 from mr_suspension_env.engine import period as _period
@@ -272,3 +273,27 @@ def body_step_many(p, b, state, keys, grid, action, out, work):
 def body_look(p, b, state, keys, grid, out, work, cars):
     for n in cars:
         body_look_at(p, b, state, keys, grid, out, work, n)
+
+
+# The commanded ride of a half or full car (mr_suspension_env.engine.body_adjoint), as the quarter
+# car's above: in parallel for the bound, on one thread for a plan.
+@numba.njit(parallel=True, **_OPTIONS)
+def body_ride(p, b, commands, start, road_z, road_v, samples, jac, work):
+    for n in numba.prange(commands.shape[0]):
+        _body_adjoint.forward(prepare, force, p, b, commands, start, road_z, road_v, samples, jac,
+                              work, n)  # fmt: skip
+
+
+@numba.njit(**_OPTIONS)
+def body_ride_serial(p, b, commands, start, road_z, road_v, samples, jac, work):
+    for n in range(commands.shape[0]):
+        _body_adjoint.forward(prepare, force, p, b, commands, start, road_z, road_v, samples, jac,
+                              work, n)  # fmt: skip
+
+
+@numba.njit(**_OPTIONS)
+def body_road_stages(b, grid, times, road_z, road_v):
+    """Each wheel's road (elevation [m], velocity [m/s]) at the times [s] (steps, 3) on each
+    car's grid, to road_z, road_v (cars, steps, 3, corners): where a commanded ride reads it."""
+    for n in range(grid.shape[0]):
+        _body_adjoint.wheel_roads(b, grid, n, times, road_z, road_v)
