@@ -304,8 +304,7 @@ def compare(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     bounds: dict = {}
-    if not args.no_bound and car == "quarter":  # the bounds are the quarter car's
-        # the bound is the damper's, the car's and the roads' (not the sensors')
+    if not args.no_bound:  # the bound is the damper's, the car's and the roads' (not the sensors')
         try:
             bounds, missing = bound_policies(args.bounds, scenarios, seeds, args.damper,
                                              args.vehicle)  # fmt: skip

@@ -213,7 +213,7 @@ def test_the_output_is_probed_before_any_road(tmp_path, capsys, monkeypatch, out
 
 
 @pytest.mark.parametrize("scenarios, message", [
-    ("half:C@20", "the clairvoyant bound is the quarter car's; half:C@20 is not"),
+    ("half:C@20,full:bump@1000", "above 0 and at most 100"),
     ("", "--scenarios needs at least one ROAD@SPEED"),
     ("C@20,C@20", "--scenarios names C@20 more than once"),
 ])  # fmt: skip
