@@ -213,24 +213,32 @@ def _one_car(scenarios: list) -> str:
     return cars[0]
 
 
+def _chosen(args: argparse.Namespace, available: dict, config) -> list[str]:
+    """The controllers of ``--controllers`` among ``available``; those that plan on the
+    engine's adjoint left out (named, with a note; an error if named) for a damper with
+    internal states, which the adjoint does not follow."""
+    every = [c for c in available if args.preview or c not in PREVIEW_CONTROLLERS]
+    chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
+    if not config.damper.state_size:
+        return chosen
+    planning = [c for c in chosen if c in ADJOINT_CONTROLLERS]
+    if planning and args.controllers != "all":
+        raise ValueError(f"{', '.join(planning)}: the NMPC plans on the engine's adjoint, "
+                         f"which needs a damper without internal states; --damper "
+                         f"{args.damper} has {config.damper.state_size} internal "
+                         "state(s)")  # fmt: skip
+    if planning:
+        print(f"note: {', '.join(planning)} left out: the NMPC needs a damper without "
+              f"internal states", file=sys.stderr)  # fmt: skip
+    return [c for c in chosen if c not in planning]
+
+
 def _quarter_car_policies(args: argparse.Namespace, scenarios: list) -> tuple[list, dict, dict]:
     """The quarter car's policies, environment arguments and sweep groups."""
     env_kwargs = {"damper": args.damper, "vehicle": args.vehicle, "preview": args.preview}
     for scenario in scenarios:  # a bad name or length fails before anything loads
         config = make_config(**env_kwargs, **scenario.env_kwargs())
-    every = [c for c in CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
-    chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
-    if config.damper.state_size:  # the NMPC plans on the adjoint, which does not follow them
-        planning = [c for c in chosen if c in ADJOINT_CONTROLLERS]
-        if planning and args.controllers != "all":
-            raise ValueError(f"{', '.join(planning)}: the NMPC plans on the engine's adjoint, "
-                             f"which needs a damper without internal states; --damper "
-                             f"{args.damper} has {config.damper.state_size} internal "
-                             "state(s)")  # fmt: skip
-        if planning:
-            print(f"note: {', '.join(planning)} left out: the NMPC needs a damper without "
-                  f"internal states", file=sys.stderr)  # fmt: skip
-        chosen = [c for c in chosen if c not in planning]
+    chosen = _chosen(args, CONTROLLERS, config)
     policies = passive_policies(args.currents or list(PASSIVE_CURRENTS))
     policies += controller_policies(chosen, reference=not args.no_reference, preview=args.preview)
     taken: dict[str, Path | None] = {policy.name: None for policy in policies}
@@ -268,9 +276,8 @@ def _body_car_policies(
                          "leave out --vehicle")  # fmt: skip
     env_kwargs = {"damper": args.damper, "preview": args.preview}
     for scenario in scenarios:
-        make_body_config(car, **env_kwargs, **scenario.env_kwargs())
-    every = [c for c in BODY_CONTROLLERS if args.preview or c not in PREVIEW_CONTROLLERS]
-    chosen = {"all": every, "none": []}.get(args.controllers, names(args.controllers))
+        config = make_body_config(car, **env_kwargs, **scenario.env_kwargs())
+    chosen = _chosen(args, BODY_CONTROLLERS, config)
     policies = passive_policies(args.currents or list(PASSIVE_CURRENTS), car)
     policies += body_controller_policies(chosen, reference=not args.no_reference,
                                          preview=args.preview)  # fmt: skip

@@ -254,10 +254,11 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "nmpc-preview": (controllers.NMPC, {"preview": True}),
     "nmpc": (controllers.NMPC, {"preview": False}),
 }
-#: The controllers of the preview comparison: they run with compare --preview only (all but
-#: "nmpc" read the road-preview sensor; "nmpc" is the NMPC without it, to show what preview
-#: is worth, and plans too long for the default run).
-PREVIEW_CONTROLLERS = ("mpc-preview", "nmpc-preview", "nmpc")
+#: The controllers of the preview comparison: they run with compare --preview only ("mpc-" and
+#: "nmpc-preview" read the road-preview sensor; "nmpc" is the NMPC without it, to show what
+#: preview is worth, and plans too long for the default run; the half and full car's
+#: "-wheelbase" rows read no look-ahead sensor but the front wheels' road, for the rear).
+PREVIEW_CONTROLLERS = ("mpc-preview", "nmpc-preview", "nmpc", "mpc-wheelbase", "nmpc-wheelbase")
 #: The reference on the true state (not what a car can measure).
 REFERENCE = "lqr"
 #: The reference of the preview comparison: the NMPC on the true state with the exact road
@@ -265,7 +266,7 @@ REFERENCE = "lqr"
 #: controllers.road_ahead.exact_preview`), a sensor no car has.
 PREVIEW_REFERENCE = "nmpc-preview"
 #: The controllers that plan on the engine's adjoint: dampers without internal states only.
-ADJOINT_CONTROLLERS = ("nmpc-preview", "nmpc")
+ADJOINT_CONTROLLERS = ("nmpc-preview", "nmpc", "nmpc-wheelbase")
 
 
 def preview_reference() -> Policy:
@@ -321,7 +322,12 @@ def controller_policies(
 #: (``experiments/tune_controllers.py --car full``, seeds 0-15: results/tuning-full.md), "lqr",
 #: the LQR of the whole body (:class:`~mr_suspension_env.controllers.BodyLQR`, its tuned
 #: weights), "mpc" and "mpc-preview", its MPC (:class:`~mr_suspension_env.controllers.
-#: BodyMPC`, the LQR's weights, 0.1 s), without and with the road ahead of every wheel.
+#: BodyMPC`, the LQR's weights, 0.1 s), without and with the road ahead of every wheel, and
+#: "mpc-wheelbase" with the rear wheels' road from the front wheels' estimate; "nmpc-preview"
+#: and "nmpc-wheelbase", the nonlinear MPC of every damper on the engine's body model
+#: (:class:`~mr_suspension_env.controllers.BodyNMPC`) with the same two previews.
+#: The wheelbase NMPC's settings: WHERE FROM.
+BODY_NMPC_WHEELBASE: dict[str, Any] = {"preview": "wheelbase"}
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "skyhook-on-off": (controllers.SkyhookOnOff, {"on_current": 0.1}),
     "skyhook": (controllers.Skyhook, {"c_sky": 3000.0}),
@@ -332,7 +338,12 @@ BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "lqr": (controllers.BodyLQR, {}),
     "mpc": (controllers.BodyMPC, {}),
     "mpc-preview": (controllers.BodyMPC, {"preview": True}),
+    "mpc-wheelbase": (controllers.BodyMPC, {"preview": "wheelbase"}),
+    "nmpc-preview": (controllers.BodyNMPC, {"preview": True}),
+    "nmpc-wheelbase": (controllers.BodyNMPC, BODY_NMPC_WHEELBASE),
 }  # fmt: skip
+#: The controllers of the whole body (the rest run a quarter-car law on every corner).
+WHOLE_BODY = (controllers.BodyLQR, controllers.BodyNMPC)
 
 
 def body_controller_policies(names: Iterable[str], reference: bool = True,
@@ -348,7 +359,7 @@ def body_controller_policies(names: Iterable[str], reference: bool = True,
         if name in PREVIEW_CONTROLLERS and not preview:
             raise ValueError(f"{name} is a row of the preview comparison: run compare --preview")
         cls, kwargs = BODY_CONTROLLERS[name]
-        if issubclass(cls, controllers.BodyLQR):
+        if issubclass(cls, WHOLE_BODY):
             make = lambda env, cls=cls, kw=kwargs: cls(env, **kw)  # noqa: E731
         else:
             make = lambda env, cls=cls, kw=kwargs: controllers.PerCorner(env, cls, **kw)  # noqa: E731

@@ -11,11 +11,14 @@ which quantities it needs (:attr:`Controller.needs`); built for an observation m
 lacks them, it raises and names the modes that have them. On the half and full car
 (``MRHalfCar-v0``, ``MRFullCar-v0``): :class:`PerCorner` runs a quarter-car law on each
 corner, :class:`BodyLQR` the LQR of the whole linear body, :class:`BodyMPC` its MPC (with
-road preview at every wheel). :class:`NMPC` plans on the quarter car's own nonlinear model.
+road preview at every wheel, or the front wheels' road for the rear), :class:`BodyNMPC` the
+nonlinear MPC of every damper on the engine's body model. :class:`NMPC` plans on the quarter
+car's own nonlinear model.
 """
 
 from mr_suspension_env.controllers.base import Controller, Readings, env_config
 from mr_suspension_env.controllers.body_mpc import BodyMPC
+from mr_suspension_env.controllers.body_nmpc import BodyNMPC
 from mr_suspension_env.controllers.corners import BodyLQR, PerCorner
 from mr_suspension_env.controllers.lqr import LQR
 from mr_suspension_env.controllers.mpc import MPC
@@ -38,6 +41,7 @@ __all__ = [
     "SHADD",
     "BodyLQR",
     "BodyMPC",
+    "BodyNMPC",
     "Constant",
     "Controller",
     "Groundhook",

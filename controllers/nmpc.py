@@ -72,6 +72,35 @@ SCALES = (1.0, 0.01, 0.1)
 TUNED = {True: {"horizon": 0.4, "replan": 0.1}, False: {"horizon": 0.15, "replan": 0.05}}
 
 
+def schedule(dt: float, horizon: Any, replan: Any) -> tuple[int, int]:
+    """(horizon, replan interval) in whole control periods of ``dt`` [s] (rounded), checked:
+    a horizon of at least one period, a replan interval from one period to the horizon."""
+    steps = round(seconds("horizon", horizon) / dt)
+    every = round(seconds("replan", replan) / dt)
+    if steps < 1:
+        raise ValueError(f"horizon must be at least one control period ({dt} s); got {horizon}")
+    if not 1 <= every <= steps:
+        raise ValueError(f"replan must lie between one control period ({dt} s) and the horizon "
+                         f"({steps * dt:g} s); got {replan}")  # fmt: skip
+    return steps, every
+
+
+def check_options(iterations: Any, **weights: Any) -> int:
+    """The iterations (a whole number >= 1), each weight checked finite and >= 0."""
+    if isinstance(iterations, bool) or not (
+        isinstance(iterations, int | np.integer) and iterations >= 1
+    ):
+        raise ValueError(f"iterations must be a whole number >= 1; got {iterations!r}")
+    for name, value in weights.items():
+        if isinstance(value, bool) or not (
+            isinstance(value, int | float | np.integer | np.floating)
+            and math.isfinite(value)
+            and value >= 0
+        ):
+            raise ValueError(f"{name} must be a finite weight >= 0; got {value!r}")
+    return int(iterations)
+
+
 class NMPC(Controller):
     """Nonlinear MPC over ``horizon`` [s], re-planned every ``replan`` [s] (see the module
     docstring); left out, they are those tuned on roads 0-7 by ``experiments/tune_nmpc.py``
@@ -103,29 +132,10 @@ class NMPC(Controller):
         tuned = TUNED[bool(preview)]
         horizon = tuned["horizon"] if horizon is None else horizon
         replan = tuned["replan"] if replan is None else replan
-        self.steps = round(seconds("horizon", horizon) / dt)
-        self.every = round(seconds("replan", replan) / dt)
-        if self.steps < 1:
-            raise ValueError(f"horizon must be at least one control period ({dt} s); got {horizon}")
-        if not 1 <= self.every <= self.steps:
-            raise ValueError(
-                f"replan must lie between one control period ({dt} s) and the horizon "
-                f"({self.steps * dt:g} s); got {replan}"
-            )
+        self.steps, self.every = schedule(dt, horizon, replan)
         # both in whole control periods, as they run
         self.horizon, self.replan = self.steps * dt, self.every * dt
-        if isinstance(iterations, bool) or not (
-            isinstance(iterations, int | np.integer) and iterations >= 1
-        ):
-            raise ValueError(f"iterations must be a whole number >= 1; got {iterations!r}")
-        for name, value in (("deflection", deflection), ("tyre_load", tyre_load)):
-            if isinstance(value, bool) or not (
-                isinstance(value, int | float | np.integer | np.floating)
-                and math.isfinite(value)
-                and value >= 0
-            ):
-                raise ValueError(f"{name} must be a finite weight >= 0; got {value!r}")
-        self.iterations = int(iterations)
+        self.iterations = check_options(iterations, deflection=deflection, tyre_load=tyre_load)
         self.remember = bool(memory)
         self.memory: RoadMemory | None = None
         self.weights = {"deflection": float(deflection), "tyre_load": float(tyre_load)}
