@@ -59,6 +59,7 @@ def run_policies(
     record: bool = False,
     progress: Callable[[int], None] = lambda car_steps: None,
     car: str = "quarter",
+    extra: Sequence[str] = (),
     **env_kwargs: Any,
 ) -> tuple[dict[str, dict[str, np.ndarray]], np.ndarray, dict[str, np.ndarray]]:
     """Drive each policy on one car per seed to the end of the episode; policies that share an
@@ -69,7 +70,8 @@ def run_policies(
     {policy: (steps, seeds)} (the seat's on the half and full car). ``progress(car_steps)`` is
     called after every step; a policy's observation None is the environment's default mode.
     ``car`` is the vehicle (:data:`VECTOR_ENVS`); the half and full car's metrics add
-    :data:`BODY_FIGURES`."""
+    :data:`BODY_FIGURES`; ``extra`` names more episode metrics to keep (the body cars'
+    ``deflection_rms_corners``: (seeds, corners))."""
     n = len(seeds)
     metrics: dict[str, dict[str, np.ndarray]] = {}
     series: dict[str, np.ndarray] = {}
@@ -102,7 +104,7 @@ def run_policies(
         for k, policy in enumerate(group):
             cars = slice(k * n, (k + 1) * n)
             episode = info["episode_metrics"]
-            figures = FIGURES if car == "quarter" else (*FIGURES, *BODY_FIGURES)
+            figures = (*FIGURES, *(() if car == "quarter" else BODY_FIGURES), *extra)
             metrics[policy.name] = {m: np.asarray(episode[m], dtype=float)[cars] for m in figures}
             if record:
                 series[policy.name] = np.array(history)[:, cars]
