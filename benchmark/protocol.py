@@ -326,8 +326,9 @@ def controller_policies(
 #: "mpc-wheelbase" with the rear wheels' road from the front wheels' estimate; "nmpc-preview"
 #: and "nmpc-wheelbase", the nonlinear MPC of every damper on the engine's body model
 #: (:class:`~mr_suspension_env.controllers.BodyNMPC`) with the same two previews.
-#: The wheelbase NMPC's settings: WHERE FROM.
-BODY_NMPC_WHEELBASE: dict[str, Any] = {"preview": "wheelbase"}
+#: The body NMPC rows' weights, tuned on the full car (``experiments/tune_body_nmpc.py``, seeds
+#: 0-7: results/tuning-body-nmpc.md; their horizons are BodyNMPC's defaults, from there too).
+BODY_NMPC = {"deflection": 0.0}
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "skyhook-on-off": (controllers.SkyhookOnOff, {"on_current": 0.1}),
     "skyhook": (controllers.Skyhook, {"c_sky": 3000.0}),
@@ -339,8 +340,8 @@ BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "mpc": (controllers.BodyMPC, {}),
     "mpc-preview": (controllers.BodyMPC, {"preview": True}),
     "mpc-wheelbase": (controllers.BodyMPC, {"preview": "wheelbase"}),
-    "nmpc-preview": (controllers.BodyNMPC, {"preview": True}),
-    "nmpc-wheelbase": (controllers.BodyNMPC, BODY_NMPC_WHEELBASE),
+    "nmpc-preview": (controllers.BodyNMPC, {"preview": True, **BODY_NMPC}),
+    "nmpc-wheelbase": (controllers.BodyNMPC, {"preview": "wheelbase", **BODY_NMPC}),
 }  # fmt: skip
 #: The controllers of the whole body (the rest run a quarter-car law on every corner).
 WHOLE_BODY = (controllers.BodyLQR, controllers.BodyNMPC)

@@ -65,13 +65,18 @@ __all__ = ["BodyNMPC"]
 
 #: The observation modes that hold the state the plan starts from.
 MODES = ("kalman-body", "privileged")
+#: The horizon and re-planning interval [s] by preview: tuned on the full car with the look-
+#: ahead sensor and with the wheelbase preview (``experiments/tune_body_nmpc.py``, seeds 0-7:
+#: a horizon past the 140 ms the wheelbase knows plans on a road held still); without
+#: preview, the quarter car's NMPC's (:data:`~mr_suspension_env.controllers.nmpc.TUNED`).
+BODY_TUNED = {True: {"horizon": 0.4, "replan": 0.1},
+              "wheelbase": {"horizon": 0.15, "replan": 0.05}, False: TUNED[False]}  # fmt: skip
 
 
 class BodyNMPC:
     """Nonlinear MPC of every damper of a half or full car over ``horizon`` [s], re-planned
-    every ``replan`` [s] (the module docstring); left out, they are the quarter car's NMPC's
-    tuned values for the preview (:data:`~mr_suspension_env.controllers.nmpc.TUNED`, with
-    the look-ahead sensor's or the wheelbase's preview as with preview)."""
+    every ``replan`` [s] (the module docstring); left out, they are :data:`BODY_TUNED`'s for
+    the preview."""
 
     def __init__(self, env: Any, horizon: float | None = None, replan: float | None = None,
                  iterations: int = 10, deflection: float = 0.1, tyre_load: float = 0.0,
@@ -84,7 +89,7 @@ class BodyNMPC:
         if not isinstance(memory, bool | np.bool_):
             raise ValueError(f"memory must be True or False; got {memory!r}")
         dt = config.control_period
-        tuned = TUNED[bool(self.preview)]
+        tuned = BODY_TUNED[self.preview]
         horizon = tuned["horizon"] if horizon is None else horizon
         replan = tuned["replan"] if replan is None else replan
         self.steps, self.every = schedule(dt, horizon, replan)
