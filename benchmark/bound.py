@@ -40,7 +40,7 @@ from mr_suspension_env.controllers.body_commanded import BodyCommandedRide
 from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
 from mr_suspension_env.engine.body_adjoint import DEFLECTION, PITCH, ROLL, SEAT, TYRE
 from mr_suspension_env.envs.spec import EnvConfig
-from mr_suspension_env.metrics import we_filter, weighted_acceleration, wk_filter
+from mr_suspension_env.metrics import filter_transpose, we_filter, weighted_acceleration, wk_filter
 
 #: The problems: the figure each minimises; the other two are held at 0 A's.
 GOALS = {"comfort": "weighted_rms", "deflection": "deflection_rms"}
@@ -63,7 +63,7 @@ class Ride:
     def __init__(self, config: EnvConfig, seeds: Sequence[int]) -> None:
         self.check(config)
         self.config, self.seeds = config, [int(s) for s in seeds]
-        self.ride = CommandedRide(config)
+        self.ride = CommandedRide(config, parallel=len(self.seeds) > 1)  # one road: a thread
         self.road_z, self.road_v = road_stages(config, self.ride.offsets, self.seeds)
         self._start = np.zeros((len(self.seeds), len(START_STATE)))  # at rest, as after a reset
 
@@ -114,8 +114,8 @@ class Ride:
         figures, weighted = self._figures(samples)
         value, d_figures = objective(figures)
         count, static = samples.shape[2], self.ride.static_load
-        # d figure / d sample; the transpose of the causal Wk filter is the filter run backwards
-        d_aw = weighted_acceleration(weighted[:, ::-1], self.ride.h)[:, ::-1] / figures[:, :1]
+        # d figure / d sample, through the transpose of the causal Wk filter
+        d_aw = filter_transpose(wk_filter(1.0 / self.ride.h), weighted) / figures[:, :1]
         d_deflection = samples[:, 1] / figures[:, 1:2]
         d_load = (samples[:, 2] - static) / (figures[:, 2:3] * static**2)
         weights = np.stack([d_aw, d_deflection, d_load], axis=1) / count
@@ -131,7 +131,7 @@ class BodyRide:
     def __init__(self, config, seeds: Sequence[int]) -> None:
         self.check(config)
         self.config, self.seeds = config, [int(s) for s in seeds]
-        self.ride = BodyCommandedRide(config)
+        self.ride = BodyCommandedRide(config, parallel=len(self.seeds) > 1)  # one road: a thread
         self.corners = config.corners
         self.road_z, self.road_v = self.ride.road_stages(self.seeds)
         self._start = np.zeros((len(self.seeds), self.ride.start_size))  # at rest, coils off
@@ -171,7 +171,9 @@ class BodyRide:
         """(roads, len(names)): :attr:`names` of each road under ``commands``."""
         return self._figures(self.run(commands)[0])[0]
 
-    def _signals(self, samples: np.ndarray) -> list[tuple[np.ndarray, str]]:
+    def _signals(
+        self, samples: np.ndarray
+    ) -> tuple[list[tuple[np.ndarray, str]], np.ndarray, np.ndarray]:
         """The signals whose RMS are the figures after the first three: the weighted seat,
         pitch (and roll) accelerations, each corner's deflection and dynamic tyre load."""
         from scipy import signal
@@ -199,7 +201,6 @@ class BodyRide:
     def value_and_gradient(self, commands: np.ndarray, objective):
         """``objective(figures)`` -> (value, d value / d figures) and the gradient of the value
         with respect to ``commands`` (roads, periods, corners)."""
-        from scipy import signal
 
         samples, jac = self.run(commands)
         figures, (weighted, deflection, tyre) = self._figures(samples)
@@ -209,8 +210,7 @@ class BodyRide:
         filters = {"wk": self._wk, "we": self._we}
         columns = [0, *range(3, 3 + len(weighted) - 1)]  # a_w, then the rotations
         for (w, kind), col, row in zip(weighted, columns, (SEAT, PITCH, ROLL), strict=False):
-            # the transpose of the causal filter is the filter run backwards
-            back = signal.sosfilt(filters[kind], w[:, ::-1], axis=-1)[:, ::-1]
+            back = filter_transpose(filters[kind], w)
             weights[:, row] = g[:, col : col + 1] * back / (count * figures[:, col : col + 1])
         first = 3 + len(weighted) - 1
         d_c, t_c = figures[:, first : first + c], figures[:, first + c : first + 2 * c]

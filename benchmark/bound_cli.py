@@ -127,6 +127,9 @@ class Planned(NamedTuple):
 def _plan(args: argparse.Namespace) -> tuple[Path, list[Planned]]:
     """The output folder (probed) and every scenario's plan; every check that can fail is
     made here, before any road is optimised."""
+    if args.cpus is not None and args.address != LOCAL:
+        raise ValueError("--cpus is the local Ray's: give it with --address alone (a "
+                         "cluster's CPUs are its own)")  # fmt: skip
     scenarios = parse_scenarios(names(args.scenarios), args.episode_length)
     out = output_folder(args.out)
     plan = []

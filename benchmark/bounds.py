@@ -101,6 +101,8 @@ def commands_shape(scenario_name: str, seeds: int, periods: int) -> tuple[int, .
     car, colon, _ = scenario_name.partition(":")
     if not colon:
         return seeds, periods
+    if car not in KINDS:
+        raise ValueError(f"its scenario {scenario_name!r} names no car of {list(KINDS)}")
     return seeds, periods, len(KINDS[car][1])
 
 
@@ -260,6 +262,10 @@ class BodyReplay:
     def __init__(self, env: Any, commands: np.ndarray) -> None:
         self.config = body_config(env)
         self.commands = np.asarray(commands, dtype=float)
+        corners = self.config.corners
+        if self.commands.ndim != 3 or self.commands.shape[2] != corners:
+            raise ValueError(f"a replay on the {self.config.kind} car takes commands of shape "
+                             f"(cars, periods, {corners}); got {self.commands.shape}")  # fmt: skip
         self.step = 0
 
     def reset(self) -> None:

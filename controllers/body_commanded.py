@@ -19,8 +19,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from mr_suspension_env.base.jit import compile_announced
-from mr_suspension_env.base.records import P
-from mr_suspension_env.controllers.commanded import CommandedRide, _affine, stage_offsets
+from mr_suspension_env.controllers.commanded import CommandedRide, PeriodGrid
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.dampers.forms import form_name
 from mr_suspension_env.engine.body_adjoint import COLUMNS, ROWS, SAMPLE_SIZE, SAMPLES, backward
@@ -33,7 +32,7 @@ from mr_suspension_env.vehicle.body import MAX_CORNERS, X_SIZE
 __all__ = ["SAMPLES", "BodyCommandedRide"]
 
 
-class BodyCommandedRide:
+class BodyCommandedRide(PeriodGrid):
     """Rides of the half or full car of ``config`` (a BodyCarConfig) under known commands of
     every damper, and their gradients, the cars in parallel (``parallel``) or on one thread.
     Dampers without internal states only."""
@@ -48,12 +47,9 @@ class BodyCommandedRide:
         self._work = np.zeros((0, 1 + self.corners, self._work_size))
         self.kernels = kernels(form_name(config.damper))
         self.kernel = self.kernels.body_ride if parallel else self.kernels.body_ride_serial
-        self.substeps = int(self.p[P.substeps])
         self.static_load = np.array([self.b[body.corner.py_func(c) + body.CORNER.static_load]
                                      for c in range(self.corners)])  # fmt: skip
-        self.offsets = stage_offsets(self.p)
-        self.lag = np.array([[_affine(self.p, t) for t in row] for row in self.offsets])
-        self.carried = np.array(_affine(self.p, config.control_period))
+        self._schedule(self.p, config.control_period)
         #: the seat's levers on the body's accelerations, each corner's deflection per state
         self.seat = self.b[body.BODY.seat : body.BODY.seat + body.BODY_DOF].copy()
         self.deflection = np.zeros((self.corners, X_SIZE))
@@ -67,12 +63,6 @@ class BodyCommandedRide:
     def start_size(self) -> int:
         """The entries of a start: the 14 states, then each corner's coil current."""
         return X_SIZE + self.corners
-
-    def stage_times(self, periods: int) -> FloatArray:
-        """(periods * substeps, 3): the times [s] from the ride's start of the start, middle
-        and end of every nominal RK4 step: where :meth:`run` reads the roads."""
-        dt = self.config.control_period
-        return (np.arange(periods)[:, None, None] * dt + self.offsets[None]).reshape(-1, 3)
 
     def road_stages(self, seeds: Sequence[int]) -> tuple[FloatArray, FloatArray]:
         """Each wheel's road (elevation [m], velocity [m/s]) at the stage times of a whole
@@ -127,8 +117,3 @@ class BodyCommandedRide:
         backward(jac, np.ascontiguousarray(weights, dtype=float), self.h, self.lag, self.carried,
                  self.seat, self.deflection, grad)  # fmt: skip
         return grad
-
-    def next_current(self, command: FloatArray, current: FloatArray) -> FloatArray:
-        """Each coil's current [A] a period after one that began at ``current`` under
-        ``command``."""
-        return self.carried[0] * command + self.carried[1] * current

@@ -58,7 +58,7 @@ from mr_suspension_env.controllers.wheelbase import WheelbaseRoad
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.engine.body_adjoint import DEFLECTION, PITCH, ROLL, SEAT, TYRE
 from mr_suspension_env.envs.body_spec import observation_names
-from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, we_filter, wk_filter
+from mr_suspension_env.metrics import SEAT_ROTATION_FACTORS, filter_transpose, we_filter, wk_filter
 from mr_suspension_env.vehicle import body
 
 __all__ = ["BodyNMPC"]
@@ -249,8 +249,7 @@ class BodyNMPC:
             weighted, _ = signal.sosfilt(sos, samples[:, row], axis=-1, zi=start)
             weight = (factor / a_scale) ** 2
             value += weight * np.mean(weighted**2, axis=1)
-            # the transpose of the causal filter is the filter run backwards from rest
-            back = signal.sosfilt(sos, weighted[:, ::-1], axis=-1)[:, ::-1]
+            back = filter_transpose(sos, weighted)
             grad[:, row] = 2.0 * weight * back / count
         static = self.ride.static_load[None, :, None]
         deflection = samples[:, DEFLECTION : DEFLECTION + n]

@@ -34,7 +34,30 @@ SAMPLES = ("body_acceleration", "deflection", "tyre_load")
 START_STATE = ("z_s", "v_s", "z_u", "v_u", "current")
 
 
-class CommandedRide:
+class PeriodGrid:
+    """What the quarter car's and the body cars' commanded rides share: the stage times of the
+    period's RK4 grid and the coil lag, which is affine in the command and the period's first
+    current."""
+
+    def _schedule(self, p: np.ndarray, period: float) -> None:
+        self.period = period
+        self.substeps = int(p[P.substeps])
+        self.offsets = stage_offsets(p)
+        self.lag = np.array([[_affine(p, t) for t in row] for row in self.offsets])
+        self.carried = np.array(_affine(p, period))
+
+    def stage_times(self, periods: int) -> FloatArray:
+        """(periods * substeps, 3): the times [s] from the ride's start of the start, middle
+        and end of every nominal RK4 step: where :meth:`run` reads the road."""
+        return (np.arange(periods)[:, None, None] * self.period + self.offsets[None]).reshape(-1, 3)
+
+    def next_current(self, command: FloatArray, current: FloatArray) -> FloatArray:
+        """The coil current [A] a period after one that began at ``current`` under
+        ``command``."""
+        return self.carried[0] * command + self.carried[1] * current
+
+
+class CommandedRide(PeriodGrid):
     """Rides of the quarter car of ``config`` (an EnvConfig) under known commands, and their
     gradients, the cars in parallel (``parallel``: for long rides) or on one thread (for the
     short rides of a plan, called often). Dampers without internal states only: the adjoint
@@ -49,12 +72,8 @@ class CommandedRide:
         self._work = np.zeros((0, self._work_size))
         compiled = kernels(form_name(config.damper))
         self.kernel = compiled.ride if parallel else compiled.ride_serial
-        self.substeps = int(self.p[P.substeps])
         self.static_load = float(self.p[P.static_load])
-        self.offsets = stage_offsets(self.p)
-        # the coil lag is linear in the command and the period's first current
-        self.lag = np.array([[_affine(self.p, t) for t in row] for row in self.offsets])
-        self.carried = np.array(_affine(self.p, config.control_period))
+        self._schedule(self.p, config.control_period)
 
     @staticmethod
     def check(config, who: str = "a ride under known commands") -> None:
@@ -66,12 +85,6 @@ class CommandedRide:
                 f"model); {type(config.damper).__name__} has {config.damper.state_size} internal "
                 f"state(s)"
             )
-
-    def stage_times(self, periods: int) -> FloatArray:
-        """(periods * substeps, 3): the times [s] from the ride's start of the start, middle
-        and end of every nominal RK4 step: where :meth:`run` reads the road."""
-        dt = self.config.control_period
-        return (np.arange(periods)[:, None, None] * dt + self.offsets[None]).reshape(-1, 3)
 
     def run(
         self, commands: FloatArray, start: FloatArray, road_z: FloatArray, road_v: FloatArray
@@ -112,11 +125,6 @@ class CommandedRide:
         grad = np.empty((jac.shape[0], jac.shape[1] // self.substeps))
         backward(jac, np.ascontiguousarray(weights), self.h, self.lag, self.carried, grad)
         return grad
-
-    def next_current(self, command: FloatArray, current: FloatArray) -> FloatArray:
-        """The coil current [A] a period after one that began at ``current`` under
-        ``command``."""
-        return self.carried[0] * command + self.carried[1] * current
 
 
 def _affine(p: np.ndarray, offset: float) -> tuple[float, float]:

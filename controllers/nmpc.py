@@ -58,7 +58,7 @@ from mr_suspension_env.controllers.road_ahead import (
     seconds,
 )
 from mr_suspension_env.dampers.base import FloatArray
-from mr_suspension_env.metrics import wk_filter
+from mr_suspension_env.metrics import filter_transpose, wk_filter
 
 # scipy's optimize and signal are imported where they are used: importing them takes longer
 # than the rest of the controllers.
@@ -246,8 +246,7 @@ class NMPC(Controller):
         comfort = np.mean(weighted**2, axis=1) / a_scale**2
         value = comfort + w_d * np.mean(samples[:, 1] ** 2, axis=1) + w_t * np.mean(load**2, axis=1)
         d_samples = np.empty(samples.shape)
-        # the transpose of the causal Wk filter is the filter run backwards from rest
-        back = signal.sosfilt(self.sos, weighted[:, ::-1], axis=-1)[:, ::-1]
+        back = filter_transpose(self.sos, weighted)
         d_samples[:, 0] = 2.0 * back / (count * a_scale**2)
         d_samples[:, 1] = 2.0 * w_d * samples[:, 1] / count
         d_samples[:, 2] = 2.0 * w_t * load / (count * self.ride.static_load)

@@ -28,6 +28,7 @@ from mr_suspension_env.benchmark.protocol import (
 )
 from mr_suspension_env.benchmark.stats import paired_change
 from mr_suspension_env.controllers import BodyNMPC
+from mr_suspension_env.controllers.body_nmpc import BODY_TUNED
 from mr_suspension_env.controllers.evaluate import Policy, run_policies
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -53,7 +54,8 @@ def main() -> None:
     if isinstance(bound, str):
         raise SystemExit(f"{bound}: run mr-suspension bound --scenarios {SCENARIO.name}")
     steps = bound["comfort"].shape[1]
-    held = BODY_CONTROLLERS["nmpc-wheelbase"][1]
+    # the wheelbase row's settings, its horizon and re-planning interval spelled out
+    held = {**BODY_CONTROLLERS["nmpc-wheelbase"][1], **BODY_TUNED["wheelbase"]}
     policies = [
         Policy("0 A", lambda env: BodyReplay(env, np.zeros((len(SEEDS), steps, 4))),
                observation="sensors"),

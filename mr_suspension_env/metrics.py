@@ -154,6 +154,16 @@ def weighted_acceleration(acceleration: ArrayLike, dt: float, weighting: str = "
     return signal.sosfilt(wk_filter(1.0 / dt), _signal("acceleration", acceleration), axis=-1)
 
 
+def filter_transpose(sos: FloatArray, values: ArrayLike) -> FloatArray:
+    """The transpose of the causal filter ``sos`` (second-order sections, from rest) applied
+    to ``values`` (time on the last axis): the filter run backwards in time. For y = F x and
+    a cost of y, d cost / d x = F^T (d cost / d y): how the bound and the NMPC take the
+    gradient of a weighted acceleration's mean square."""
+    from scipy import signal
+
+    return signal.sosfilt(sos, _signal("values", values)[..., ::-1], axis=-1)[..., ::-1]
+
+
 def weighted_rms(acceleration: ArrayLike, dt: float, weighting: str = "Wk") -> FloatArray:
     """ISO 2631-1 weighted RMS acceleration [m/s^2] of samples spaced ``dt`` [s]."""
     return np.sqrt(np.mean(weighted_acceleration(acceleration, dt, weighting) ** 2, axis=-1))

@@ -33,9 +33,8 @@ from mr_suspension_env.base.jit import jit
 from mr_suspension_env.base.records import P
 from mr_suspension_env.engine import body_period, rk4
 from mr_suspension_env.engine.adjoint import STAGE_AT, STAGE_STEP
-from mr_suspension_env.engine.body_records import BW, R0, RIDE
+from mr_suspension_env.engine.body_records import BW
 from mr_suspension_env.engine.period import coil_current
-from mr_suspension_env.roads.tracks import track_at
 from mr_suspension_env.vehicle import body
 from mr_suspension_env.vehicle.body import LOAD, LOAD_SIZE, MAX_CORNERS, ROAD, ROAD_SIZE, X_SIZE, Q
 
@@ -185,16 +184,13 @@ def forward(prepare, force, p, b, commands, start, road_z, road_v, samples, jac,
 
 @jit
 def wheel_roads(b, grid, n, times, road_z, road_v):
-    """Car n's wheels' roads at ``times`` [s] (steps, 3) on its grid (:func:`track_at`, as the
-    period reads them) to road_z[n], road_v[n] (steps, 3, corners)."""
-    speed, dx = b[R0 + RIDE.speed], b[R0 + RIDE.dx]
+    """Car n's wheels' roads at ``times`` [s] (steps, 3) on its grid, as the period reads
+    them (:func:`~.body_period.wheel_road`), to road_z[n], road_v[n] (steps, 3, corners)."""
     for c in range(int(b[body.BODY.corners])):
-        k = body.corner(c)
-        track, behind = int(b[k + body.CORNER.track]), b[k + body.CORNER.behind]
         for q in range(times.shape[0]):
             for a in range(3):
-                road_z[n, q, a, c], road_v[n, q, a, c] = track_at(grid, n, track, dx, speed,
-                                                                  behind, times[q, a])  # fmt: skip
+                z, v = body_period.wheel_road(b, grid, n, c, times[q, a])
+                road_z[n, q, a, c], road_v[n, q, a, c] = z, v
 
 
 @jit(inline="never", cache=True)  # cached: it compiles code of this file only

@@ -69,18 +69,24 @@ def corners(b):
     return int(b[BODY.corners])
 
 
+@jit
+def wheel_road(b, grid, n, c, t):
+    """Corner c's road on car n's grid at time t [s]: (elevation [m], velocity [m/s]) of its
+    track, its wheel behind the front axle by its distance."""
+    k = body.corner(c)
+    return track_at(grid, n, int(b[k + CORNER.track]), b[R0 + RIDE.dx], b[R0 + RIDE.speed],
+                    b[k + CORNER.behind], t)  # fmt: skip
+
+
 @called
 def stage_inputs(p, b, state, grid, work, n, offset, t):
     """Each coil's current at ``offset`` [s] into the period that began at t [s] and each
     wheel's road there, to the car's work row (:func:`prepare_all` then prepares the dampers
     for the currents); returns the stage's time."""
     w = work[n, 0]
-    speed, dx = b[R0 + RIDE.speed], b[R0 + RIDE.dx]
     for c in range(corners(b)):
-        k = body.corner(c)
         w[BW.current + c] = coil_current(p, w[BW.command + c], w[BW.i0 + c], offset)
-        z, v = track_at(grid, n, int(b[k + CORNER.track]), dx, speed, b[k + CORNER.behind],
-                        t + offset)  # fmt: skip
+        z, v = wheel_road(b, grid, n, c, t + offset)
         w[BW.road + c * ROAD_SIZE + ROAD.elevation] = z
         w[BW.road + c * ROAD_SIZE + ROAD.velocity] = v
     return t + offset

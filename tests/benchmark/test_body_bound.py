@@ -84,10 +84,24 @@ def test_a_tiny_body_bound_is_replayed_in_compare(tmp_path, capsys):
     assert recorded < 0
 
 
-def test_a_body_bound_of_another_vehicle_is_refused(tmp_path, capsys):
-    code = main(["bound", "--scenarios", "half:C@20", "--vehicle", "compact", *TINY,
+@pytest.mark.parametrize("options, message", [
+    (["--vehicle", "compact"], "the half and full car are the SUV's"),
+    (["--cpus", "2"], "--cpus is the local Ray's"),
+    (["--address", "auto", "--cpus", "2"], "--cpus is the local Ray's"),
+])  # fmt: skip
+def test_options_a_body_bound_cannot_take_are_refused(tmp_path, capsys, options, message):
+    code = main(["bound", "--scenarios", "half:C@20", *options, *TINY,
                  "--out", str(tmp_path / "b")])  # fmt: skip
-    assert code == 2 and "the half and full car are the SUV's" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_replay_of_commands_of_another_car_says_so():
+    env_commands = np.zeros((2, 50))  # a quarter car's: one damper
+    scenario = parse_scenario("full:C@20", 0.5)
+    policy = bounds.replay_policy("replay", scenario, env_commands)
+    with pytest.raises(ValueError, match="commands of shape"):
+        run_policies([policy], SEEDS, car="full", **scenario.env_kwargs())
 
 
 @pytest.mark.slow
@@ -106,6 +120,10 @@ def test_roads_as_ray_tasks_give_the_plain_run_and_resume_only_the_missing(tmp_p
     monkeypatch.setattr(bound_cli, "write", interrupted)
     assert main([*args, "--out", str(ray_run), "--address", "--cpus", "2"]) == 130
     monkeypatch.setattr(bound_cli, "write", write)
+    name = "half:C@20-0.5s.npz"
+    done = bounds.load(ray_run / name)[0]["seeds"]
+    missing = [s for s in bounds.load(plain / name)[0]["seeds"] if s not in done]
+    assert len(done) == 1 and len(missing) == 1
     submitted = []
     solved = bound_cli._solved
 
@@ -115,7 +133,5 @@ def test_roads_as_ray_tasks_give_the_plain_run_and_resume_only_the_missing(tmp_p
 
     monkeypatch.setattr(bound_cli, "_solved", recording)
     assert main([*args, "--out", str(ray_run), "--address", "--cpus", "2"]) == 0
-    name = "half:C@20-0.5s.npz"
-    first = bounds.load(plain / name)[0]["seeds"]
-    assert len(submitted) == 1 and submitted[0] in first
+    assert submitted == missing
     assert (ray_run / name).read_bytes() == (plain / name).read_bytes()

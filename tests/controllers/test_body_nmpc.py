@@ -116,11 +116,27 @@ def test_the_nmpc_needs_the_state():
         BodyNMPC(_env(observation="sensors"), preview=False)
 
 
-def test_body_mpc_takes_the_wheelbase_preview_without_a_sensor():
+def test_body_mpc_feeds_the_wheelbase_estimate_the_front_corners_readings():
+    """Without a look-ahead sensor, BodyMPC's wheelbase estimate is the one fed the
+    observation's estimated wheel velocities, tyre deflections and measured wheel
+    accelerations by name."""
     env = _env(observation="kalman-body")
+    config = env.unwrapped.config
+    entries = observation_names(config)
+    names = [name for name, _, _ in entries]
+    scales = np.array([scale for _, _, scale in entries])
+    keys = ("wheel_velocity", "tyre_deflection", "measured_wheel_acceleration")
+    cols = [[names.index(f"{c}_{key}") for c in config.corner_names] for key in keys]
     obs, _ = env.reset(seed=1)
     mpc = BodyMPC(env, preview="wheelbase")
-    action, _ = mpc.predict(obs)
-    assert action.shape == (4,)
+    direct = WheelbaseRoad(config, 1)
+    for _ in range(30):
+        action, _ = mpc.predict(obs)
+        row = obs * scales
+        direct.add(*(row[None, c] for c in cols))
+        obs, *_ = env.step(action)
+    np.testing.assert_array_equal(mpc._wheelbase.velocities(np.array([0]), mpc.steps),
+                                  direct.velocities(np.array([0]), mpc.steps))  # fmt: skip
+    assert np.abs(direct.velocities(np.array([0]), mpc.steps)[0, :, 2:]).max() > 0.0
     with pytest.raises(ValueError, match="preview must be False, True"):
         BodyMPC(env, preview="front")
