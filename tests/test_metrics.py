@@ -144,3 +144,16 @@ def test_digital_we_filter_matches_the_analogue_weighting(fs: float, tolerance: 
     f = np.geomspace(0.5, 20.0, 20)
     _, h = signal.sosfreqz(we_filter(fs), worN=f, fs=fs)
     np.testing.assert_allclose(np.abs(h), we_magnitude(f), rtol=tolerance)
+
+
+def test_the_filter_transpose_is_the_adjoint_of_the_filter():
+    """<g, F x> = <F^T g, x> for the causal Wk and We filters F (from rest): what the bound's
+    and the NMPC's gradients rely on."""
+    from mr_suspension_env.metrics import filter_transpose, we_filter
+
+    rng = np.random.default_rng(0)
+    x, g = rng.standard_normal((2, 3, 500))
+    for sos in (wk_filter(500.0), we_filter(500.0)):
+        forward = np.sum(g * signal.sosfilt(sos, x, axis=-1), axis=-1)
+        np.testing.assert_allclose(forward, np.sum(filter_transpose(sos, g) * x, axis=-1),
+                                   rtol=1e-10)  # fmt: skip
