@@ -12,6 +12,7 @@ from mr_suspension_env.metrics import (
     FIGURES,
     EpisodeMetrics,
     comfort_label,
+    filter_transpose,
     vdv,
     we_filter,
     we_magnitude,
@@ -149,8 +150,6 @@ def test_digital_we_filter_matches_the_analogue_weighting(fs: float, tolerance: 
 def test_the_filter_transpose_is_the_adjoint_of_the_filter():
     """<g, F x> = <F^T g, x> for the causal Wk and We filters F (from rest): what the bound's
     and the NMPC's gradients rely on."""
-    from mr_suspension_env.metrics import filter_transpose, we_filter
-
     rng = np.random.default_rng(0)
     x, g = rng.standard_normal((2, 3, 500))
     for sos in (wk_filter(500.0), we_filter(500.0)):
