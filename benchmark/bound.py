@@ -171,49 +171,45 @@ class BodyRide:
         """(roads, len(names)): :attr:`names` of each road under ``commands``."""
         return self._figures(self.run(commands)[0])[0]
 
-    def _signals(
-        self, samples: np.ndarray
-    ) -> tuple[list[tuple[np.ndarray, str]], np.ndarray, np.ndarray]:
-        """The signals whose RMS are the figures after the first three: the weighted seat,
-        pitch (and roll) accelerations, each corner's deflection and dynamic tyre load."""
+    def _signals(self, samples: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
+        """The signals whose RMS are the figures: the weighted seat, pitch (and roll)
+        accelerations, each (signal, its filter, its sample row, its figure's column); each
+        corner's deflection; each corner's dynamic tyre load (of the static)."""
         from scipy import signal
 
+        rows = [(self._wk, SEAT, 0), (self._we, PITCH, 3)]  # a_w, then the rotations
+        if self.corners == 4:
+            rows.append((self._we, ROLL, 4))
+        weighted = [(signal.sosfilt(sos, samples[:, row], axis=-1), sos, row, column)
+                    for sos, row, column in rows]  # fmt: skip
         c, static = self.corners, self.ride.static_load[None, :, None]
-        out = [(signal.sosfilt(self._wk, samples[:, SEAT], axis=-1), "wk"),
-               (signal.sosfilt(self._we, samples[:, PITCH], axis=-1), "we")]  # fmt: skip
-        if c == 4:
-            out.append((signal.sosfilt(self._we, samples[:, ROLL], axis=-1), "we"))
-        return (
-            out,
-            samples[:, DEFLECTION : DEFLECTION + c],
-            (samples[:, TYRE : TYRE + c] - static) / static,
-        )
+        tyre = (samples[:, TYRE : TYRE + c] - static) / static
+        return weighted, samples[:, DEFLECTION : DEFLECTION + c], tyre
 
     def _figures(self, samples: np.ndarray):
         weighted, deflection, tyre = self._signals(samples)
         rms = lambda x: np.sqrt(np.mean(x**2, axis=-1))  # noqa: E731
         d_c, t_c = rms(deflection), rms(tyre)  # (roads, corners)
-        figures = np.column_stack([rms(weighted[0][0]), np.sqrt(np.mean(d_c**2, axis=1)),
-                                   np.sqrt(np.mean(t_c**2, axis=1)),
-                                   *(rms(w) for w, _ in weighted[1:]), d_c, t_c])  # fmt: skip
+        aw, *rotations = (rms(w) for w, _, _, _ in weighted)
+        over_corners = (np.sqrt(np.mean(x**2, axis=1)) for x in (d_c, t_c))
+        figures = np.column_stack([aw, *over_corners, *rotations, d_c, t_c])
         return figures, (weighted, deflection, tyre)
 
     def value_and_gradient(self, commands: np.ndarray, objective):
         """``objective(figures)`` -> (value, d value / d figures) and the gradient of the value
         with respect to ``commands`` (roads, periods, corners)."""
-
         samples, jac = self.run(commands)
         figures, (weighted, deflection, tyre) = self._figures(samples)
         value, g = objective(figures)
         count, c = samples.shape[2], self.corners
         weights = np.zeros(samples.shape)
-        filters = {"wk": self._wk, "we": self._we}
-        columns = [0, *range(3, 3 + len(weighted) - 1)]  # a_w, then the rotations
-        for (w, kind), col, row in zip(weighted, columns, (SEAT, PITCH, ROLL), strict=False):
-            back = filter_transpose(filters[kind], w)
+        # d figure / d sample: an RMS's is its signal / (count * RMS), through the filters
+        for w, sos, row, col in weighted:
+            back = filter_transpose(sos, w)
             weights[:, row] = g[:, col : col + 1] * back / (count * figures[:, col : col + 1])
-        first = 3 + len(weighted) - 1
+        first = 3 + len(weighted) - 1  # each corner's deflection, then its tyre load
         d_c, t_c = figures[:, first : first + c], figures[:, first + c : first + 2 * c]
+        # a corner's own figure, and the mean over the corners' (figures 1 and 2)
         per_d = g[:, first : first + c] / d_c + g[:, 1:2] / (c * figures[:, 1:2])
         per_t = g[:, first + c : first + 2 * c] / t_c + g[:, 2:3] / (c * figures[:, 2:3])
         weights[:, DEFLECTION : DEFLECTION + c] = per_d[..., None] * deflection / count
