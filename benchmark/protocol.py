@@ -316,6 +316,9 @@ def controller_policies(
     return out
 
 
+#: The body NMPC rows' weights, tuned on the full car (``experiments/tune_body_nmpc.py``, seeds
+#: 0-7: results/tuning-body-nmpc.md; their horizons are BodyNMPC's defaults, from there too).
+BODY_NMPC = {"deflection": 0.0}
 #: The controllers of the half and full car by command-line name: (class, keyword arguments).
 #: All read the whole body's Kalman estimate (``observation="kalman-body"``): the quarter
 #: car's laws on each corner (``PerCorner``) with gains tuned on the full car
@@ -326,9 +329,6 @@ def controller_policies(
 #: "mpc-wheelbase" with the rear wheels' road from the front wheels' estimate; "nmpc-preview"
 #: and "nmpc-wheelbase", the nonlinear MPC of every damper on the engine's body model
 #: (:class:`~mr_suspension_env.controllers.BodyNMPC`) with the same two previews.
-#: The body NMPC rows' weights, tuned on the full car (``experiments/tune_body_nmpc.py``, seeds
-#: 0-7: results/tuning-body-nmpc.md; their horizons are BodyNMPC's defaults, from there too).
-BODY_NMPC = {"deflection": 0.0}
 BODY_CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "skyhook-on-off": (controllers.SkyhookOnOff, {"on_current": 0.1}),
     "skyhook": (controllers.Skyhook, {"c_sky": 3000.0}),
