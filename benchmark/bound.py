@@ -39,6 +39,7 @@ from gymnasium.utils import seeding
 from mr_suspension_env.controllers.body_commanded import BodyCommandedRide
 from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
 from mr_suspension_env.engine.body_adjoint import DEFLECTION, PITCH, ROLL, SEAT, TYRE
+from mr_suspension_env.engine.kernels import PARALLEL_FROM
 from mr_suspension_env.envs.spec import EnvConfig
 from mr_suspension_env.metrics import filter_transpose, we_filter, weighted_acceleration, wk_filter
 
@@ -63,7 +64,9 @@ class Ride:
     def __init__(self, config: EnvConfig, seeds: Sequence[int]) -> None:
         self.check(config)
         self.config, self.seeds = config, [int(s) for s in seeds]
-        self.ride = CommandedRide(config, parallel=len(self.seeds) > 1)  # one road: a thread
+        # the roads in parallel where the environment's batches step in parallel (the same
+        # figures either way: each road's ride is its own)
+        self.ride = CommandedRide(config, parallel=len(self.seeds) >= PARALLEL_FROM["quarter"])
         self.road_z, self.road_v = road_stages(config, self.ride.offsets, self.seeds)
         self._start = np.zeros((len(self.seeds), len(START_STATE)))  # at rest, as after a reset
 
@@ -131,7 +134,7 @@ class BodyRide:
     def __init__(self, config, seeds: Sequence[int]) -> None:
         self.check(config)
         self.config, self.seeds = config, [int(s) for s in seeds]
-        self.ride = BodyCommandedRide(config, parallel=len(self.seeds) > 1)  # one road: a thread
+        self.ride = BodyCommandedRide(config, parallel=len(self.seeds) >= PARALLEL_FROM["body"])
         self.corners = config.corners
         self.road_z, self.road_v = self.ride.road_stages(self.seeds)
         self._start = np.zeros((len(self.seeds), self.ride.start_size))  # at rest, coils off

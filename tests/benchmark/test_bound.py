@@ -158,3 +158,24 @@ def test_a_damaged_bound_file_is_a_one_line_error(tmp_path, capsys):
     args += ["--frequencies", "0", "--no-progress", "--out", str(tmp_path / "out")]
     assert main([*args, "--bounds", str(folder)]) == 2
     assert "is not a bound file of mr-suspension bound" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_parallel_ride_is_the_serial_one():
+    """The quarter car's kernel of many roads gives each car the serial kernel's samples and
+    gradient, bit for bit (the bound takes it from PARALLEL_FROM roads on; the derivatives'
+    array leaves the tyre load's entries of the later stages unwritten, so it is compared
+    through the gradient)."""
+    from mr_suspension_env.controllers.commanded import START_STATE, CommandedRide
+
+    config = make_config(**ROAD, episode_length=1.0)
+    serial, parallel = CommandedRide(config, parallel=False), CommandedRide(config)
+    road_z, road_v = bound.road_stages(config, serial.offsets, SEEDS)
+    commands = np.random.default_rng(6).uniform(0.0, 0.8, (len(SEEDS), config.max_steps))
+    start = np.zeros((len(SEEDS), len(START_STATE)))
+    (samples, jac), (expected, expected_jac) = (ride.run(commands, start, road_z, road_v)
+                                                for ride in (parallel, serial))  # fmt: skip
+    np.testing.assert_array_equal(samples, expected)
+    weights = np.random.default_rng(7).standard_normal(samples.shape)
+    np.testing.assert_array_equal(serial.gradient(jac, weights),
+                                  serial.gradient(expected_jac, weights))  # fmt: skip

@@ -22,7 +22,7 @@ IDS = {"half": "MRHalfCar-v0", "full": "MRFullCar-v0"}
 @pytest.fixture(scope="module", params=["half", "full"])
 def ride(request):
     config = make_body_config(request.param, **ROAD)
-    return request.param, config, BodyCommandedRide(config)
+    return request.param, config, BodyCommandedRide(config, parallel=False)
 
 
 def _commands(config, seed: int) -> np.ndarray:
@@ -96,3 +96,18 @@ def test_shapes_are_checked(ride):
 def test_a_damper_with_internal_states_is_refused():
     with pytest.raises(ValueError, match="needs a damper without internal states"):
         BodyCommandedRide(make_body_config("full", damper="lugre", **ROAD))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["half", "full"])
+def test_the_parallel_ride_is_the_serial_one(kind):
+    """The kernel of many roads (numba's parallel loop over the cars) gives each car the
+    serial kernel's samples and derivatives, bit for bit."""
+    config = make_body_config(kind, **ROAD)
+    serial, parallel = BodyCommandedRide(config, parallel=False), BodyCommandedRide(config)
+    commands = np.concatenate([_commands(config, 1), _commands(config, 2)])
+    road_z, road_v = serial.road_stages([SEED, SEED + 1])
+    start = np.zeros((2, serial.start_size))
+    for got, expected in zip(parallel.run(commands, start, road_z, road_v),
+                             serial.run(commands, start, road_z, road_v), strict=True):  # fmt: skip
+        np.testing.assert_array_equal(got, expected)
