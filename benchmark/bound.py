@@ -221,6 +221,12 @@ class BodyRide:
         return value, self.ride.gradient(jac, weights)
 
 
+def ride_of(config, seeds: Sequence[int]) -> Ride | BodyRide:
+    """The ride of ``config``'s car on the roads of ``seeds``: the quarter car's
+    (:class:`Ride`) or the half or full car's (:class:`BodyRide`)."""
+    return (Ride if isinstance(config, EnvConfig) else BodyRide)(config, seeds)
+
+
 def road_stages(
     config: EnvConfig, offsets: np.ndarray, seeds: Sequence[int]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -308,7 +314,7 @@ def optimise(
     from scipy import optimize
 
     started = time.perf_counter()
-    ride = ride or (BodyRide if hasattr(config, "corners") else Ride)(config, seeds)
+    ride = ride or ride_of(config, seeds)
     lo, hi = config.damper.current_range
     commands = np.full(ride.shape, float(lo))
     passive = ride.figures(commands)

@@ -199,7 +199,7 @@ def solve_road(scenario: Scenario, damper: str, vehicle: str, iterations: int,
     """One road's bound: both problems optimised on the road of ``seed`` and its 0 A figures
     in the environment (a Ray task with ``--address``: it depends on its arguments only)."""
     config = scenario_config(scenario, damper, vehicle)
-    ride = (bound.Ride if scenario.car == "quarter" else bound.BodyRide)(config, [seed])
+    ride = bound.ride_of(config, [seed])
     found = {g: bound.optimise(config, [seed], g, iterations, ride=ride) for g in GOALS}
     return scenario, seed, passive_figures(scenario, [seed], damper, vehicle)[0], found
 

@@ -128,9 +128,8 @@ def passive_figures(
     config = scenario_config(scenario, damper, vehicle)
     shape = commands_shape(scenario.name, len(seeds), config.max_steps)
     policy = replay_policy("0 A", scenario, np.zeros(shape), observation=None)
-    cars = {} if scenario.car == "quarter" else {"car": scenario.car}
-    options = {"vehicle": vehicle} if scenario.car == "quarter" else {}
-    metrics = run_policies([policy], seeds, damper=damper, **cars, **options,
+    options = {"vehicle": vehicle} if scenario.car == "quarter" else {}  # the body cars': SUV
+    metrics = run_policies([policy], seeds, car=scenario.car, damper=damper, **options,
                            **scenario.env_kwargs())[0]["0 A"]  # fmt: skip
     return np.stack([metrics[f] for f in bound.FIGURES], axis=1)
 

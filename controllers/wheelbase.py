@@ -33,7 +33,6 @@ import numpy as np
 
 from mr_suspension_env.dampers.base import FloatArray
 from mr_suspension_env.envs.body_spec import BodyCarConfig
-from mr_suspension_env.vehicle import body
 
 __all__ = ["WheelbaseRoad"]
 
@@ -45,10 +44,8 @@ class WheelbaseRoad:
     def __init__(self, config: BodyCarConfig, cars: int) -> None:
         self.config, self.cars = config, int(cars)
         self.dt = config.control_period
-        b = body.pack(config.vehicle)
+        track, behind = config.wheel_tracks
         corners = range(config.corners)
-        behind = np.array([b[body.corner(c) + body.CORNER.behind] for c in corners])
-        track = [int(b[body.corner(c) + body.CORNER.track]) for c in corners]
         fronts = {track[c]: c for c in corners if behind[c] == 0.0}
         #: each corner's front corner (itself for a front corner) and its delay in periods
         self.source = np.array([fronts[track[c]] for c in corners])

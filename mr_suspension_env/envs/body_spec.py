@@ -97,6 +97,15 @@ class BodyCarConfig:
         return np.array([block[body.corner(c) + body.CORNER.lever :][: self.coordinates]
                          for c in range(self.corners)])  # fmt: skip
 
+    @property
+    def wheel_tracks(self) -> tuple[np.ndarray, FloatArray]:
+        """(corners,) each corner's wheel track (0 left, 1 right) and how far [m] its wheel runs
+        behind the front axle: where on the road grid it meets the road, and when."""
+        block = body.pack(self.vehicle)
+        corners = [body.corner(c) for c in range(self.corners)]
+        return (np.array([int(block[k + body.CORNER.track]) for k in corners]),
+                np.array([block[k + body.CORNER.behind] for k in corners]))  # fmt: skip
+
     def linear_state_space(self, damping: float = 0.0) -> tuple[FloatArray, ...]:
         """The vehicle's linear model (A, B, C, D) with a linear damper of ``damping``
         [N s/m, damper axis] on every corner (:func:`~mr_suspension_env.vehicle.half_car.

@@ -25,7 +25,6 @@ from mr_suspension_env.roads import interpolate_periodic
 from mr_suspension_env.roads.iso8608 import filter_nodes
 from mr_suspension_env.roads.spline import hermite
 from mr_suspension_env.roads.tracks import ELEVATION, SLOPE
-from mr_suspension_env.vehicle import body
 
 #: The first pair number of the preview's noise in a car's sensor stream: far beyond the pairs
 #: of the other sensors' readings (one a period).
@@ -98,10 +97,7 @@ class TrackPreview:
 
     def __init__(self, config: Any, n_cars: int) -> None:
         self.spec, self.speed, self.dx = config.preview, config.road.speed, config.road.dx
-        block = body.pack(config.vehicle)
-        corners = [body.corner(c) for c in range(config.corners)]
-        self.tracks = np.array([int(block[k + body.CORNER.track]) for k in corners])
-        self.behind = np.array([block[k + body.CORNER.behind] for k in corners])
+        self.tracks, self.behind = config.wheel_tracks
         self._readings = np.zeros(n_cars, dtype=np.uint64)
 
     def reset(self, cars: np.ndarray) -> None:
